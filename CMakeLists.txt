@@ -1,0 +1,93 @@
+cmake_minimum_required(VERSION 3.22)
+project(hapticloc VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "" FORCE)
+endif()
+
+option(HAPTICLOC_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(HAPTICLOC_BUILD_BENCH "Build Google Benchmark targets" ON)
+option(HAPTICLOC_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+option(HAPTICLOC_FUZZ "Build libFuzzer targets (needs clang)" OFF)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(nanoflann REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(Threads REQUIRED)
+
+# Warnings and sanitizers apply to our targets only.
+add_library(hapticloc_options INTERFACE)
+target_compile_options(hapticloc_options INTERFACE -Wall -Wextra -Wpedantic)
+if(HAPTICLOC_SANITIZE)
+  target_compile_options(hapticloc_options INTERFACE -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  target_link_options(hapticloc_options INTERFACE -fsanitize=address,undefined)
+endif()
+if(HAPTICLOC_FUZZ)
+  target_compile_options(hapticloc_options INTERFACE -fsanitize=fuzzer-no-link)
+endif()
+
+# One static library per layer (core -> io -> sim -> map -> models -> filter -> eval); each layer links
+# only the layers to its left. hapticloc::hapticloc is the umbrella.
+set(_hl_layers)
+function(hapticloc_layer name)
+  cmake_parse_arguments(L "" "" "DEPS" ${ARGN})
+  file(GLOB _srcs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/${name}/*.cpp)
+  add_library(hapticloc_${name} STATIC ${_srcs})
+  add_library(hapticloc::${name} ALIAS hapticloc_${name})
+  set_target_properties(hapticloc_${name} PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME ${name})
+  target_include_directories(hapticloc_${name} PUBLIC
+    $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
+  target_link_libraries(hapticloc_${name} PUBLIC ${L_DEPS} Eigen3::Eigen PRIVATE $<BUILD_INTERFACE:hapticloc_options>)
+  set(_hl_layers ${_hl_layers} hapticloc_${name} PARENT_SCOPE)
+endfunction()
+
+hapticloc_layer(core)
+target_link_libraries(hapticloc_core PUBLIC nlohmann_json::nlohmann_json)
+hapticloc_layer(io DEPS hapticloc_core)
+hapticloc_layer(sim DEPS hapticloc_io)
+hapticloc_layer(map DEPS hapticloc_io)
+target_link_libraries(hapticloc_map PRIVATE nanoflann::nanoflann)
+hapticloc_layer(models DEPS hapticloc_map)
+hapticloc_layer(filter DEPS hapticloc_models)
+hapticloc_layer(eval DEPS hapticloc_filter hapticloc_sim)
+
+add_library(hapticloc INTERFACE)
+add_library(hapticloc::hapticloc ALIAS hapticloc)
+target_link_libraries(hapticloc INTERFACE ${_hl_layers})
+
+# The CLI: a thin shell, one source per subcommand.
+file(GLOB _app_srcs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/apps/hapticloc/*.cpp)
+add_executable(hapticloc_cli ${_app_srcs})
+set_target_properties(hapticloc_cli PROPERTIES OUTPUT_NAME hapticloc)
+target_link_libraries(hapticloc_cli PRIVATE hapticloc::hapticloc CLI11::CLI11 Threads::Threads hapticloc_options)
+
+if(HAPTICLOC_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(HAPTICLOC_BUILD_BENCH)
+  find_package(benchmark QUIET)
+  if(benchmark_FOUND AND EXISTS ${PROJECT_SOURCE_DIR}/bench/CMakeLists.txt)
+    add_subdirectory(bench)
+  endif()
+endif()
+if(HAPTICLOC_FUZZ)
+  add_subdirectory(fuzz)
+endif()
+
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+install(DIRECTORY include/hapticloc DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(TARGETS ${_hl_layers} hapticloc EXPORT hapticlocTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(TARGETS hapticloc_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(EXPORT hapticlocTargets NAMESPACE hapticloc:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/hapticloc)
+configure_package_config_file(cmake/hapticlocConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/hapticlocConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/hapticloc)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/hapticlocConfigVersion.cmake COMPATIBILITY SameMajorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/hapticlocConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/hapticlocConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/hapticloc)

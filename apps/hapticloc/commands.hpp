@@ -1,0 +1,14 @@
+#pragma once
+// Each subcommand registers itself on the CLI11 app and runs through the library; no logic here
+// beyond argument handling and printing.
+#include <CLI/CLI.hpp>
+
+namespace hapticloc::cli {
+
+void add_simulate(CLI::App& app);
+void add_train(CLI::App& app);
+void add_info(CLI::App& app);
+void add_localize(CLI::App& app);
+void add_evaluate(CLI::App& app);
+
+}  // namespace hapticloc::cli

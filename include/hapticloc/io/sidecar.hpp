@@ -1,0 +1,38 @@
+#pragma once
+// The JSON sidecar `FILE.json` beside a corpus or log CSV (docs/data-format.md). Optional for user
+// data: every field has a default. Lengths in the file are in its `unit`; in memory they are inches.
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+
+#include "hapticloc/core/region.hpp"
+#include "hapticloc/core/types.hpp"
+
+namespace hapticloc {
+
+/// Length units accepted in sidecars. Returns inches per unit; throws ConfigError listing the valid
+/// ones ("inch", "in", "mm", "cm", "m").
+double inches_per_unit(const std::string& unit);
+
+struct Sidecar {
+  std::string unit = "inch";                 ///< unit of lengths in the CSV and the sidecar file
+  std::string feature;                       ///< feature name (informational), e.g. "bump"
+  std::optional<Point2> feature_center;      ///< material frame, inches
+  std::optional<double> feature_radius;      ///< inches; half the feature's outer extent
+  Point2 swipe_direction{1.0, 0.0};          ///< unit vector of thumb travel in the material frame
+  Region on_feature;                         ///< Section IV-A; empty if not given
+  std::optional<HandGeometry> hand;          ///< sensor offsets from the thumb
+  nlohmann::json extra = nlohmann::json::object();  ///< everything else (e.g. simulator parameters, seed)
+};
+
+/// Reads `path`; throws InputError naming the file and the JSON field on any problem.
+/// Lengths are converted to inches.
+Sidecar read_sidecar(const std::string& path);
+/// Same from parsed JSON (`source` names the origin for errors).
+Sidecar sidecar_from_json(const nlohmann::json& j, const std::string& source);
+/// Serializes in inches (unit "inch").
+nlohmann::json sidecar_to_json(const Sidecar& s);
+/// Writes atomically (temporary file + rename).
+void write_sidecar(const std::string& path, const Sidecar& s);
+
+}  // namespace hapticloc

@@ -1,0 +1,18 @@
+#!/usr/bin/env bash
+# Installs hapticloc's build dependencies from Debian's packages (idempotent), then configures and
+# builds into build/ (or $HAPTICLOC_BUILD_DIR). Safe to run again: apt is skipped when all is present.
+set -euo pipefail
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+pkgs=(build-essential cmake ninja-build pkg-config libeigen3-dev libnanoflann-dev libcli11-dev nlohmann-json3-dev
+      libgtest-dev libgmock-dev libbenchmark-dev clang libclang-rt-14-dev)
+missing=()
+for p in "${pkgs[@]}"; do dpkg -s "$p" >/dev/null 2>&1 || missing+=("$p"); done
+if [ "${#missing[@]}" -gt 0 ]; then
+  echo "hapticloc setup: installing ${missing[*]}" >&2
+  SUDO=""; [ "$(id -u)" -ne 0 ] && SUDO="sudo"
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+fi
+build="${HAPTICLOC_BUILD_DIR:-$here/build}"
+cmake -S "$here" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE="${HAPTICLOC_BUILD_TYPE:-Release}" ${HAPTICLOC_CMAKE_ARGS:-} >/dev/null
+cmake --build "$build" -j "$(nproc)"
