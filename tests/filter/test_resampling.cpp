@@ -1,0 +1,101 @@
+#include "hapticloc/filter/resampling.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+namespace hapticloc {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+TEST(LogSumExp, MatchesDirectSumAndIsStableForLargeMagnitudes) {
+  Eigen::VectorXd v(3);
+  v << std::log(1.0), std::log(2.0), std::log(3.0);
+  EXPECT_NEAR(log_sum_exp(v), std::log(6.0), 1e-12);
+  v << -1000.0, -1000.0, -1000.0 + std::log(2.0);
+  EXPECT_NEAR(log_sum_exp(v), -1000.0 + std::log(4.0), 1e-9);
+  v << 1000.0, -kInf, 1000.0;
+  EXPECT_NEAR(log_sum_exp(v), 1000.0 + std::log(2.0), 1e-9);
+}
+
+TEST(LogSumExp, AllNegativeInfinityAndNaNGiveNegativeInfinity) {
+  Eigen::VectorXd v = Eigen::VectorXd::Constant(4, -kInf);
+  EXPECT_EQ(log_sum_exp(v), -kInf);
+  v[1] = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(log_sum_exp(v), -kInf);
+  EXPECT_EQ(log_sum_exp(Eigen::VectorXd()), -kInf);
+}
+
+TEST(NormalizeLogWeights, SumsToOneAndReturnsEvidence) {
+  Eigen::VectorXd v(4);
+  v << -3.0, -1.0, -2.0, -kInf;
+  const double expected = std::log(std::exp(-3.0) + std::exp(-1.0) + std::exp(-2.0));
+  EXPECT_NEAR(normalize_log_weights(v), expected, 1e-12);
+  EXPECT_NEAR(v.array().exp().sum(), 1.0, 1e-12);
+  EXPECT_EQ(v[3], -kInf);
+}
+
+TEST(NormalizeLogWeights, UnderflowResetsToUniformWithoutNaN) {
+  Eigen::VectorXd v = Eigen::VectorXd::Constant(5, -kInf);
+  v[2] = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(normalize_log_weights(v), -kInf);
+  for (Eigen::Index i = 0; i < v.size(); ++i) EXPECT_NEAR(v[i], -std::log(5.0), 1e-12);
+}
+
+TEST(EffectiveSampleSize, UniformIsNAndDegenerateIsOne) {
+  Eigen::VectorXd v = Eigen::VectorXd::Constant(10, -std::log(10.0));
+  EXPECT_NEAR(effective_sample_size(v), 10.0, 1e-9);
+  v.setConstant(-kInf);
+  v[3] = 0.0;
+  EXPECT_NEAR(effective_sample_size(v), 1.0, 1e-12);
+}
+
+TEST(SystematicResample, CountsMatchWeightsWithinOne) {
+  // Low-variance resampling: each index appears floor(n w) or ceil(n w) times.
+  Rng rng(7);
+  Eigen::VectorXd w(5);
+  w << 0.1, 0.25, 0.05, 0.4, 0.2;
+  Eigen::VectorXd lw = w.array().log();
+  for (int trial = 0; trial < 200; ++trial) {
+    std::vector<std::size_t> out(1000);
+    systematic_resample(lw, rng, out);
+    std::vector<int> count(5, 0);
+    for (auto i : out) ++count[i];
+    for (int i = 0; i < 5; ++i) EXPECT_LE(std::abs(count[i] - 1000.0 * w[i]), 1.0 + 1e-9) << "index " << i;
+  }
+}
+
+TEST(SystematicResample, NeverSelectsZeroWeightAndGuardsLastBin) {
+  Rng rng(11);
+  Eigen::VectorXd lw(4);
+  // Weights whose sum falls short of 1 by round-off: pointers past the total must land in the last bin.
+  lw << std::log(0.3), std::log(0.3), -kInf, std::log(0.4 - 1e-12);
+  for (int trial = 0; trial < 1000; ++trial) {
+    std::vector<std::size_t> out(7);
+    systematic_resample(lw, rng, out);
+    for (auto i : out) {
+      ASSERT_LT(i, 4u);
+      EXPECT_NE(i, 2u);
+    }
+  }
+}
+
+TEST(SystematicResample, IsUnbiasedOverManyDraws) {
+  Rng rng(3);
+  Eigen::VectorXd w(3);
+  w << 0.5, 0.3, 0.2;
+  Eigen::VectorXd lw = w.array().log();
+  std::vector<double> freq(3, 0.0);
+  const int trials = 4000, n = 7;
+  for (int t = 0; t < trials; ++t) {
+    std::vector<std::size_t> out(n);
+    systematic_resample(lw, rng, out);
+    for (auto i : out) freq[i] += 1.0 / (trials * n);
+  }
+  for (int i = 0; i < 3; ++i) EXPECT_NEAR(freq[i], w[i], 0.01);
+}
+
+}  // namespace
+}  // namespace hapticloc
