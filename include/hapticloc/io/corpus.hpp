@@ -38,6 +38,11 @@ struct CorpusReadOptions {
 /// any problem, including an empty file or a header without rows.
 Corpus read_corpus(const std::string& path, CorpusReadOptions options = {});
 
+/// Same from an open stream (e.g. stdin); `source` names it in errors, `sidecar` gives the unit and
+/// metadata (lengths in the stream are in sidecar.unit and are converted to inches).
+Corpus read_corpus(std::istream& in, const std::string& source, CorpusReadOptions options = {},
+                   Sidecar sidecar = {});
+
 /// Writes CSV `path` (full precision) and sidecar `path.json`, each atomically.
 void write_corpus(const std::string& path, const Corpus& corpus);
 

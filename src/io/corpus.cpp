@@ -1,0 +1,184 @@
+#include "hapticloc/io/corpus.hpp"
+
+#include <charconv>
+#include <filesystem>
+#include <fstream>
+
+#include "hapticloc/core/error.hpp"
+#include "hapticloc/io/atomic_file.hpp"
+
+namespace hapticloc {
+
+namespace {
+
+// Shortest representation that parses back to the same double (round-trip exact).
+void append_number(std::string& out, double v) {
+  char buf[32];
+  const auto [p, ec] = std::to_chars(buf, buf + sizeof buf, v);
+  (void)ec;  // 32 bytes always suffice for a double
+  out.append(buf, p);
+}
+
+void append_number(std::string& out, long v) {
+  char buf[24];
+  const auto [p, ec] = std::to_chars(buf, buf + sizeof buf, v);
+  (void)ec;
+  out.append(buf, p);
+}
+
+// RFC 4180: quote a field only when it needs it.
+void append_field(std::string& out, const std::string& s) {
+  const bool needs = s.find_first_of(",\"\r\n") != std::string::npos ||
+                     (!s.empty() && (s.front() == ' ' || s.back() == ' ' || s.front() == '\t' || s.back() == '\t'));
+  if (!needs) {
+    out += s;
+    return;
+  }
+  out += '"';
+  for (const char c : s) {
+    if (c == '"') out += '"';
+    out += c;
+  }
+  out += '"';
+}
+
+}  // namespace
+
+LogRow Corpus::row(std::size_t i) const {
+  const auto r = static_cast<Eigen::Index>(i);
+  LogRow out;
+  out.scan = scan.at(i);
+  out.swipe = swipe.at(i);
+  out.t = t.at(i);
+  out.hand = {hand(r, 0), hand(r, 1)};
+  if (has_state()) out.state = Point2{state(r, 0), state(r, 1)};
+  out.z = z.row(r).transpose();
+  out.line = i < line.size() ? line[i] : 0;
+  return out;
+}
+
+void Corpus::append(const LogRow& r) {
+  const std::size_t n = size();
+  if (static_cast<std::size_t>(r.z.size()) != channels.size())
+    throw ConfigError("Corpus::append: the row has " + std::to_string(r.z.size()) + " measurement values but the corpus has " +
+                      std::to_string(channels.size()) + " channels");
+  const bool with_state = r.state.has_value();
+  if (n > 0 && with_state != has_state())
+    throw ConfigError("Corpus::append: rows with and without state cannot be mixed");
+  const auto rows = static_cast<Eigen::Index>(n + 1);
+  const auto last = static_cast<Eigen::Index>(n);
+  // Row-major matrices growing by rows: Eigen reallocates in place, so appends are amortized cheap.
+  hand.conservativeResize(rows, 2);
+  hand(last, 0) = r.hand.x;
+  hand(last, 1) = r.hand.y;
+  if (with_state) {
+    state.conservativeResize(rows, 2);
+    state(last, 0) = r.state->x;
+    state(last, 1) = r.state->y;
+  }
+  z.conservativeResize(rows, static_cast<Eigen::Index>(channels.size()));
+  z.row(last) = r.z.transpose();
+  scan.push_back(r.scan);
+  swipe.push_back(r.swipe);
+  t.push_back(r.t);
+  line.push_back(r.line);
+}
+
+std::string sidecar_path(const std::string& data_path) { return data_path + ".json"; }
+
+Corpus read_corpus(std::istream& in, const std::string& source, CorpusReadOptions options, Sidecar sidecar) {
+  LogReaderOptions ro;
+  ro.require_state = options.require_state;
+  ro.expected = std::move(options.expected);
+  ro.inches_per_unit = inches_per_unit(sidecar.unit);
+  LogReader reader(in, source, std::move(ro));
+
+  // Collect columns first and build the matrices once: no per-row reallocation.
+  const std::size_t m = reader.channels().size();
+  std::vector<double> hand, state, z;
+  Corpus c;
+  c.source = source;
+  c.channels = reader.channels();
+  c.sidecar = std::move(sidecar);
+  LogRow row;
+  while (reader.next(row)) {
+    c.scan.push_back(row.scan);
+    c.swipe.push_back(row.swipe);
+    c.t.push_back(row.t);
+    c.line.push_back(row.line);
+    hand.push_back(row.hand.x);
+    hand.push_back(row.hand.y);
+    if (row.state) {
+      state.push_back(row.state->x);
+      state.push_back(row.state->y);
+    }
+    z.insert(z.end(), row.z.data(), row.z.data() + m);
+  }
+  if (c.size() == 0) throw InputError(source, 1, "", "the file has a header but no data rows");
+  const auto n = static_cast<Eigen::Index>(c.size());
+  c.hand = Eigen::Map<const StateMatrix>(hand.data(), n, 2);
+  if (!state.empty()) c.state = Eigen::Map<const StateMatrix>(state.data(), n, 2);
+  c.z = Eigen::Map<const MeasurementMatrix>(z.data(), n, static_cast<Eigen::Index>(m));
+  return c;
+}
+
+Corpus read_corpus(const std::string& path, CorpusReadOptions options) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) throw InputError(path, 0, "", "is a directory, expected a CSV file");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path, 0, "", "cannot open the file");
+  const std::string side = sidecar_path(path);
+  Sidecar sc = std::filesystem::exists(side, ec) ? read_sidecar(side) : Sidecar{};
+  return read_corpus(in, path, std::move(options), std::move(sc));
+}
+
+void write_corpus(const std::string& path, const Corpus& corpus) {
+  const std::size_t n = corpus.size();
+  const auto rows = static_cast<Eigen::Index>(n);
+  const std::size_t m = corpus.channels.size();
+  const bool with_state = corpus.has_state();
+  if (corpus.scan.size() != n || corpus.swipe.size() != n || corpus.hand.rows() != rows || corpus.hand.cols() != 2 ||
+      corpus.z.rows() != rows || static_cast<std::size_t>(corpus.z.cols()) != m ||
+      (corpus.state.rows() != 0 && !with_state))
+    throw ConfigError("write_corpus(" + path + "): the corpus columns have inconsistent sizes");
+
+  AtomicFile f(path);
+  std::string out = "scan,swipe,t,hand_x,hand_y";
+  if (with_state) out += ",x,y";
+  for (const auto& name : corpus.channels.names()) {
+    out += ',';
+    append_field(out, name);
+  }
+  out += '\n';
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto r = static_cast<Eigen::Index>(i);
+    append_number(out, corpus.scan[i]);
+    out += ',';
+    append_number(out, corpus.swipe[i]);
+    out += ',';
+    append_number(out, corpus.t[i]);
+    for (int k = 0; k < 2; ++k) {
+      out += ',';
+      append_number(out, corpus.hand(r, k));
+    }
+    if (with_state)
+      for (int k = 0; k < 2; ++k) {
+        out += ',';
+        append_number(out, corpus.state(r, k));
+      }
+    for (std::size_t k = 0; k < m; ++k) {
+      out += ',';
+      append_number(out, corpus.z(r, static_cast<Eigen::Index>(k)));
+    }
+    out += '\n';
+    if (out.size() > (1u << 16)) {  // flush in blocks to bound memory
+      f.stream() << out;
+      out.clear();
+    }
+  }
+  f.stream() << out;
+  f.commit();
+  write_sidecar(sidecar_path(path), corpus.sidecar);
+}
+
+}  // namespace hapticloc

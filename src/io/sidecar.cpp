@@ -1,0 +1,220 @@
+#include "hapticloc/io/sidecar.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <string_view>
+#include <sstream>
+
+#include "hapticloc/core/error.hpp"
+#include "hapticloc/io/atomic_file.hpp"
+
+namespace hapticloc {
+
+namespace {
+
+using nlohmann::json;
+
+const char* const kValidUnits = "inch, in, mm, cm, m";
+
+// Keys with a meaning; everything else goes to Sidecar::extra untouched.
+constexpr std::string_view kKnownKeys[] = {"unit",           "feature",    "feature_center", "feature_radius",
+                                           "swipe_direction", "on_feature", "hand"};
+bool is_known_key(std::string_view key) {
+  for (const auto k : kKnownKeys)
+    if (k == key) return true;
+  return false;
+}
+
+class Parser {
+ public:
+  Parser(std::string source, double scale) : source_(std::move(source)), scale_(scale) {}
+
+  [[noreturn]] void fail(const std::string& field, const std::string& reason) const {
+    throw InputError(source_, 0, field, reason);
+  }
+
+  static std::string type_name(const json& v) { return v.type_name(); }
+
+  double number(const json& v, const std::string& field) const {
+    if (!v.is_number()) fail(field, std::string("expected a number, got ") + type_name(v));
+    const double d = v.get<double>();
+    if (!std::isfinite(d)) fail(field, "expected a finite number");
+    return d;
+  }
+  double length(const json& v, const std::string& field) const { return scale_ * number(v, field); }
+  double nonnegative_length(const json& v, const std::string& field) const {
+    const double d = length(v, field);
+    if (d < 0.0) fail(field, "expected a length >= 0, got " + v.dump());
+    return d;
+  }
+
+  // A point is [x, y] or {"x": .., "y": ..}; `is_length` scales it to inches.
+  Point2 point(const json& v, const std::string& field, bool is_length) const {
+    const double s = is_length ? scale_ : 1.0;
+    if (v.is_array()) {
+      if (v.size() != 2) fail(field, "expected [x, y], got an array of " + std::to_string(v.size()));
+      return {s * number(v[0], field + "[0]"), s * number(v[1], field + "[1]")};
+    }
+    if (v.is_object()) {
+      if (!v.contains("x") || !v.contains("y")) fail(field, "expected {\"x\": .., \"y\": ..}");
+      return {s * number(v["x"], field + ".x"), s * number(v["y"], field + ".y")};
+    }
+    fail(field, "expected [x, y], got " + type_name(v));
+  }
+
+  std::string string(const json& v, const std::string& field) const {
+    if (!v.is_string()) fail(field, "expected a string, got " + type_name(v));
+    return v.get<std::string>();
+  }
+
+  Region region(const json& v, const std::string& field) const {
+    if (!v.is_object()) fail(field, "expected an object {\"discs\": [...], \"boxes\": [...]}, got " + type_name(v));
+    Region r;
+    for (const auto& [key, val] : v.items()) {
+      const std::string f = field + "." + key;
+      if (key != "discs" && key != "boxes") fail(f, "unknown key (expected 'discs' or 'boxes')");
+      if (!val.is_array()) fail(f, "expected an array, got " + type_name(val));
+      for (std::size_t i = 0; i < val.size(); ++i) {
+        const std::string fi = f + "[" + std::to_string(i) + "]";
+        const json& e = val[i];
+        if (!e.is_object()) fail(fi, "expected an object, got " + type_name(e));
+        if (key == "discs") {
+          if (!e.contains("center")) fail(fi + ".center", "missing");
+          if (!e.contains("radius")) fail(fi + ".radius", "missing");
+          r.discs.push_back({point(e["center"], fi + ".center", true), nonnegative_length(e["radius"], fi + ".radius")});
+        } else {
+          Box2 b;
+          const char* names[4] = {"x_min", "y_min", "x_max", "y_max"};
+          double* dst[4] = {&b.x_min, &b.y_min, &b.x_max, &b.y_max};
+          for (int k = 0; k < 4; ++k) {
+            if (!e.contains(names[k])) fail(fi + "." + names[k], "missing");
+            *dst[k] = length(e[names[k]], fi + "." + names[k]);
+          }
+          if (b.x_min > b.x_max) fail(fi, "x_min is greater than x_max");
+          if (b.y_min > b.y_max) fail(fi, "y_min is greater than y_max");
+          r.boxes.push_back(b);
+        }
+      }
+    }
+    return r;
+  }
+
+  HandGeometry hand(const json& v, const std::string& field) const {
+    if (!v.is_object()) fail(field, "expected an object {\"sensor_offsets\": {...}}, got " + type_name(v));
+    HandGeometry h;
+    for (const auto& [key, val] : v.items()) {
+      const std::string f = field + "." + key;
+      if (key != "sensor_offsets") fail(f, "unknown key (expected 'sensor_offsets')");
+      if (!val.is_object()) fail(f, "expected an object {\"<sensor>\": [dx, dy], ...}, got " + type_name(val));
+      for (const auto& [sensor, off] : val.items()) h.sensor_offsets[sensor] = point(off, f + "." + sensor, true);
+    }
+    return h;
+  }
+
+ private:
+  std::string source_;
+  double scale_;
+};
+
+json point_json(Point2 p) { return json::array({p.x, p.y}); }
+
+}  // namespace
+
+double inches_per_unit(const std::string& unit) {
+  if (unit == "inch" || unit == "in") return 1.0;
+  if (unit == "mm") return 1.0 / 25.4;
+  if (unit == "cm") return 1.0 / 2.54;
+  if (unit == "m") return 1.0 / 0.0254;
+  throw ConfigError("unknown length unit '" + unit + "' (valid units: " + kValidUnits + ")");
+}
+
+Sidecar sidecar_from_json(const nlohmann::json& j, const std::string& source) {
+  if (!j.is_object()) throw InputError(source, 0, "", std::string("expected a JSON object, got ") + j.type_name());
+  Sidecar s;
+  // The unit comes first: every length below is scaled by it.
+  if (j.contains("unit")) {
+    s.unit = Parser(source, 1.0).string(j["unit"], "unit");
+    try {
+      (void)inches_per_unit(s.unit);
+    } catch (const ConfigError&) {
+      throw InputError(source, 0, "unit", "unknown length unit '" + s.unit + "' (valid units: " + kValidUnits + ")");
+    }
+  }
+  const Parser p(source, inches_per_unit(s.unit));
+  for (const auto& [key, val] : j.items()) {
+    if (key == "unit") continue;
+    if (key == "feature") {
+      s.feature = p.string(val, key);
+    } else if (key == "feature_center") {
+      s.feature_center = p.point(val, key, true);
+    } else if (key == "feature_radius") {
+      s.feature_radius = p.nonnegative_length(val, key);
+    } else if (key == "swipe_direction") {
+      // A direction, not a length: no unit scaling, normalized so callers can rely on |d| = 1.
+      const Point2 d = p.point(val, key, false);
+      const double n = norm(d);
+      if (!(n > 0.0)) p.fail(key, "expected a non-zero direction vector");
+      s.swipe_direction = (1.0 / n) * d;
+    } else if (key == "on_feature") {
+      s.on_feature = p.region(val, key);
+    } else if (key == "hand") {
+      s.hand = p.hand(val, key);
+    } else {
+      s.extra[key] = val;
+    }
+  }
+  return s;
+}
+
+nlohmann::json sidecar_to_json(const Sidecar& s) {
+  json j = json::object();
+  for (const auto& [key, val] : s.extra.items())
+    if (!is_known_key(key)) j[key] = val;
+  j["unit"] = "inch";
+  if (!s.feature.empty()) j["feature"] = s.feature;
+  if (s.feature_center) j["feature_center"] = point_json(*s.feature_center);
+  if (s.feature_radius) j["feature_radius"] = *s.feature_radius;
+  j["swipe_direction"] = point_json(s.swipe_direction);
+  if (!s.on_feature.empty()) {
+    json discs = json::array(), boxes = json::array();
+    for (const auto& d : s.on_feature.discs) discs.push_back({{"center", point_json(d.center)}, {"radius", d.radius}});
+    for (const auto& b : s.on_feature.boxes)
+      boxes.push_back({{"x_min", b.x_min}, {"y_min", b.y_min}, {"x_max", b.x_max}, {"y_max", b.y_max}});
+    j["on_feature"] = {{"discs", discs}, {"boxes", boxes}};
+  }
+  if (s.hand) {
+    json offsets = json::object();
+    for (const auto& [name, off] : s.hand->sensor_offsets) offsets[name] = point_json(off);
+    j["hand"] = {{"sensor_offsets", offsets}};
+  }
+  return j;
+}
+
+Sidecar read_sidecar(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path, 0, "", "cannot open the sidecar file");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  const std::string text = ss.str();
+  json j;
+  try {
+    j = json::parse(text);
+  } catch (const json::parse_error& e) {
+    // Report the line of the offending byte; nlohmann counts bytes from 1.
+    std::size_t line = 1;
+    const std::size_t end = std::min<std::size_t>(e.byte > 0 ? e.byte - 1 : 0, text.size());
+    for (std::size_t i = 0; i < end; ++i) line += text[i] == '\n';
+    std::string what = e.what();
+    const std::size_t pos = what.find("syntax error");
+    throw InputError(path, line, "", "malformed JSON: " + (pos == std::string::npos ? what : what.substr(pos)));
+  }
+  return sidecar_from_json(j, path);
+}
+
+void write_sidecar(const std::string& path, const Sidecar& s) {
+  AtomicFile f(path);
+  f.stream() << sidecar_to_json(s).dump(2) << '\n';
+  f.commit();
+}
+
+}  // namespace hapticloc
