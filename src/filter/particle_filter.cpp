@@ -41,6 +41,11 @@ void ParticleFilter::reset() {
   fresh_ = true;
 }
 
+void ParticleFilter::reset(std::uint64_t seed) {
+  rng_.seed(seed);
+  reset();
+}
+
 Estimate ParticleFilter::step(Point2 u, const Measurement& z) {
   const Eigen::Index n = particles_.rows();
   if (!fresh_) {

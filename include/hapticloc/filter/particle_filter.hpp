@@ -27,6 +27,9 @@ class ParticleFilter {
 
   /// Redraws all particles uniformly over the prior with equal weights (start of a swipe).
   void reset();
+  /// Reseeds the filter's RNG, then reset(): each swipe of a log starts from a seed derived from the
+  /// run seed and the swipe, so results do not depend on the order swipes are processed in.
+  void reset(std::uint64_t seed);
 
   /// One SIR step: resample by the current weights and inject uniform particles, predict by the hand
   /// displacement u (Eq. 1, 3), weight by the measurement likelihood (Eq. 2). Returns the estimate.
