@@ -1,13 +1,160 @@
-// hapticloc evaluate (under construction)
-#include "commands.hpp"
+// hapticloc evaluate: error and variance curves over a test scan, per model (Figs. 6d, 7, 9, 11, 12).
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <sstream>
 
+#include "commands.hpp"
 #include "hapticloc/core/error.hpp"
+#include "hapticloc/eval/evaluation.hpp"
+#include "hapticloc/io/atomic_file.hpp"
+#include "hapticloc/io/corpus.hpp"
+#include "hapticloc/map/map_file.hpp"
+#include "options.hpp"
 
 namespace hapticloc::cli {
 
+namespace {
+
+std::vector<std::string> split_list(const std::string& s) {
+  std::vector<std::string> out;
+  std::stringstream ss(s);
+  for (std::string item; std::getline(ss, item, ',');)
+    if (!item.empty()) out.push_back(item);
+  return out;
+}
+
+nlohmann::json num(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+
+nlohmann::json summary_json(const Evaluation& ev) {
+  nlohmann::json j;
+  j["feature"] = ev.feature;
+  j["test_swipes"] = ev.test_swipes;
+  j["wall_s"] = ev.wall_s;
+  j["seed"] = ev.seed;
+  j["feature_center"] = {ev.feature_center.x, ev.feature_center.y};
+  j["feature_radius"] = ev.feature_radius;
+  j["models"] = nlohmann::json::object();
+  for (const auto& m : ev.models) {
+    const auto& s = m.summary;
+    j["models"][m.model] = {
+        {"min_mean_error", num(s.min_mean_error)},
+        {"min_at", num(s.min_at)},
+        {"window_mean_error", num(s.window_mean_error)},
+        {"window_mean_variance", num(s.window_mean_variance)},
+        {"final_mean_error", num(s.final_mean_error)},
+        {"prior_mean_error", num(s.prior_mean_error)},
+        {"pre_contact_mean_error", num(s.pre_contact_mean_error)},
+        {"pre_contact_mean_variance", num(s.pre_contact_mean_variance)},
+        {"post_contact_mean_error", num(s.post_contact_mean_error)},
+        {"steps", m.steps},
+        {"skipped_rows", m.skipped_rows},
+        {"underflow_steps", m.underflow_steps},
+        {"filter_s", m.wall_s},
+        {"updates_per_s", m.wall_s > 0 ? static_cast<double>(m.steps) / m.wall_s : 0.0},
+    };
+  }
+  return j;
+}
+
+void print_table(const Evaluation& ev, std::ostream& os) {
+  char buf[256];
+  os << "feature " << (ev.feature.empty() ? "(unnamed)" : ev.feature) << ": " << ev.test_swipes
+     << " test swipes; mean L2 error (in) / mean particle variance (in^2) by position along the swipe from the feature centre\n";
+  os << "  pos(in)";
+  for (const auto& m : ev.models) {
+    std::snprintf(buf, sizeof buf, " | %24s", m.model.c_str());
+    os << buf;
+  }
+  os << "\n";
+  // Rows: every other bin keeps the table readable; curve.csv has all of them.
+  const auto& first = ev.models.front().curve;
+  for (std::size_t b = 0; b < first.size(); b += 2) {
+    std::snprintf(buf, sizeof buf, "  %+7.2f", first[b].position);
+    os << buf;
+    for (const auto& m : ev.models) {
+      const CurveBin* bin = nullptr;
+      for (const auto& c : m.curve)
+        if (std::abs(c.position - first[b].position) < 1e-9) bin = &c;
+      if (bin)
+        std::snprintf(buf, sizeof buf, " | %12.3f %11.4f", bin->mean_error, bin->mean_variance);
+      else
+        std::snprintf(buf, sizeof buf, " | %24s", "-");
+      os << buf;
+    }
+    os << "\n";
+  }
+  for (const auto& m : ev.models) {
+    const auto& s = m.summary;
+    std::snprintf(buf, sizeof buf,
+                  "  %-26s min %.3f at %+.2f | window %.3f | pre-contact %.3f | post-contact %.3f | final %.3f | prior %.3f\n",
+                  m.model.c_str(), s.min_mean_error, s.min_at, s.window_mean_error, s.pre_contact_mean_error,
+                  s.post_contact_mean_error, s.final_mean_error, s.prior_mean_error);
+    os << buf;
+  }
+}
+
+}  // namespace
+
 void add_evaluate(CLI::App& app) {
-  auto* sub = app.add_subcommand("evaluate", "(under construction)");
-  sub->callback([] { throw ConfigError("'evaluate' is not built yet"); });
+  struct Args {
+    std::string map, log, out, models = "proprio";
+    double bin_width = 0.05;
+    std::size_t threads = 0;
+    bool quiet = false;
+    FilterOptions filter;
+  };
+  auto args = std::make_shared<Args>();
+  auto* sub = app.add_subcommand("evaluate", "Error and variance curves over a test scan with ground truth");
+  sub->add_option("--map", args->map, "Map file from 'hapticloc train'")->required();
+  sub->add_option("--log", args->log, "Test scan CSV with ground-truth x, y")->required();
+  sub->add_option("--out", args->out, "Directory for curve.csv and summary.json")->required();
+  std::string names;
+  for (const auto& n : model_names()) names += (names.empty() ? "" : ", ") + n;
+  sub->add_option("--models", args->models, "Comma-separated models: " + names)->capture_default_str();
+  sub->add_option("--bin-width", args->bin_width, "Curve bin width, inches")->capture_default_str()->check(CLI::PositiveNumber);
+  sub->add_option("--threads", args->threads, "Worker threads (0: all cores); results do not depend on it")->capture_default_str();
+  sub->add_flag("--quiet", args->quiet, "Do not print the table");
+  add_filter_options(sub, args->filter);
+  sub->callback([args] {
+    const auto map = load_map(args->map);
+    CorpusReadOptions ro;
+    ro.require_state = true;
+    ro.expected = map->channels();
+    const Corpus test = read_corpus(args->log, ro);
+    EvaluationConfig cfg;
+    cfg.models = split_list(args->models);
+    if (cfg.models.empty()) throw ConfigError("--models names no model");
+    cfg.model = args->filter.model;
+    cfg.localizer = args->filter.localizer;
+    cfg.bin_width = args->bin_width;
+    cfg.threads = args->threads;
+    Progress progress("evaluate " + (test.sidecar.feature.empty() ? args->log : test.sidecar.feature));
+    cfg.progress = [&progress](std::size_t d, std::size_t t) { progress.update(d, t); };
+    const Evaluation ev = evaluate(map, test, cfg);
+
+    std::filesystem::create_directories(args->out);
+    {
+      AtomicFile f((std::filesystem::path(args->out) / "curve.csv").string());
+      auto& os = f.stream();
+      os << "model,position,mean_error,mean_variance,prior_error,steps,swipes\n";
+      char buf[256];
+      for (const auto& m : ev.models)
+        for (const auto& b : m.curve) {
+          std::snprintf(buf, sizeof buf, "%s,%.4f,%.6g,%.6g,%.6g,%zu,%zu\n", m.model.c_str(), b.position, b.mean_error,
+                        b.mean_variance, b.mean_prior_error, b.count, b.swipes);
+          os << buf;
+        }
+      f.commit();
+    }
+    {
+      AtomicFile f((std::filesystem::path(args->out) / "summary.json").string());
+      f.stream() << summary_json(ev).dump(2) << "\n";
+      f.commit();
+    }
+    if (!args->quiet) print_table(ev, std::cout);
+  });
 }
 
 }  // namespace hapticloc::cli

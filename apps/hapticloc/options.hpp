@@ -1,0 +1,35 @@
+#pragma once
+// Options shared by the subcommands that run a filter (localize, evaluate, ...), and terminal helpers.
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <string>
+
+#include "hapticloc/eval/localizer.hpp"
+#include "hapticloc/models/model_registry.hpp"
+
+namespace hapticloc::cli {
+
+struct FilterOptions {
+  LocalizerOptions localizer;
+  ModelConfig model;
+};
+
+/// --seed, --particles, --process-var, --inject-fraction, --keep-belief, --k, --floor-fraction,
+/// --sigma-x, --sigma-t, --proprio-channels, --tactile-channels. Defaults are the paper's.
+void add_filter_options(CLI::App* sub, FilterOptions& o);
+
+/// Progress on a terminal (stderr is a TTY), silence when piped.
+class Progress {
+ public:
+  explicit Progress(std::string label);
+  ~Progress();
+  void update(std::size_t done, std::size_t total);
+  bool enabled() const { return enabled_; }
+
+ private:
+  std::string label_;
+  bool enabled_;
+  int last_percent_ = -1;
+};
+
+}  // namespace hapticloc::cli
