@@ -1,0 +1,21 @@
+#!/usr/bin/env bash
+# The main job on the embedded default: for the simulated bump, snap and grommet, simulate a
+# training corpus (6 scans) and a test scan (20 swipes), train the haptic map, and evaluate every
+# measurement model, printing the error/variance curves. Results go to out/<feature>/.
+set -euo pipefail
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+bash "$here/scripts/setup.sh"
+bin="${HAPTICLOC_BUILD_DIR:-$here/build}/hapticloc"
+out="${HAPTICLOC_OUT:-$here/out}"
+seed="${HAPTICLOC_SEED:-1}"
+models="${HAPTICLOC_MODELS:-proprio,proprio+tactile,proprio+tactile-gmm,proprio+tactile-gmm-onoff}"
+for feature in bump snap grommet; do
+  d="$out/$feature"
+  mkdir -p "$d"
+  echo "== $feature: simulate (seed $seed) -> train -> evaluate"
+  "$bin" simulate --feature "$feature" --seed "$seed" --out "$d"
+  "$bin" train --corpus "$d/train.csv" --out "$d/map.hlmap"
+  "$bin" evaluate --map "$d/map.hlmap" --log "$d/test.csv" --out "$d" --models "$models" --seed "$seed"
+  echo
+done
+echo "Curves and summaries: $out/<feature>/curve.csv, summary.json"
