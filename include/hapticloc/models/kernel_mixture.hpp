@@ -1,0 +1,56 @@
+#pragma once
+// The lazy Gaussian mixture of Eq. 9 over one fixed set of training pairs (x_i, z_i):
+//   p(z | x) = eta * sum_i phi_i(x) N(z; z_i, sigma_t I),  phi_i(x) = N(x_i; x, sigma_x I),
+//   eta = 1 / sum_i phi_i(x),
+// i.e. a proper density in z whose weights are the normalized phi (docs/models.md says why).
+// Only training states within r = cutoff_sigmas * sqrt(sigma_x) of x are visited; if none lie there,
+// the `fallback_k` nearest are used instead (the map extends by its nearest samples).
+// Immutable after construction; const calls are thread-safe (scratch is passed in).
+#include <cstdint>
+#include <vector>
+
+#include "hapticloc/core/types.hpp"
+#include "hapticloc/map/neighbor_index.hpp"
+
+namespace hapticloc {
+
+struct KernelMixtureParams {
+  double sigma_x = 0.0075;       ///< inches^2 (state kernel variance, per axis)
+  double sigma_t = 0.001;        ///< channel units^2 (measurement kernel variance, per channel)
+  double cutoff_sigmas = 4.0;    ///< visit radius in units of sqrt(sigma_x)
+  std::size_t fallback_k = 30;   ///< nearest points used when none lies within the radius
+};
+
+class KernelMixture {
+ public:
+  /// Per-call scratch (one per thread); reused across particles so the loop does not allocate.
+  struct Scratch {
+    std::vector<std::uint32_t> idx;
+    std::vector<double> dist, log_phi, log_term;
+  };
+
+  /// `states` (n x 2, inches) and `z` (n x d) pair row by row; n >= 1, d >= 1. Throws ConfigError
+  /// on bad sizes or non-positive parameters.
+  KernelMixture(StateMatrix states, MeasurementMatrix z, KernelMixtureParams params);
+
+  /// log p(z | x) of Eq. 9; `z` points at d values. Finite, or -inf if every term underflows.
+  double log_density(Point2 x, const double* z, Scratch& scratch) const;
+
+  std::size_t size() const { return static_cast<std::size_t>(z_.rows()); }
+  std::size_t dim() const { return static_cast<std::size_t>(z_.cols()); }
+  double radius() const { return radius_; }
+  const KernelMixtureParams& params() const { return params_; }
+  const StateMatrix& states() const { return index_.points(); }
+  const MeasurementMatrix& measurements() const { return z_; }
+
+ private:
+  double evaluate(Point2 x, const double* z, const std::vector<std::uint32_t>& idx, Scratch& s) const;
+
+  NeighborIndex index_;
+  MeasurementMatrix z_;
+  KernelMixtureParams params_;
+  double radius_;
+  double log_norm_t_;   // -(d/2) log(2 pi sigma_t)
+};
+
+}  // namespace hapticloc

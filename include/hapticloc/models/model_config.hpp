@@ -1,0 +1,33 @@
+#pragma once
+// Parameters of the measurement models (docs/models.md). Defaults are the paper's: k = 30 (Eq. 4-7),
+// Sigma_x = diag(0.0075) in^2 and Sigma_t = diag(0.001) (Eq. 9).
+#include <cstddef>
+#include <optional>
+#include <string>
+
+#include "hapticloc/core/region.hpp"
+
+namespace hapticloc {
+
+struct ModelConfig {
+  std::size_t k = 30;                       ///< neighbours for the local Gaussians (Eq. 4-7)
+  /// Covariance floor of the local Gaussians: (floor_fraction * corpus std of channel c)^2 is added
+  /// to the diagonal of every local covariance, so a degenerate neighbourhood is never singular.
+  /// Also floors Sigma_off of Eq. 12. A channel that is constant over the whole corpus gets variance 1.
+  double floor_fraction = 0.05;
+  std::string proprio_channels = "prop.*";  ///< selector (ChannelLayout::select)
+  std::string tactile_channels = "tact.*";  ///< selector; grouped per sensor where a model needs it
+  double gmm_sigma_x = 0.0075;              ///< Sigma_x = diag(gmm_sigma_x), inches^2 (Eq. 9)
+  /// Sigma_t = diag(gmm_sigma_t), channel units^2 (Eq. 9). The default 0.001 is in the units of the
+  /// paper's normalized tactile signals. <= 0 means "auto": 0.01 * the mean per-channel corpus
+  /// variance of the channel group (a kernel std of 10 % of the typical channel spread), for
+  /// channels in other units.
+  double gmm_sigma_t = 0.001;
+  /// Eq. 9 visits only training states within r = gmm_cutoff_sigmas * sqrt(gmm_sigma_x) of the
+  /// query (phi below exp(-c^2/2) of its peak: 3.4e-4 for c = 4). No state within r: the k nearest.
+  double gmm_cutoff_sigmas = 4.0;
+  std::optional<Region> on_feature;         ///< overrides the map sidecar's region (Eq. 10-12)
+  std::optional<HandGeometry> hand;         ///< overrides the map sidecar's hand (Eq. 11)
+};
+
+}  // namespace hapticloc
