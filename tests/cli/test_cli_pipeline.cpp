@@ -1,0 +1,138 @@
+// End-to-end through the built CLI: simulate -> train -> evaluate/localize, as a user runs it.
+#include <fcntl.h>
+#include <poll.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "support/test_support.hpp"
+
+namespace hapticloc {
+namespace {
+
+using testing::read_text;
+using testing::run_cli;
+using testing::TempDir;
+
+std::size_t count_lines(const std::string& s) {
+  std::size_t n = 0;
+  for (char c : s) n += c == '\n';
+  return n;
+}
+
+class BumpPipeline : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new TempDir();
+    const auto d = dir_->path().string();
+    auto r = run_cli("simulate --feature bump --seed 3 --out '" + d + "'");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    r = run_cli("train --corpus '" + d + "/train.csv' --out '" + d + "/map.hlmap'");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+  }
+  static void TearDownTestSuite() { delete dir_; }
+  static std::string path(const std::string& f) { return dir_->file(f); }
+  static TempDir* dir_;
+};
+TempDir* BumpPipeline::dir_ = nullptr;
+
+TEST_F(BumpPipeline, ProprioceptionLocalizesTheBumpFarBelowThePrior) {
+  // The paper's first finding (Section III-C, Fig. 6d): proprioception alone briefly reaches ~0.25 in.
+  const auto r = run_cli("evaluate --map '" + path("map.hlmap") + "' --log '" + path("test.csv") + "' --out '" +
+                         path("eval") + "' --models proprio --seed 5");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(read_text(path("eval/summary.json")));
+  EXPECT_EQ(j["feature"], "bump");
+  EXPECT_EQ(j["test_swipes"], 20);
+  const auto& m = j["models"]["proprio"];
+  const double min_err = m["min_mean_error"], prior = m["prior_mean_error"], window = m["window_mean_error"];
+  EXPECT_LT(min_err, 0.3);
+  EXPECT_GT(prior, 0.45);
+  EXPECT_LT(min_err, 0.5 * prior);
+  EXPECT_LT(window, prior);
+  EXPECT_LE(std::abs(static_cast<double>(m["min_at"])), 0.6) << "the minimum should fall near the feature";
+  // curve.csv has the documented header and one row per bin.
+  const std::string curve = read_text(path("eval/curve.csv"));
+  EXPECT_EQ(curve.substr(0, curve.find('\n')), "model,position,mean_error,mean_variance,prior_error,steps,swipes");
+  EXPECT_GT(count_lines(curve), 20u);
+}
+
+TEST_F(BumpPipeline, EvaluateIsReproducibleFromItsSeedAndIndependentOfThreads) {
+  const std::string base = "evaluate --quiet --map '" + path("map.hlmap") + "' --log '" + path("test.csv") + "' --models proprio";
+  ASSERT_EQ(run_cli(base + " --seed 9 --threads 1 --out '" + path("r1") + "'").exit_code, 0);
+  ASSERT_EQ(run_cli(base + " --seed 9 --threads 2 --out '" + path("r2") + "'").exit_code, 0);
+  ASSERT_EQ(run_cli(base + " --seed 10 --threads 2 --out '" + path("r3") + "'").exit_code, 0);
+  EXPECT_EQ(read_text(path("r1/curve.csv")), read_text(path("r2/curve.csv")));
+  EXPECT_NE(read_text(path("r1/curve.csv")), read_text(path("r3/curve.csv")));
+}
+
+TEST_F(BumpPipeline, LocalizeWritesOneRowPerInputRow) {
+  const auto r = run_cli("localize --map '" + path("map.hlmap") + "' --log '" + path("test.csv") + "' --out -");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(count_lines(r.out), count_lines(read_text(path("test.csv"))));
+  EXPECT_EQ(r.out.substr(0, r.out.find('\n')), "scan,swipe,t,mean_x,mean_y,cov_xx,cov_xy,cov_yy,trace,max_x,max_y,ess,skipped");
+}
+
+TEST_F(BumpPipeline, InfoDescribesTheMap) {
+  const auto r = run_cli("info '" + path("map.hlmap") + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("pairs:"), std::string::npos);
+  EXPECT_NE(r.out.find("prop.d_index_thumb"), std::string::npos);
+}
+
+// Reads from `fd` until `lines` newlines arrived or 20 s passed.
+std::string read_lines(int fd, std::size_t lines) {
+  std::string got;
+  while (count_lines(got) < lines) {
+    pollfd p{fd, POLLIN, 0};
+    if (::poll(&p, 1, 20000) <= 0) break;
+    char buf[4096];
+    const ssize_t n = ::read(fd, buf, sizeof buf);
+    if (n <= 0) break;
+    got.append(buf, static_cast<std::size_t>(n));
+  }
+  return got;
+}
+
+TEST_F(BumpPipeline, LocalizeAnswersEachRowBeforeTheNextIsSent) {
+  // A robot writes one row and waits for the estimate: output row i must come before row i+1 is read.
+  std::istringstream log(read_text(path("test.csv")));
+  std::string header, row1, row2;
+  std::getline(log, header);
+  std::getline(log, row1);
+  std::getline(log, row2);
+  int in[2], out[2];
+  ASSERT_EQ(::pipe(in), 0);
+  ASSERT_EQ(::pipe(out), 0);
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    ::dup2(in[0], 0);
+    ::dup2(out[1], 1);
+    ::close(in[1]);
+    ::close(out[0]);
+    const std::string map = path("map.hlmap");
+    ::execl(HAPTICLOC_CLI, "hapticloc", "localize", "--map", map.c_str(), "--log", "-", "--out", "-", (char*)nullptr);
+    ::_exit(127);
+  }
+  ::close(in[0]);
+  ::close(out[1]);
+  const std::string first = header + "\n" + row1 + "\n";
+  ASSERT_EQ(::write(in[1], first.data(), first.size()), static_cast<ssize_t>(first.size()));
+  const std::string got = read_lines(out[0], 2);  // header + the first estimate, while stdin stays open
+  EXPECT_EQ(count_lines(got), 2u);
+  const std::string second = row2 + "\n";
+  ASSERT_EQ(::write(in[1], second.data(), second.size()), static_cast<ssize_t>(second.size()));
+  EXPECT_EQ(count_lines(read_lines(out[0], 1)), 1u);
+  ::close(in[1]);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  ::close(out[0]);
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
+}
+
+}  // namespace
+}  // namespace hapticloc
