@@ -3,6 +3,7 @@
 #include <bit>
 #include <cmath>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <limits>
 
@@ -58,51 +59,49 @@ class Writer {
   std::string bytes_;
 };
 
-// Bounds-checked little-endian reader over the payload: every size is checked against the bytes
-// that remain before anything is allocated.
+// Bounds-checked little-endian reader of the payload straight from the file into its destination
+// (no whole-file buffer: a 25k x 19 map loads in milliseconds). Every size is checked against the
+// bytes that remain before anything is allocated. The checksum was verified in an earlier pass.
 class Reader {
  public:
-  Reader(const char* p, std::size_t n, const std::string& file) : p_(p), end_(p + n), file_(file) {}
+  Reader(std::istream& in, std::size_t n, const std::string& file) : in_(in), remaining_(n), file_(file) {}
 
-  std::size_t remaining() const { return static_cast<std::size_t>(end_ - p_); }
+  std::size_t remaining() const { return remaining_; }
   [[noreturn]] void corrupt(const std::string& what) const {
     throw InputError(file_, 0, "", "corrupt map file (inconsistent payload): " + what);
   }
   void need(std::size_t n, const char* what) const {
-    if (n > remaining())
-      corrupt(std::string(what) + " needs " + std::to_string(n) + " bytes, only " + std::to_string(remaining()) + " left");
+    if (n > remaining_)
+      corrupt(std::string(what) + " needs " + std::to_string(n) + " bytes, only " + std::to_string(remaining_) + " left");
   }
-  std::uint32_t u32(const char* what) { return to_little(raw<std::uint32_t>(what)); }
-  std::uint64_t u64(const char* what) { return to_little(raw<std::uint64_t>(what)); }
+  std::uint64_t u64(const char* what) {
+    std::uint64_t v;
+    bytes(&v, sizeof v, what);
+    return to_little(v);
+  }
+  std::int64_t i64(const char* what) { return static_cast<std::int64_t>(u64(what)); }
   std::string str(const char* what) {
     const std::uint64_t n = u64(what);
     need(n, what);
-    std::string s(p_, n);
-    p_ += n;
+    std::string s(static_cast<std::size_t>(n), '\0');
+    bytes(s.data(), s.size(), what);
     return s;
   }
   void f64s(double* dst, std::size_t n, const char* what) {
-    need(n * sizeof(double), what);  // callers guarantee n * 8 does not overflow
-    if constexpr (std::endian::native == std::endian::little) {
-      if (n > 0) std::memcpy(dst, p_, n * sizeof(double));
-      p_ += n * sizeof(double);
-    } else {
-      for (std::size_t i = 0; i < n; ++i) dst[i] = std::bit_cast<double>(u64(what));
-    }
+    bytes(dst, n * sizeof(double), what);  // callers guarantee n * 8 does not overflow
+    if constexpr (std::endian::native == std::endian::big)
+      for (std::size_t i = 0; i < n; ++i) dst[i] = std::bit_cast<double>(to_little(std::bit_cast<std::uint64_t>(dst[i])));
   }
-  std::int64_t i64(const char* what) { return static_cast<std::int64_t>(u64(what)); }
 
  private:
-  template <class T>
-  T raw(const char* what) {
-    need(sizeof(T), what);
-    T v;
-    std::memcpy(&v, p_, sizeof(T));
-    p_ += sizeof(T);
-    return v;
+  void bytes(void* dst, std::size_t n, const char* what) {
+    need(n, what);
+    if (n > 0 && !in_.read(static_cast<char*>(dst), static_cast<std::streamsize>(n)))
+      throw InputError(file_, 0, "", "cannot read the map file");
+    remaining_ -= n;
   }
-  const char* p_;
-  const char* end_;
+  std::istream& in_;
+  std::size_t remaining_;
   const std::string& file_;
 };
 
@@ -163,33 +162,34 @@ void save_map(const HapticMap& map, const std::string& path) {
 }
 
 std::shared_ptr<const HapticMap> load_map(const std::string& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) throw InputError(path, 0, "", "is a directory, expected a map file");
   std::ifstream in(path, std::ios::binary | std::ios::ate);
   if (!in) throw InputError(path, 0, "", "cannot open the map file");
   const std::streamoff end = in.tellg();
-  if (end < 0) throw InputError(path, 0, "", "cannot read the map file (is it a directory?)");
-  std::string bytes(static_cast<std::size_t>(end), '\0');
+  if (end < 0) throw InputError(path, 0, "", "cannot read the map file");
+  const auto size = static_cast<std::size_t>(end);
   in.seekg(0);
-  if (!bytes.empty() && !in.read(bytes.data(), static_cast<std::streamsize>(bytes.size())))
+  std::string head(std::min<std::size_t>(size, 64), '\0');
+  if (!in.read(head.data(), static_cast<std::streamsize>(head.size())))
     throw InputError(path, 0, "", "cannot read the map file");
 
-  const std::size_t size = bytes.size();
   if (size == 0) throw InputError(path, 0, "", "empty file, not a hapticloc map file");
-  const std::size_t cmp = std::min(size, sizeof kMagic);
-  if (std::memcmp(bytes.data(), kMagic, cmp) != 0)
+  if (std::memcmp(head.data(), kMagic, std::min(size, sizeof kMagic)) != 0)
     throw InputError(path, 0, "", std::string("not a hapticloc map file (wrong magic bytes") +
-                                      (looks_like_text(bytes) ? "; it looks like a text file, e.g. a CSV corpus" : "") +
+                                      (looks_like_text(head) ? "; it looks like a text file, e.g. a CSV corpus" : "") +
                                       ")");
   if (size < kHeaderBytes + kTrailerBytes)
     throw InputError(path, 0, "", "truncated: expected at least " + std::to_string(kHeaderBytes + kTrailerBytes) +
                                       " bytes, got " + std::to_string(size));
   std::uint32_t version;
-  std::memcpy(&version, bytes.data() + 8, 4);
+  std::memcpy(&version, head.data() + 8, 4);
   version = to_little(version);
   if (version > kMapFormatVersion)
     throw InputError(path, 0, "", "written by a newer hapticloc, format version " + std::to_string(version) +
                                       "; this build reads <=" + std::to_string(kMapFormatVersion));
   if (version == 0) throw InputError(path, 0, "", "invalid format version 0");
-  const std::uint64_t payload_size = read_u64_le(bytes.data() + 12);
+  const std::uint64_t payload_size = read_u64_le(head.data() + 12);
   if (payload_size > size - kHeaderBytes - kTrailerBytes)
     throw InputError(path, 0, "", "truncated: expected " + std::to_string(kHeaderBytes) + " + " +
                                       std::to_string(payload_size) + " + " + std::to_string(kTrailerBytes) +
@@ -198,11 +198,26 @@ std::shared_ptr<const HapticMap> load_map(const std::string& path) {
   if (size != expected)
     throw InputError(path, 0, "", "corrupt: expected " + std::to_string(expected) + " bytes, got " +
                                       std::to_string(size) + " (trailing data)");
-  const char* payload = bytes.data() + kHeaderBytes;
-  if (fnv1a64(payload, payload_size) != read_u64_le(payload + payload_size))
-    throw InputError(path, 0, "", "corrupt (checksum mismatch)");
 
-  Reader r(payload, static_cast<std::size_t>(payload_size), path);
+  // Pass 1: checksum in blocks, so that nothing inside an unverified payload is trusted.
+  {
+    in.seekg(static_cast<std::streamoff>(kHeaderBytes));
+    std::vector<char> block(std::size_t{1} << 16);
+    std::uint64_t h = fnv1a64(nullptr, 0);
+    for (std::size_t left = static_cast<std::size_t>(payload_size); left > 0;) {
+      const std::size_t n = std::min(left, block.size());
+      if (!in.read(block.data(), static_cast<std::streamsize>(n))) throw InputError(path, 0, "", "cannot read the map file");
+      h = fnv1a64(block.data(), n, h);
+      left -= n;
+    }
+    char sum[8];
+    if (!in.read(sum, 8)) throw InputError(path, 0, "", "cannot read the map file");
+    if (h != read_u64_le(sum)) throw InputError(path, 0, "", "corrupt (checksum mismatch)");
+  }
+
+  // Pass 2: parse.
+  in.seekg(static_cast<std::streamoff>(kHeaderBytes));
+  Reader r(in, static_cast<std::size_t>(payload_size), path);
   MapConfig config;
   config.k = static_cast<std::size_t>(r.u64("k"));
   const std::uint64_t m = r.u64("channel count");

@@ -1,0 +1,236 @@
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cstring>
+#include <filesystem>
+
+#include "hapticloc/core/error.hpp"
+#include "hapticloc/map/map_file.hpp"
+#include "support/test_support.hpp"
+
+namespace hapticloc {
+namespace {
+
+using ::testing::HasSubstr;
+using testing::read_text;
+using testing::TempDir;
+using testing::write_text;
+
+Corpus make_corpus(int n, int m) {
+  Corpus c;
+  c.source = "train.csv";
+  std::vector<std::string> names{"prop.d_index_thumb"};
+  for (int k = 1; k < m; ++k) names.push_back("tact.middle_tip." + std::to_string(k - 1));
+  c.channels = ChannelLayout(names);
+  Rng rng(3);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  LogRow r;
+  r.z = Measurement(m);
+  for (int i = 0; i < n; ++i) {
+    r.scan = i / 100;
+    r.swipe = i / 10 % 10;
+    r.state = Point2{u(rng), 0.5 * u(rng)};
+    for (int k = 0; k < m; ++k) r.z[k] = u(rng) / 3.0;
+    c.append(r);
+  }
+  c.sidecar.unit = "inch";
+  c.sidecar.feature = "bump";
+  c.sidecar.feature_center = Point2{0.0, 0.0};
+  c.sidecar.on_feature.discs.push_back({{0.0, 0.0}, 0.75});
+  c.sidecar.extra["seed"] = 11;
+  return c;
+}
+
+InputError load_error(const std::string& path) {
+  try {
+    load_map(path);
+  } catch (const InputError& e) {
+    return e;
+  }
+  ADD_FAILURE() << "expected an InputError";
+  return InputError("", 0, "", "none");
+}
+
+void expect_same(const HapticMap& a, const HapticMap& b) {
+  EXPECT_EQ(a.size(), b.size());
+  EXPECT_EQ(a.states(), b.states());  // exact: doubles are stored as their bits
+  EXPECT_EQ(a.measurements(), b.measurements());
+  EXPECT_EQ(a.channels(), b.channels());
+  EXPECT_EQ(a.swipe_ids(), b.swipe_ids());
+  EXPECT_EQ(a.config().k, b.config().k);
+  EXPECT_EQ(a.source(), b.source());
+  EXPECT_EQ(sidecar_to_json(a.meta()), sidecar_to_json(b.meta()));
+  EXPECT_EQ(a.channel_std(), b.channel_std());
+  EXPECT_EQ(a.index().size(), b.index().size());
+}
+
+struct MapFileTest : ::testing::Test {
+  TempDir dir;
+  std::string path = dir.file("m.hmap");
+  std::shared_ptr<const HapticMap> map = HapticMap::build(make_corpus(300, 5), MapConfig{12});
+  void SetUp() override { save_map(*map, path); }
+  std::string bytes() const { return read_text(path); }
+  void rewrite(const std::string& b) const { write_text(path, b); }
+};
+
+TEST(Fnv1a64, KnownVectors) {
+  EXPECT_EQ(fnv1a64("", 0), 0xcbf29ce484222325ULL);
+  EXPECT_EQ(fnv1a64("a", 1), 0xaf63dc4c8601ec8cULL);
+  EXPECT_EQ(fnv1a64("foobar", 6), 0x85944171f73967e8ULL);
+}
+
+TEST_F(MapFileTest, RoundTrip) {
+  const auto back = load_map(path);
+  expect_same(*map, *back);
+  EXPECT_EQ(back->meta().feature, "bump");
+  EXPECT_EQ(back->meta().extra["seed"], 11);
+  EXPECT_TRUE(back->meta().on_feature.contains({0.5, 0.0}));
+  // The rebuilt index answers like the original.
+  std::vector<std::uint32_t> ia, ib;
+  std::vector<double> da, db;
+  map->index().knn({0.1, 0.2}, 12, ia, da);
+  back->index().knn({0.1, 0.2}, 12, ib, db);
+  EXPECT_EQ(ia, ib);
+  EXPECT_EQ(da, db);
+  // Only the map itself in the directory: no temporary left by the atomic write.
+  EXPECT_EQ(std::distance(std::filesystem::directory_iterator(dir.path()), {}), 1);
+}
+
+TEST_F(MapFileTest, LayoutOfTheHeader) {
+  const std::string b = bytes();
+  ASSERT_GE(b.size(), 28u);
+  EXPECT_EQ(std::memcmp(b.data(), "HAPTMAP\0", 8), 0);
+  EXPECT_EQ(static_cast<unsigned char>(b[8]), kMapFormatVersion);  // little-endian u32
+  EXPECT_EQ(b[9], 0);
+  std::uint64_t payload = 0;
+  for (int i = 7; i >= 0; --i) payload = payload << 8 | static_cast<unsigned char>(b[12 + i]);
+  EXPECT_EQ(payload + 28, b.size());
+  std::uint64_t sum = 0;
+  for (int i = 7; i >= 0; --i) sum = sum << 8 | static_cast<unsigned char>(b[20 + payload + i]);
+  EXPECT_EQ(sum, fnv1a64(b.data() + 20, payload));
+}
+
+TEST_F(MapFileTest, TruncatedAtSeveralLengths) {
+  const std::string b = bytes();
+  for (const std::size_t len : {std::size_t{4}, std::size_t{8}, std::size_t{11}, std::size_t{20}, std::size_t{27},
+                                std::size_t{100}, b.size() / 2, b.size() - 8, b.size() - 1}) {
+    rewrite(b.substr(0, len));
+    const auto e = load_error(path);
+    EXPECT_EQ(e.file(), path) << len;
+    EXPECT_THAT(e.reason(), HasSubstr("truncated")) << len;
+    EXPECT_THAT(e.reason(), HasSubstr("got " + std::to_string(len))) << len;
+  }
+}
+
+TEST_F(MapFileTest, FlippedBitInPayloadIsCorrupt) {
+  const std::string b = bytes();
+  for (const std::size_t at : {std::size_t{20}, std::size_t{64}, b.size() / 2, b.size() - 9}) {
+    std::string c = b;
+    c[at] = static_cast<char>(c[at] ^ 0x10);
+    rewrite(c);
+    EXPECT_EQ(load_error(path).reason(), "corrupt (checksum mismatch)") << at;
+  }
+  std::string c = b;
+  c.back() = static_cast<char>(c.back() ^ 1);  // in the checksum itself
+  rewrite(c);
+  EXPECT_EQ(load_error(path).reason(), "corrupt (checksum mismatch)");
+}
+
+TEST_F(MapFileTest, FutureVersionIsRejected) {
+  std::string b = bytes();
+  b[8] = 2;
+  rewrite(b);
+  const auto e = load_error(path);
+  EXPECT_EQ(e.reason(), "written by a newer hapticloc, format version 2; this build reads <=1");
+  EXPECT_STREQ(e.what(), (path + ": written by a newer hapticloc, format version 2; this build reads <=1").c_str());
+}
+
+TEST_F(MapFileTest, TrailingBytesAreRejected) {
+  rewrite(bytes() + "x");
+  EXPECT_THAT(load_error(path).reason(), HasSubstr("trailing"));
+}
+
+TEST_F(MapFileTest, ForeignFiles) {
+  rewrite("scan,swipe,t,hand_x,hand_y,x,y,prop.a\n0,0,0,0,0,0,0,1\n");
+  EXPECT_THAT(load_error(path).reason(), HasSubstr("not a hapticloc map file"));
+  EXPECT_THAT(load_error(path).reason(), HasSubstr("text file"));
+  rewrite(std::string("\x89PNG\r\n\x1a\n\0\0\0\rIHDR", 16));
+  EXPECT_THAT(load_error(path).reason(), HasSubstr("not a hapticloc map file"));
+  rewrite("");
+  EXPECT_THAT(load_error(path).reason(), HasSubstr("empty file"));
+  EXPECT_THAT(load_error(dir.file("absent.hmap")).reason(), HasSubstr("cannot open"));
+}
+
+// Rewrites the payload with a valid checksum, so the checks inside the payload are reached.
+std::string with_payload(const std::string& payload) {
+  std::string b("HAPTMAP\0", 8);
+  auto put = [&](std::uint64_t v, int bytes) {
+    for (int i = 0; i < bytes; ++i) b += static_cast<char>(v >> (8 * i) & 0xff);
+  };
+  put(kMapFormatVersion, 4);
+  put(payload.size(), 8);
+  b += payload;
+  put(fnv1a64(payload.data(), payload.size()), 8);
+  return b;
+}
+
+std::string u64(std::uint64_t v) {
+  std::string s;
+  for (int i = 0; i < 8; ++i) s += static_cast<char>(v >> (8 * i) & 0xff);
+  return s;
+}
+
+TEST_F(MapFileTest, AbsurdSizesInsideThePayloadAreRejectedBeforeAllocating) {
+  // k, then a channel count of 2^60.
+  rewrite(with_payload(u64(5) + u64(std::uint64_t{1} << 60)));
+  EXPECT_THAT(load_error(path).reason(), HasSubstr("channel count"));
+  // One channel whose name claims 2^62 bytes.
+  rewrite(with_payload(u64(5) + u64(1) + u64(std::uint64_t{1} << 62) + "abc"));
+  EXPECT_THAT(load_error(path).reason(), HasSubstr("channel name"));
+  // A valid prefix, then a row count far beyond the bytes left.
+  const std::string head = u64(1) + u64(1) + u64(6) + "prop.a" + u64(2) + "{}" + u64(1) + "s";
+  rewrite(with_payload(head + u64(~std::uint64_t{0}) + std::string(64, '\0')));
+  EXPECT_THAT(load_error(path).reason(), HasSubstr("row count"));
+  // Row count consistent with nothing: 2 rows announced, 1 row of bytes present.
+  rewrite(with_payload(head + u64(2) + std::string(32, '\0')));
+  EXPECT_THAT(load_error(path).reason(), HasSubstr("inconsistent"));
+}
+
+TEST_F(MapFileTest, ValidatesLikeBuild) {
+  const std::string head_k = u64(3) + u64(1) + u64(6) + "prop.a" + u64(2) + "{}" + u64(1) + "s";
+  // k = 3 > N = 2.
+  std::string rows = u64(2);
+  for (double v : {0.0, 0.0, 1.0, 0.0, 5.0, 6.0}) {
+    std::uint64_t bits;
+    std::memcpy(&bits, &v, 8);
+    rows += u64(bits);
+  }
+  rows += u64(0) + u64(0);
+  rewrite(with_payload(head_k + rows));
+  EXPECT_THAT(load_error(path).reason(), HasSubstr("k = 3"));
+  // Duplicate channel names.
+  rewrite(with_payload(u64(1) + u64(2) + u64(6) + "prop.a" + u64(6) + "prop.a" + u64(2) + "{}" + u64(1) + "s" + u64(0)));
+  EXPECT_THAT(load_error(path).reason(), HasSubstr("duplicate"));
+  // Embedded sidecar that is not JSON.
+  rewrite(with_payload(u64(1) + u64(1) + u64(6) + "prop.a" + u64(2) + "{]" + u64(1) + "s" + u64(0)));
+  EXPECT_THAT(load_error(path).reason(), HasSubstr("sidecar"));
+}
+
+TEST(MapFile, LoadsTheFullSizeMapInMilliseconds) {
+  TempDir dir;
+  const std::string path = dir.file("big.hmap");
+  const auto map = HapticMap::build(make_corpus(25000, 19), MapConfig{30});
+  save_map(*map, path);
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto back = load_map(path);
+  const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_EQ(back->size(), 25000u);
+  EXPECT_EQ(back->measurements(), map->measurements());
+  EXPECT_LT(ms, 1000.0);  // generous for sanitizer builds; ~10 ms in release
+  RecordProperty("load_ms", std::to_string(ms));
+  std::printf("load 25000 x 19: %.1f ms\n", ms);
+}
+
+}  // namespace
+}  // namespace hapticloc
