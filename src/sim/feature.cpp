@@ -169,7 +169,7 @@ Feature Feature::grommet() {
   f.flex = 0.2;
   // A narrow raised ring (0.1 in wide at r = 0.3 in) around a hole where the squeezed fabric dips
   // slightly: the fingers leave it quickly (Section III-C).
-  f.elements = {FeatureElement::ring(0.10, 0.30, 0.05), FeatureElement::plateau(-0.02, 0.18, 0.25)};
+  f.elements = {FeatureElement::ring(0.13, 0.30, 0.05), FeatureElement::plateau(-0.02, 0.18, 0.25)};
   return f;
 }
 
