@@ -38,6 +38,7 @@ void LazyMixtureModel::log_likelihood(const StateMatrix& states, const Measureme
   detail::check_call(*map_, channels_, states, z, out.size(), name_);
   const Eigen::VectorXd zs = detail::gather(z, channels_);
   KernelMixture::Scratch scratch;
+  mixture_.prepare(zs.data(), scratch);  // always, so results do not depend on the batch size
   for (Eigen::Index i = 0; i < states.rows(); ++i)
     out(i) = mixture_.log_density({states(i, 0), states(i, 1)}, zs.data(), scratch);
 }

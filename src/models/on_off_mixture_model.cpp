@@ -90,6 +90,7 @@ void OnOffMixtureModel::log_likelihood(const StateMatrix& states, const Measurem
     const Eigen::VectorXd zs = detail::gather(z, s.group.channels);
     gauss.compute(s.off_cov);
     const double log_off = gauss.log_density(zs - s.off_mean);  // Eq. 12: the same for every off-feature particle
+    s.on->prepare(zs.data(), scratch);
     for (Eigen::Index i = 0; i < states.rows(); ++i) {
       const Point2 x{states(i, 0), states(i, 1)};
       if (!std::isfinite(x.x) || !std::isfinite(x.y)) {

@@ -5,6 +5,9 @@
 // i.e. a proper density in z whose weights are the normalized phi (docs/models.md says why).
 // Only training states within r = cutoff_sigmas * sqrt(sigma_x) of x are visited; if none lie there,
 // the `fallback_k` nearest are used instead (the map extends by its nearest samples).
+// For speed the pairs are stored sorted into a uniform grid of cells of side r/4 (row-major), so the
+// disc around x is a few contiguous runs of memory, one per grid row; the NeighborIndex serves the
+// fallback. The exps run vectorized (Eigen) over the visited terms.
 // Immutable after construction; const calls are thread-safe (scratch is passed in).
 #include <cstdint>
 #include <vector>
@@ -26,7 +29,12 @@ class KernelMixture {
   /// Per-call scratch (one per thread); reused across particles so the loop does not allocate.
   struct Scratch {
     std::vector<std::uint32_t> idx;
-    std::vector<double> dist, log_phi, log_term;
+    std::vector<double> dist;
+    Eigen::ArrayXd log_phi, log_term;
+    // Filled by prepare(): psi_i = exp(-(|z - z_i|^2 - dz2_min) / (2 sigma_t)) in grid order.
+    Eigen::ArrayXd psi, psi_visit;
+    double dz2_min = 0.0;
+    const double* prepared_for = nullptr;
   };
 
   /// `states` (n x 2, inches) and `z` (n x d) pair row by row; n >= 1, d >= 1. Throws ConfigError
@@ -36,6 +44,16 @@ class KernelMixture {
   /// log p(z | x) of Eq. 9; `z` points at d values. Finite, or -inf if every term underflows.
   double log_density(Point2 x, const double* z, Scratch& scratch) const;
 
+  /// Per-measurement work, once per call: the z-dependent factor of every term of Eq. 9. After it,
+  /// log_density(x, z, scratch) with the same `z` pointer costs one exp per visited pair instead of
+  /// two and no d-dimensional distance; terms that underflow fall back to the exact log path.
+  /// Worth it when the particles together visit more pairs than size().
+  void prepare(const double* z, Scratch& scratch) const;
+
+  /// The same, visiting exactly the training pairs `idx` (indices in construction order): the
+  /// reference for tests and the fallback path.
+  double log_density_over(Point2 x, const double* z, const std::vector<std::uint32_t>& idx, Scratch& scratch) const;
+
   std::size_t size() const { return static_cast<std::size_t>(z_.rows()); }
   std::size_t dim() const { return static_cast<std::size_t>(z_.cols()); }
   double radius() const { return radius_; }
@@ -44,10 +62,17 @@ class KernelMixture {
   const MeasurementMatrix& measurements() const { return z_; }
 
  private:
-  double evaluate(Point2 x, const double* z, const std::vector<std::uint32_t>& idx, Scratch& s) const;
+  double finish(std::size_t n, Scratch& s) const;
+  double exact_log_density(Point2 x, const double* z, Scratch& s) const;
 
-  NeighborIndex index_;
-  MeasurementMatrix z_;
+  NeighborIndex index_;       // states in construction order (fallback kNN)
+  MeasurementMatrix z_;       // construction order
+  // Grid-sorted copies: cell (cx, cy) holds rows cell_start_[cy * ncx_ + cx] .. cell_start_[... + 1].
+  StateMatrix gx_;
+  MeasurementMatrix gz_;
+  std::vector<std::uint32_t> cell_start_;
+  double x0_ = 0.0, y0_ = 0.0, cell_ = 1.0;
+  long ncx_ = 1, ncy_ = 1;
   KernelMixtureParams params_;
   double radius_;
   double log_norm_t_;   // -(d/2) log(2 pi sigma_t)
