@@ -134,7 +134,7 @@ Feature Feature::bump() {
   f.flex = 0.8;              // flexible plastic: a harder squeeze flattens it noticeably
   // Flat top (the recess seen from the finger side, ~0.85 in across) with a steep rim 0.42-0.5 in:
   // proprioception responds on top, tactile slope on the rim (Fig. 5c, 5d).
-  f.elements = {FeatureElement::plateau(0.26, 0.42, 0.5)};
+  f.elements = {FeatureElement::plateau(0.24, 0.42, 0.5), FeatureElement::dome(0.035, 0.36, {0.02, 0.06})};
   return f;
 }
 

@@ -80,11 +80,12 @@ TEST(Feature, VanishesOutsideItsOuterRadius) {
   }
 }
 
-TEST(Feature, BumpIsAFlatTopWithASteepRimBetween042And05) {
+TEST(Feature, BumpIsANearlyFlatTopWithASteepRimBetween042And05) {
   const Feature f = Feature::bump();
   EXPECT_NEAR(2 * f.outer_radius, 1.0, 1e-12);
   EXPECT_GT(f.height(f.center), 0.2);
-  EXPECT_NEAR(f.height(f.center + Point2{0.3, 0.1}), f.height(f.center), 1e-12);  // flat recess
+  // Nearly flat recess: a gentle, slightly off-centre dome on top.
+  EXPECT_NEAR(f.height(f.center + Point2{0.3, 0.1}), f.height(f.center), 0.04);
   const auto [slope, at] = max_radial_slope(f);
   EXPECT_GT(slope, 3.0);
   EXPECT_GT(at, 0.42);
@@ -118,13 +119,13 @@ TEST(Feature, SnapVariesOverItsWholeExtent) {
       EXPECT_GT(h, 0.0);
     }
   EXPECT_GT(informative, 0.8 * total);
-  int flat_top = 0;
+  int flat_top = 0;  // the bump's top, by contrast, is nearly flat
   const Feature b = Feature::bump();
   for (double x = -0.35; x <= 0.35; x += 0.01) {
     double h = 0.0;
     Point2 g;
     b.height_and_gradient(b.center + Point2{x, 0.0}, h, g);
-    flat_top += norm(g) < 1e-9;
+    flat_top += norm(g) < 0.25;
   }
   EXPECT_GT(flat_top, 50);
 }

@@ -60,7 +60,7 @@ struct MaterialConfig {
 /// Noise sources of Section III-A, all drawn from the run seed.
 struct NoiseConfig {
   double prop_sigma = 0.003;          ///< iid noise on each pairwise distance, inches
-  double tactile_sigma = 0.02;        ///< iid gauge noise, fraction of the nominal gauge-signal rms
+  double tactile_sigma = 0.05;        ///< iid gauge noise, fraction of the nominal gauge-signal rms
   double squeeze_sigma = 0.04;        ///< per swipe and finger relative squeeze error (torque controller)
   double stick_slip = 0.3;            ///< relative std of the distance between samples (stiction)
   double stick_slip_corr = 0.6;       ///< AR(1) correlation of the arm's lag behind its commanded ramp
