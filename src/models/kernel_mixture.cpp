@@ -21,6 +21,14 @@ StateMatrix checked(StateMatrix states, const MeasurementMatrix& z) {
                       std::to_string(z.cols()) + " measurements)");
   return states;
 }
+// floor(v) as a cell index clamped to [lo, hi] in double first, so huge finite queries cannot overflow.
+long cell_floor(double v, long lo, long hi) {
+  const double f = std::floor(v);
+  if (!(f >= static_cast<double>(lo))) return lo;
+  if (f >= static_cast<double>(hi)) return hi;
+  return static_cast<long>(f);
+}
+
 // Grows the per-visit buffers together (keeping their contents), geometrically.
 void reserve(KernelMixture::Scratch& s, std::size_t n) {
   const auto need = static_cast<Eigen::Index>(n);
@@ -97,14 +105,14 @@ double KernelMixture::log_density(Point2 x, const double* z, Scratch& s) const {
   // Prepared path: log p = log_norm_t - dz2_min / (2 st) + log(sum phi_i psi_i) - log(sum phi_i).
   const double r2 = radius_ * radius_, inv2sx = 0.5 / params_.sigma_x;
   std::size_t n = 0;
-  const long cy0 = std::max(0L, static_cast<long>(std::floor((x.y - radius_ - y0_) / cell_)));
-  const long cy1 = std::min(ncy_ - 1, static_cast<long>(std::floor((x.y + radius_ - y0_) / cell_)));
+  const long cy0 = cell_floor((x.y - radius_ - y0_) / cell_, 0, ncy_);
+  const long cy1 = cell_floor((x.y + radius_ - y0_) / cell_, -1, ncy_ - 1);
   for (long cy = cy0; cy <= cy1; ++cy) {
     const double row_lo = y0_ + static_cast<double>(cy) * cell_, row_hi = row_lo + cell_;
     const double dy = x.y < row_lo ? row_lo - x.y : (x.y > row_hi ? x.y - row_hi : 0.0);
     const double half = std::sqrt(std::max(0.0, r2 - dy * dy));
-    const long cx0 = std::max(0L, static_cast<long>(std::floor((x.x - half - x0_) / cell_)));
-    const long cx1 = std::min(ncx_ - 1, static_cast<long>(std::floor((x.x + half - x0_) / cell_)));
+    const long cx0 = cell_floor((x.x - half - x0_) / cell_, 0, ncx_);
+    const long cx1 = cell_floor((x.x + half - x0_) / cell_, -1, ncx_ - 1);
     if (cx0 > cx1) continue;
     const std::uint32_t begin = cell_start_[static_cast<std::size_t>(cy * ncx_ + cx0)];
     const std::uint32_t end = cell_start_[static_cast<std::size_t>(cy * ncx_ + cx1) + 1];
@@ -136,15 +144,15 @@ double KernelMixture::exact_log_density(Point2 x, const double* z, Scratch& s) c
   const double r2 = radius_ * radius_;
   const double inv2sx = 0.5 / params_.sigma_x, inv2st = 0.5 / params_.sigma_t;
   std::size_t n = 0;
-  const long cy0 = std::max(0L, static_cast<long>(std::floor((x.y - radius_ - y0_) / cell_)));
-  const long cy1 = std::min(ncy_ - 1, static_cast<long>(std::floor((x.y + radius_ - y0_) / cell_)));
+  const long cy0 = cell_floor((x.y - radius_ - y0_) / cell_, 0, ncy_);
+  const long cy1 = cell_floor((x.y + radius_ - y0_) / cell_, -1, ncy_ - 1);
   for (long cy = cy0; cy <= cy1; ++cy) {
     // Half-width of the disc over this grid row, from the row's nearest y to the query.
     const double row_lo = y0_ + static_cast<double>(cy) * cell_, row_hi = row_lo + cell_;
     const double dy = x.y < row_lo ? row_lo - x.y : (x.y > row_hi ? x.y - row_hi : 0.0);
     const double half = std::sqrt(std::max(0.0, r2 - dy * dy));
-    const long cx0 = std::max(0L, static_cast<long>(std::floor((x.x - half - x0_) / cell_)));
-    const long cx1 = std::min(ncx_ - 1, static_cast<long>(std::floor((x.x + half - x0_) / cell_)));
+    const long cx0 = cell_floor((x.x - half - x0_) / cell_, 0, ncx_);
+    const long cx1 = cell_floor((x.x + half - x0_) / cell_, -1, ncx_ - 1);
     if (cx0 > cx1) continue;
     const std::uint32_t begin = cell_start_[static_cast<std::size_t>(cy * ncx_ + cx0)];
     const std::uint32_t end = cell_start_[static_cast<std::size_t>(cy * ncx_ + cx1) + 1];

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <thread>
 
 #include "hapticloc/core/error.hpp"
@@ -59,6 +60,15 @@ TEST_P(Conformance, FiniteInsideAndFarOutsideTheMap) {
   Eigen::VectorXd out(states_.rows());
   model_->log_likelihood(states_, z_, out);
   for (Eigen::Index i = 0; i < out.size(); ++i) EXPECT_TRUE(std::isfinite(out(i))) << "state " << i;
+}
+
+TEST_P(Conformance, HugeOrNonFiniteStatesNeverGiveNaN) {
+  StateMatrix s(4, 2);
+  s << 1e200, -1e200, 1e300, 0.5, std::nan(""), 0.5, std::numeric_limits<double>::infinity(), 0.0;
+  Eigen::VectorXd out(4);
+  model_->log_likelihood(s, z_, out);
+  for (Eigen::Index i = 0; i < 4; ++i) EXPECT_FALSE(std::isnan(out(i))) << "state " << i;
+  EXPECT_EQ(out(2), -std::numeric_limits<double>::infinity());
 }
 
 TEST_P(Conformance, EmptyBatchAndSizeMismatch) {
