@@ -144,7 +144,7 @@ void validate(const SimConfig& c) {
   require(p.speed > 0, "protocol.speed must be > 0");
   require(p.return_time >= 0, "protocol.return_time must be >= 0");
   require(p.test_swipes >= 1, "protocol.test_swipes must be >= 1");
-  require(p.test_swipe_spacing > 0, "protocol.test_swipe_spacing must be > 0");
+  require(p.test_swipe_spacing >= 0, "protocol.test_swipe_spacing must be >= 0 (0: auto)");
   const auto& h = c.hand;
   require(h.squeeze_force > 0, "hand.squeeze_force must be > 0");
   require(h.tip_radius > 0, "hand.tip_radius must be > 0");

@@ -267,11 +267,18 @@ Corpus SwipeSimulator::test_corpus() const {
   const double x0 = 0.5 * (p.patch_size - (p.samples_per_swipe - 1) * p.sample_spacing);
   std::normal_distribution<double> normal(0.0, 1.0);
   double t = 0.0;
+  // Laterally centred on the feature: the band of thumb lines from which a finger's contact patch
+  // crosses it (as in the paper's insertion tasks). Auto spacing (0) spreads the swipes over it.
+  const double reach = feature().outer_radius + config_.hand.tip_radius;
+  const double oi = config_.hand.index_offset.y, om = config_.hand.middle_offset.y;
+  const double lo = feature().center.y - std::max(oi, om) - reach;
+  const double hi = feature().center.y - std::min(oi, om) + reach;
+  const double spacing = p.test_swipe_spacing > 0 ? p.test_swipe_spacing
+                                                  : (p.test_swipes > 1 ? (hi - lo) / (p.test_swipes - 1) : 0.0);
   for (int j = 0; j < p.test_swipes; ++j) {
     Rng rng(derive_seed(seed_, kStreamTest, static_cast<std::uint64_t>(j)));
     SwipeRequest req;
-    // Laterally centred on the feature: the band of thumb lines from which a finger crosses it.
-    req.start = {x0, feature().center.y + (j - 0.5 * (p.test_swipes - 1)) * p.test_swipe_spacing};
+    req.start = {x0, 0.5 * (lo + hi) + (j - 0.5 * (p.test_swipes - 1)) * spacing};
     req.scan = p.train_scans;  // the test scan follows the training scans
     req.swipe = j;
     req.t0 = t;

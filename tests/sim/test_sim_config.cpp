@@ -18,6 +18,7 @@ TEST(SimConfig, DefaultsAreThePapersSetup) {
   EXPECT_EQ(c.protocol.samples_per_swipe, 182);
   EXPECT_DOUBLE_EQ(c.protocol.sample_spacing, 0.011);
   EXPECT_DOUBLE_EQ(c.protocol.swipe_spacing, 0.1);
+  EXPECT_DOUBLE_EQ(c.protocol.test_swipe_spacing, 0.0);  // auto: 0.1 in for the bump
   EXPECT_DOUBLE_EQ(c.protocol.speed, 1.3);
   EXPECT_EQ(c.protocol.test_swipes, 20);
   EXPECT_DOUBLE_EQ(c.hand.squeeze_force, 0.75);
