@@ -57,31 +57,38 @@ LogRow Corpus::row(std::size_t i) const {
   return out;
 }
 
-void Corpus::append(const LogRow& r) {
+void Corpus::append(const LogRow& r) { append(std::vector<LogRow>{r}); }
+
+void Corpus::append(const std::vector<LogRow>& rows) {
+  if (rows.empty()) return;
   const std::size_t n = size();
-  if (static_cast<std::size_t>(r.z.size()) != channels.size())
-    throw ConfigError("Corpus::append: the row has " + std::to_string(r.z.size()) + " measurement values but the corpus has " +
-                      std::to_string(channels.size()) + " channels");
-  const bool with_state = r.state.has_value();
-  if (n > 0 && with_state != has_state())
-    throw ConfigError("Corpus::append: rows with and without state cannot be mixed");
-  const auto rows = static_cast<Eigen::Index>(n + 1);
-  const auto last = static_cast<Eigen::Index>(n);
-  // Row-major matrices growing by rows: Eigen reallocates in place, so appends are amortized cheap.
-  hand.conservativeResize(rows, 2);
-  hand(last, 0) = r.hand.x;
-  hand(last, 1) = r.hand.y;
-  if (with_state) {
-    state.conservativeResize(rows, 2);
-    state(last, 0) = r.state->x;
-    state(last, 1) = r.state->y;
+  const bool with_state = n > 0 ? has_state() : rows.front().state.has_value();
+  const auto m = static_cast<Eigen::Index>(channels.size());
+  for (const auto& r : rows) {
+    if (r.z.size() != m)
+      throw ConfigError("Corpus::append: a row has " + std::to_string(r.z.size()) +
+                        " measurement values but the corpus has " + std::to_string(m) + " channels");
+    if (r.state.has_value() != with_state) throw ConfigError("Corpus::append: rows with and without state cannot be mixed");
   }
-  z.conservativeResize(rows, static_cast<Eigen::Index>(channels.size()));
-  z.row(last) = r.z.transpose();
-  scan.push_back(r.scan);
-  swipe.push_back(r.swipe);
-  t.push_back(r.t);
-  line.push_back(r.line);
+  const auto total = static_cast<Eigen::Index>(n + rows.size());
+  hand.conservativeResize(total, 2);
+  if (with_state) state.conservativeResize(total, 2);
+  z.conservativeResize(total, m);
+  auto i = static_cast<Eigen::Index>(n);
+  for (const auto& r : rows) {
+    hand(i, 0) = r.hand.x;
+    hand(i, 1) = r.hand.y;
+    if (with_state) {
+      state(i, 0) = r.state->x;
+      state(i, 1) = r.state->y;
+    }
+    z.row(i) = r.z.transpose();
+    scan.push_back(r.scan);
+    swipe.push_back(r.swipe);
+    t.push_back(r.t);
+    line.push_back(r.line);
+    ++i;
+  }
 }
 
 std::string sidecar_path(const std::string& data_path) { return data_path + ".json"; }

@@ -81,6 +81,12 @@ TEST(Corpus, AppendAndRow) {
   wrong = bad.row(0);
   wrong.state.reset();
   EXPECT_THROW(bad.append(wrong), ConfigError);  // no mixing with and without state
+  EXPECT_THROW(bad.append(std::vector<LogRow>{bad.row(0), wrong}), ConfigError);
+  EXPECT_EQ(bad.size(), 1u);  // a rejected batch changes nothing
+  bad.append(std::vector<LogRow>{bad.row(0), bad.row(0)});
+  EXPECT_EQ(bad.size(), 3u);
+  EXPECT_EQ(bad.z.rows(), 3);
+  EXPECT_EQ(bad.state.rows(), 3);
 }
 
 TEST(Corpus, RoundTripIsBitExact) {
@@ -220,15 +226,15 @@ TEST(Corpus, LargeCorpusIsFast) {
   std::vector<std::string> names;
   for (int k = 0; k < 19; ++k) names.push_back("tact.s." + std::to_string(k));
   c.channels = ChannelLayout(names);
-  LogRow r;
-  r.state = Point2{};
-  r.z = Measurement::Zero(19);
+  std::vector<LogRow> rows(25000);
   for (int i = 0; i < 25000; ++i) {
+    LogRow& r = rows[static_cast<std::size_t>(i)];
     r.t = 0.01 * i;
-    r.state->x = 1e-4 * i;
+    r.state = Point2{1e-4 * i, 0.0};
+    r.z = Measurement::Zero(19);
     r.z[3] = std::sqrt(static_cast<double>(i));
-    c.append(r);
   }
+  c.append(rows);
   write_corpus(path, c);
   const auto t0 = std::chrono::steady_clock::now();
   const Corpus back = read_corpus(path);

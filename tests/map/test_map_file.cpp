@@ -25,15 +25,16 @@ Corpus make_corpus(int n, int m) {
   c.channels = ChannelLayout(names);
   Rng rng(3);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
-  LogRow r;
-  r.z = Measurement(m);
+  std::vector<LogRow> rows(static_cast<std::size_t>(n));
   for (int i = 0; i < n; ++i) {
+    LogRow& r = rows[static_cast<std::size_t>(i)];
     r.scan = i / 100;
     r.swipe = i / 10 % 10;
     r.state = Point2{u(rng), 0.5 * u(rng)};
+    r.z = Measurement(m);
     for (int k = 0; k < m; ++k) r.z[k] = u(rng) / 3.0;
-    c.append(r);
   }
+  c.append(rows);
   c.sidecar.unit = "inch";
   c.sidecar.feature = "bump";
   c.sidecar.feature_center = Point2{0.0, 0.0};

@@ -26,7 +26,12 @@ struct Corpus {
   std::size_t size() const { return t.size(); }
   bool has_state() const { return state.rows() == static_cast<Eigen::Index>(size()) && size() > 0; }
   LogRow row(std::size_t i) const;
-  void append(const LogRow& r);  ///< z must match channels
+  /// z must match channels; all rows have a state or none. Grows every matrix by one row, which can
+  /// cost O(size) per call (allocators that cannot grow in place, e.g. under ASan): for many rows use
+  /// the batch overload.
+  void append(const LogRow& r);
+  /// Appends all `rows` with one resize of each matrix. Same checks as append(row).
+  void append(const std::vector<LogRow>& rows);
 };
 
 struct CorpusReadOptions {
