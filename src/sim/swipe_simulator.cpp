@@ -267,9 +267,11 @@ Corpus SwipeSimulator::test_corpus() const {
   const double x0 = 0.5 * (p.patch_size - (p.samples_per_swipe - 1) * p.sample_spacing);
   std::normal_distribution<double> normal(0.0, 1.0);
   double t = 0.0;
-  // Laterally centred on the feature: the band of thumb lines from which a finger's contact patch
-  // crosses it (as in the paper's insertion tasks). Auto spacing (0) spreads the swipes over it.
-  const double reach = feature().outer_radius + config_.hand.tip_radius;
+  // Laterally centred on the feature: the band of thumb lines from which a fingertip's centre line
+  // crosses it (as in the paper's insertion tasks, where the start is constrained so the fingers pass
+  // over the feature; lines that only graze it with the edge of the contact patch are left out).
+  // Auto spacing (0) spreads the swipes over it.
+  const double reach = feature().outer_radius;
   const double oi = config_.hand.index_offset.y, om = config_.hand.middle_offset.y;
   const double lo = feature().center.y - std::max(oi, om) - reach;
   const double hi = feature().center.y - std::min(oi, om) + reach;

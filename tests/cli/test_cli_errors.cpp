@@ -1,5 +1,8 @@
 // Bad input through the CLI: a clear error naming file, line and field, a non-zero exit, no crash.
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
+
+#include <filesystem>
 
 #include "support/test_support.hpp"
 
@@ -40,7 +43,9 @@ TEST_P(TrainRejects, WithFileLineAndField) {
   const auto r = run_cli("train --corpus '" + f + "' --out '" + d.file("m.hlmap") + "'");
   EXPECT_EQ(r.exit_code, 2) << r.err;
   EXPECT_THAT(r.err, HasSubstr(f + GetParam().expect_location));
-  if (!GetParam().expect_field.empty()) EXPECT_THAT(r.err, HasSubstr("'" + GetParam().expect_field + "'"));
+  if (!GetParam().expect_field.empty()) {
+    EXPECT_THAT(r.err, HasSubstr("'" + GetParam().expect_field + "'"));
+  }
   EXPECT_FALSE(std::filesystem::exists(d.file("m.hlmap"))) << "no map may be left behind";
 }
 

@@ -22,8 +22,8 @@ struct ProtocolConfig {
   double speed = 1.3;                ///< in/s (paper: ~1.3); sample period = spacing / speed
   double return_time = 1.0;          ///< s between the end of one swipe and the start of the next
   int test_swipes = 20;              ///< one test scan of 20 swipes (paper: 20)
-  /// Test swipes are centred on the band of thumb lines from which a finger crosses the feature;
-  /// 0 (auto) spreads them over that band: 0.1 in for the bump, ~0.093 snap, ~0.084 grommet.
+  /// Test swipes are centred on the band of thumb lines from which a fingertip's centre line crosses
+  /// the feature; 0 (auto) spreads them over that band: ~0.084 in for the bump, ~0.076 snap, ~0.068 grommet.
   double test_swipe_spacing = 0.0;
   Point2 base_offset{-14.6, 3.2};    ///< material-frame origin in the robot base frame (hand_x, hand_y)
 };
