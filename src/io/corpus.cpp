@@ -148,6 +148,9 @@ void write_corpus(const std::string& path, const Corpus& corpus) {
       corpus.z.rows() != rows || static_cast<std::size_t>(corpus.z.cols()) != m ||
       (corpus.state.rows() != 0 && !with_state))
     throw ConfigError("write_corpus(" + path + "): the corpus columns have inconsistent sizes");
+  for (const auto& name : corpus.channels.names())
+    if (!ChannelLayout::is_measurement_column(name))  // it would be ignored when read back
+      throw ConfigError("write_corpus(" + path + "): channel '" + name + "' is not named prop.<name> or tact.<sensor>.<k>");
 
   AtomicFile f(path);
   std::string out = "scan,swipe,t,hand_x,hand_y";

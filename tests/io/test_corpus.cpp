@@ -145,6 +145,11 @@ TEST(Corpus, ChannelNamesNeedingQuotesRoundTrip) {
   c.append(r);
   write_corpus(path, c);
   EXPECT_EQ(read_corpus(path).channels, c.channels);
+  // A channel the reader would ignore is refused rather than silently lost.
+  Corpus other;
+  other.channels = ChannelLayout({"pressure"});
+  EXPECT_THROW(write_corpus(dir.file("lost.csv"), other), ConfigError);
+  EXPECT_FALSE(std::filesystem::exists(dir.file("lost.csv")));
 }
 
 TEST(Corpus, SidecarUnitConvertsCsvLengthsButNotMeasurements) {
