@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs hapticloc's build dependencies from Debian's packages (idempotent), then configures and
 # builds into build/ (or $HAPTICLOC_BUILD_DIR). Safe to run again: apt is skipped when all is present.
+# Arguments, if any, are the CMake targets to build (default: everything).
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 pkgs=(build-essential cmake ninja-build pkg-config libeigen3-dev libnanoflann-dev libcli11-dev nlohmann-json3-dev
@@ -15,4 +16,6 @@ if [ "${#missing[@]}" -gt 0 ]; then
 fi
 build="${HAPTICLOC_BUILD_DIR:-$here/build}"
 cmake -S "$here" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE="${HAPTICLOC_BUILD_TYPE:-Release}" ${HAPTICLOC_CMAKE_ARGS:-} >/dev/null
-cmake --build "$build" -j "$(nproc)"
+targets=()
+for t in "$@"; do targets+=(--target "$t"); done
+cmake --build "$build" -j "$(nproc)" "${targets[@]}"
