@@ -272,10 +272,14 @@ bool LogReader::next(LogRow& row) {
   row.scan = integer(col_scan_);
   row.swipe = integer(col_swipe_);
   row.t = required(col_t_);
-  const double s = options_.inches_per_unit;
-  row.hand = {s * required(col_hx_), s * required(col_hy_)};
+  auto length = [&](int c) {
+    const double v = options_.inches_per_unit * required(c);
+    if (!std::isfinite(v)) throw InputError(source_, line_, field_name(c), "number out of range after unit conversion");
+    return v;
+  };
+  row.hand = {length(col_hx_), length(col_hy_)};
   if (col_x_ >= 0)
-    row.state = Point2{s * required(col_x_), s * required(col_y_)};
+    row.state = Point2{length(col_x_), length(col_y_)};
   else
     row.state.reset();
   row.z.resize(static_cast<Eigen::Index>(channel_columns_.size()));

@@ -41,7 +41,13 @@ class Parser {
     if (!std::isfinite(d)) fail(field, "expected a finite number");
     return d;
   }
-  double length(const json& v, const std::string& field) const { return scale_ * number(v, field); }
+  double length(const json& v, const std::string& field) const { return scaled(scale_, number(v, field), field); }
+  // Unit conversion can overflow a finite value (1e308 m); never hand out an infinite length.
+  double scaled(double s, double d, const std::string& field) const {
+    const double out = s * d;
+    if (!std::isfinite(out)) fail(field, "number out of range");
+    return out;
+  }
   double nonnegative_length(const json& v, const std::string& field) const {
     const double d = length(v, field);
     if (d < 0.0) fail(field, "expected a length >= 0, got " + v.dump());
@@ -53,11 +59,11 @@ class Parser {
     const double s = is_length ? scale_ : 1.0;
     if (v.is_array()) {
       if (v.size() != 2) fail(field, "expected [x, y], got an array of " + std::to_string(v.size()));
-      return {s * number(v[0], field + "[0]"), s * number(v[1], field + "[1]")};
+      return {scaled(s, number(v[0], field + "[0]"), field + "[0]"), scaled(s, number(v[1], field + "[1]"), field + "[1]")};
     }
     if (v.is_object()) {
       if (!v.contains("x") || !v.contains("y")) fail(field, "expected {\"x\": .., \"y\": ..}");
-      return {s * number(v["x"], field + ".x"), s * number(v["y"], field + ".y")};
+      return {scaled(s, number(v["x"], field + ".x"), field + ".x"), scaled(s, number(v["y"], field + ".y"), field + ".y")};
     }
     fail(field, "expected [x, y], got " + type_name(v));
   }
@@ -154,7 +160,7 @@ Sidecar sidecar_from_json(const nlohmann::json& j, const std::string& source) {
       const Point2 d = p.point(val, key, false);
       const double n = norm(d);
       if (!(n > 0.0)) p.fail(key, "expected a non-zero direction vector");
-      s.swipe_direction = (1.0 / n) * d;
+      s.swipe_direction = {d.x / n, d.y / n};  // not (1/n) * d: 1/n overflows for denormal n
     } else if (key == "on_feature") {
       s.on_feature = p.region(val, key);
     } else if (key == "hand") {

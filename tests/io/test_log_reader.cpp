@@ -204,6 +204,9 @@ TEST(LogReaderErrors, NonNumericField) {
   EXPECT_EQ(read_error(kHeader + "0,0,0,0,0,0,0,1,2x\n").field(), "tact.s.0");  // whole field must parse
   EXPECT_THAT(read_error(kHeader + "0,0,,0,0,0,0,1,2\n").reason(), HasSubstr("empty field"));
   EXPECT_EQ(read_error(kHeader + "0,0,0,0,0,0,0,1,1e999\n").field(), "tact.s.0");
+  LogReaderOptions metres;
+  metres.inches_per_unit = 1.0 / 0.0254;
+  EXPECT_EQ(read_error(kHeader + "0,0,0,0,1e308,0,0,1,2\n", metres).field(), "hand_y");  // overflows to inf
 }
 
 TEST(LogReaderErrors, NonFiniteValues) {

@@ -1,4 +1,5 @@
 #include <gmock/gmock.h>
+#include <cmath>
 #include <gtest/gtest.h>
 
 #include "hapticloc/core/error.hpp"
@@ -46,6 +47,12 @@ TEST(Sidecar, DefaultsWhenEmpty) {
   EXPECT_TRUE(s.on_feature.empty());
   EXPECT_FALSE(s.hand);
   EXPECT_TRUE(s.extra.empty());
+}
+
+TEST(Sidecar, TinyDirectionNormalizesWithoutOverflow) {
+  const Sidecar s = sidecar_from_json(json::parse(R"({"swipe_direction": [5e-324, 5e-324]})"), "s.json");
+  EXPECT_NEAR(norm(s.swipe_direction), 1.0, 0.5);  // denormal inputs: finite, roughly unit
+  EXPECT_TRUE(std::isfinite(s.swipe_direction.x));
 }
 
 const char* const kMmSidecar = R"({
@@ -128,6 +135,8 @@ TEST(SidecarErrors, WrongTypesNameTheKey) {
   EXPECT_EQ(from_json_error(R"({"hand": {"sensor_offsets": {"index_tip": "up"}}})").field(),
             "hand.sensor_offsets.index_tip");
   EXPECT_EQ(from_json_error("[1, 2]").field(), "");
+  EXPECT_EQ(from_json_error(R"({"unit": "m", "feature_center": [1e308, 0]})").field(), "feature_center[0]");
+  EXPECT_EQ(from_json_error(R"({"unit": "m", "feature_radius": 1e308})").field(), "feature_radius");
 }
 
 TEST(SidecarErrors, MalformedJsonNamesFileAndLine) {
