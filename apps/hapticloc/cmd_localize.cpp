@@ -47,6 +47,7 @@ void add_localize(CLI::App& app) {
       file.open(args->log, std::ios::binary);
       if (!file) throw InputError(args->log, 0, "", "cannot open the log");
     }
+    if (args->log == "-") std::ios::sync_with_stdio(false);  // 2x faster std::cin; output goes through stdio alone
     std::istream& in = args->log == "-" ? std::cin : file;
     LogReader reader(in, args->log, ro);
 
@@ -76,7 +77,15 @@ void add_localize(CLI::App& app) {
                     << ": non-finite measurement, row skipped (prediction only)\n";
       }
     } catch (const InputError& e) {
-      if (e.reason().rfind("truncated line", 0) != 0) throw;
+      if (e.reason().rfind("truncated line", 0) != 0) {
+        // A bad input before any row: no output file is left behind (after a row, a stream's consumer
+        // has already seen the complete lines before the error, so they stay).
+        if (rows == 0 && out != stdout) {
+          guard.reset();
+          std::remove(args->out.c_str());
+        }
+        throw;
+      }
       // A log cut off mid-line (a robot process killed): everything before it is processed.
       std::cerr << "hapticloc localize: warning: " << e.what() << "; stopped there\n";
     }
