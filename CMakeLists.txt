@@ -28,7 +28,11 @@ if(HAPTICLOC_SANITIZE)
   target_link_options(hapticloc_options INTERFACE -fsanitize=address,undefined)
 endif()
 if(HAPTICLOC_FUZZ)
-  target_compile_options(hapticloc_options INTERFACE -fsanitize=fuzzer-no-link)
+  # The libraries under test get coverage and ASan/UBSan instrumentation too, so a bug inside a parser is
+  # reported where it happens, not only when it reaches the fuzz target.
+  target_compile_options(hapticloc_options INTERFACE -fsanitize=fuzzer-no-link,address,undefined
+                         -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  target_link_options(hapticloc_options INTERFACE -fsanitize=address,undefined)
 endif()
 
 # One static library per layer (core -> io -> sim -> map -> models -> filter -> eval); each layer links

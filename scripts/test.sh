@@ -1,7 +1,70 @@
 #!/usr/bin/env bash
-# The whole test suite: installs what it needs, builds, runs every test (ctest).
+# The whole test suite (the command .ci/run calls), in three stages:
+#   1. setup.sh + Release build + ctest (build/ or $HAPTICLOC_BUILD_DIR)
+#   2. the same suite under AddressSanitizer + UndefinedBehaviorSanitizer (build-asan/), failing on any
+#      report; tests labelled "slow" are left out there
+#   3. clang libFuzzer targets of every parser (build-fuzz/), each run briefly from its committed seeds
+#      in fuzz/corpus/<target>; new inputs go to a temporary directory, never into the repository
+# Knobs: HAPTICLOC_SKIP_ASAN=1, HAPTICLOC_SKIP_FUZZ=1, HAPTICLOC_FUZZ_SECONDS (default 60 per target).
+# The long fuzz run is documented in docs/errors.md.
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+jobs="$(nproc)"
+stage_times=()
+stage() {  # stage NAME START_SECONDS
+  stage_times+=("$1 $(( $(date +%s) - $2 ))s")
+}
+
+# -- 1. Release build + ctest
+t0=$(date +%s)
 bash "$here/scripts/setup.sh"
 build="${HAPTICLOC_BUILD_DIR:-$here/build}"
-ctest --test-dir "$build" --output-on-failure -j "$(nproc)"
+ctest --test-dir "$build" --output-on-failure -j "$jobs"
+stage "release" "$t0"
+
+# -- 2. ASan + UBSan build of everything, whole suite. A sanitizer report aborts the test -> ctest fails.
+if [ "${HAPTICLOC_SKIP_ASAN:-0}" != "1" ]; then
+  t0=$(date +%s)
+  asan="$here/build-asan"
+  cmake -S "$here" -B "$asan" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DHAPTICLOC_SANITIZE=ON \
+        -DHAPTICLOC_BUILD_BENCH=OFF >/dev/null
+  cmake --build "$asan" -j "$jobs"
+  ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
+    ctest --test-dir "$asan" --output-on-failure -j "$jobs" -LE slow
+  stage "asan+ubsan" "$t0"
+fi
+
+# -- 3. libFuzzer: only the fuzz targets and the libraries they need.
+if [ "${HAPTICLOC_SKIP_FUZZ:-0}" != "1" ]; then
+  t0=$(date +%s)
+  fuzz="$here/build-fuzz"
+  cmake -S "$here" -B "$fuzz" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++ \
+        -DHAPTICLOC_FUZZ=ON -DHAPTICLOC_BUILD_TESTS=OFF -DHAPTICLOC_BUILD_BENCH=OFF >/dev/null
+  cmake --build "$fuzz" -j "$jobs" --target hapticloc_fuzz
+  secs="${HAPTICLOC_FUZZ_SECONDS:-60}"
+  work="$(mktemp -d)"
+  trap 'rm -rf "$work"' EXIT
+  for target in fuzz_log_reader fuzz_sidecar fuzz_map_file; do
+    case "$target" in
+      fuzz_log_reader) seeds=csv ;;
+      fuzz_sidecar) seeds=sidecar ;;
+      fuzz_map_file) seeds=map ;;
+    esac
+    mkdir -p "$work/$target"
+    echo "== fuzz $target: ${secs}s from fuzz/corpus/$seeds"
+    # First directory receives new inputs (temporary); the committed seeds are read only.
+    if ! ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
+         "$fuzz/$target" -max_total_time="$secs" -rss_limit_mb=2048 -timeout=10 -max_len=65536 \
+         -artifact_prefix="$work/$target-" -print_final_stats=1 \
+         "$work/$target" "$here/fuzz/corpus/$seeds" > "$work/$target.log" 2>&1; then
+      tail -n 60 "$work/$target.log"
+      echo "hapticloc test: FAILED: $target found a crash; reproducer:" "$work/$target"-* >&2
+      cp "$work/$target"-* "$here/" 2>/dev/null || true
+      exit 1
+    fi
+    grep -E "^stat::number_of_executed_units|^Done" "$work/$target.log" || true
+  done
+  stage "fuzz" "$t0"
+fi
+
+echo "hapticloc test: ALL PASSED (${stage_times[*]})"
