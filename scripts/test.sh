@@ -7,10 +7,12 @@
 #      in fuzz/corpus/<target>; new inputs go to a temporary directory, never into the repository
 # Knobs: HAPTICLOC_SKIP_ASAN=1, HAPTICLOC_SKIP_FUZZ=1, HAPTICLOC_FUZZ_SECONDS (default 60 per target).
 # The long fuzz run is documented in docs/errors.md.
-set -euo pipefail
+set -Eeuo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 jobs="$(nproc)"
 stage_times=()
+current="release"
+trap 'echo "hapticloc test: FAILED in stage $current (${stage_times[*]:-})" >&2' ERR
 stage() {  # stage NAME START_SECONDS
   stage_times+=("$1 $(( $(date +%s) - $2 ))s")
 }
@@ -25,6 +27,7 @@ stage "release" "$t0"
 # -- 2. ASan + UBSan build of everything, whole suite. A sanitizer report aborts the test -> ctest fails.
 if [ "${HAPTICLOC_SKIP_ASAN:-0}" != "1" ]; then
   t0=$(date +%s)
+  current="asan+ubsan"
   asan="$here/build-asan"
   cmake -S "$here" -B "$asan" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DHAPTICLOC_SANITIZE=ON \
         -DHAPTICLOC_BUILD_BENCH=OFF >/dev/null
@@ -37,6 +40,7 @@ fi
 # -- 3. libFuzzer: only the fuzz targets and the libraries they need.
 if [ "${HAPTICLOC_SKIP_FUZZ:-0}" != "1" ]; then
   t0=$(date +%s)
+  current="fuzz"
   fuzz="$here/build-fuzz"
   cmake -S "$here" -B "$fuzz" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++ \
         -DHAPTICLOC_FUZZ=ON -DHAPTICLOC_BUILD_TESTS=OFF -DHAPTICLOC_BUILD_BENCH=OFF >/dev/null
@@ -44,6 +48,8 @@ if [ "${HAPTICLOC_SKIP_FUZZ:-0}" != "1" ]; then
   secs="${HAPTICLOC_FUZZ_SECONDS:-60}"
   work="$(mktemp -d)"
   trap 'rm -rf "$work"' EXIT
+  artifacts="${HAPTICLOC_FUZZ_ARTIFACTS:-${TMPDIR:-/tmp}/hapticloc-fuzz-artifacts}"  # crash reproducers, kept
+  mkdir -p "$artifacts"
   for target in fuzz_log_reader fuzz_sidecar fuzz_map_file; do
     case "$target" in
       fuzz_log_reader) seeds=csv ;;
@@ -55,11 +61,10 @@ if [ "${HAPTICLOC_SKIP_FUZZ:-0}" != "1" ]; then
     # First directory receives new inputs (temporary); the committed seeds are read only.
     if ! ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
          "$fuzz/$target" -max_total_time="$secs" -rss_limit_mb=2048 -timeout=10 -max_len=65536 \
-         -artifact_prefix="$work/$target-" -print_final_stats=1 \
+         -artifact_prefix="$artifacts/$target-" -print_final_stats=1 \
          "$work/$target" "$here/fuzz/corpus/$seeds" > "$work/$target.log" 2>&1; then
       tail -n 60 "$work/$target.log"
-      echo "hapticloc test: FAILED: $target found a crash; reproducer:" "$work/$target"-* >&2
-      cp "$work/$target"-* "$here/" 2>/dev/null || true
+      echo "hapticloc test: FAILED: $target found a crash; reproducer in $artifacts/$target-*" >&2
       exit 1
     fi
     grep -E "^stat::number_of_executed_units|^Done" "$work/$target.log" || true
