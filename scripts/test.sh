@@ -60,7 +60,7 @@ if [ "${HAPTICLOC_SKIP_FUZZ:-0}" != "1" ]; then
     echo "== fuzz $target: ${secs}s from fuzz/corpus/$seeds"
     # First directory receives new inputs (temporary); the committed seeds are read only.
     if ! ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
-         "$fuzz/$target" -max_total_time="$secs" -rss_limit_mb=2048 -timeout=10 -max_len=65536 \
+         "$fuzz/fuzz/$target" -max_total_time="$secs" -rss_limit_mb=2048 -timeout=10 -max_len=65536 \
          -artifact_prefix="$artifacts/$target-" -print_final_stats=1 \
          "$work/$target" "$here/fuzz/corpus/$seeds" > "$work/$target.log" 2>&1; then
       tail -n 60 "$work/$target.log"
