@@ -10,5 +10,8 @@ void add_train(CLI::App& app);
 void add_info(CLI::App& app);
 void add_localize(CLI::App& app);
 void add_evaluate(CLI::App& app);
+void add_query(CLI::App& app);
+void add_analyze(CLI::App& app);
+void add_results(CLI::App& app);
 
 }  // namespace hapticloc::cli

@@ -15,6 +15,9 @@ int main(int argc, char** argv) {
   hapticloc::cli::add_info(app);
   hapticloc::cli::add_localize(app);
   hapticloc::cli::add_evaluate(app);
+  hapticloc::cli::add_query(app);
+  hapticloc::cli::add_analyze(app);
+  hapticloc::cli::add_results(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -1,0 +1,30 @@
+#pragma once
+// The paper's findings (issue 3, "what must be shown"), each computed from an ExperimentResult with
+// the numbers that decide it. Thresholds are stated in each Finding's criterion; tests/findings
+// checks the same criteria. Means are over seeds (ModelAggregate::figures).
+#include <string>
+#include <vector>
+
+#include "hapticloc/eval/experiment.hpp"
+
+namespace hapticloc {
+
+struct Finding {
+  std::string id;         ///< "1".."5"
+  std::string feature;    ///< "" for findings over all features
+  std::string claim;      ///< the paper's statement
+  std::string criterion;  ///< what is computed and compared
+  std::string numbers;    ///< the measured values
+  bool holds = false;
+  bool computable = true; ///< false if a model or figure was missing
+};
+
+/// SVD thresholds of finding 5: "a few dominant singular values and a long tail".
+struct SvdFindingThresholds {
+  double fourth_min = 0.02;  ///< sigma_4 / sigma_1 above this: more than three dimensions carry signal
+  double last_max = 0.1;     ///< sigma_last / sigma_1 below this: the tail is small
+};
+
+std::vector<Finding> paper_findings(const ExperimentResult& result, SvdFindingThresholds svd = {});
+
+}  // namespace hapticloc
