@@ -1,0 +1,111 @@
+#include "hapticloc/eval/tactile_svd.hpp"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "hapticloc/core/error.hpp"
+
+namespace hapticloc {
+namespace {
+
+// A map whose sensor "s" has 5 channels z = a(x) u + b(x) v: every kNN mean is in span{u, v}, so
+// Gamma has rank exactly 2 (Eq. 6 is linear in the measurements).
+std::shared_ptr<const HapticMap> rank2_map() {
+  Corpus c;
+  c.source = "rank2.csv";
+  c.channels = ChannelLayout({"prop.p", "tact.s.0", "tact.s.1", "tact.s.2", "tact.s.3", "tact.s.4"});
+  Eigen::VectorXd u(5), v(5);
+  u << 1, 2, 0, -1, 0.5;
+  v << 0, 1, -1, 2, 1;
+  std::vector<LogRow> rows;
+  for (int i = 0; i <= 40; ++i)
+    for (int j = 0; j <= 40; ++j) {
+      LogRow r;
+      r.swipe = j;
+      r.t = 0.01 * i;
+      const Point2 x{0.025 * i, 0.025 * j};
+      r.hand = x;
+      r.state = x;
+      Eigen::VectorXd z(6);
+      z(0) = x.x;
+      z.tail(5) = std::sin(3 * x.x) * u + std::cos(2 * x.y + x.x) * v;
+      r.z = z;
+      r.line = rows.size() + 2;
+      rows.push_back(r);
+    }
+  c.append(rows);
+  return HapticMap::build(c);
+}
+
+TEST(SvdSpectrum, RanksOfAKnownMatrix) {
+  Eigen::MatrixXd m = Eigen::MatrixXd::Zero(6, 3);
+  m(0, 0) = 4;
+  m(1, 1) = 2;
+  m(2, 2) = 1e-5;
+  const SvdSpectrum s = svd_spectrum(m, 1e-3, 0.99);
+  ASSERT_EQ(s.values.size(), 3);
+  EXPECT_NEAR(s.values(0), 4, 1e-12);
+  EXPECT_NEAR(s.values(1), 2, 1e-12);
+  EXPECT_NEAR(s.normalized(1), 0.5, 1e-12);
+  EXPECT_EQ(s.rank_tol, 2u);
+  EXPECT_EQ(s.rank_energy, 2u);  // 16 / 20 = 0.8 < 0.99 with one value
+  EXPECT_EQ(svd_spectrum(m, 1e-3, 0.75).rank_energy, 1u);
+  EXPECT_THROW(svd_spectrum(m, 0, 0.99), ConfigError);
+  EXPECT_THROW(svd_spectrum(m, 1e-3, 1.5), ConfigError);
+}
+
+TEST(TactileSvd, SyntheticMapHasItsKnownRank) {
+  const auto map = rank2_map();
+  TactileSvdConfig cfg;
+  cfg.sensor = "s";
+  cfg.grid_step = 0.05;
+  cfg.k = 9;
+  const TactileSvd r = tactile_svd(*map, cfg);
+  EXPECT_EQ(r.nx, 20u);
+  EXPECT_EQ(r.ny, 20u);
+  EXPECT_EQ(r.gamma.rows(), 400);
+  EXPECT_EQ(r.gamma.cols(), 5);
+  EXPECT_THAT(r.channels, ::testing::ElementsAre("tact.s.0", "tact.s.1", "tact.s.2", "tact.s.3", "tact.s.4"));
+  ASSERT_EQ(r.uncentred.values.size(), 5);
+  EXPECT_EQ(r.uncentred.rank_tol, 2u);
+  EXPECT_LT(r.uncentred.normalized(2), 1e-10);
+  EXPECT_GT(r.uncentred.normalized(1), 0.05);
+  EXPECT_LE(r.centred.rank_tol, 2u);
+  // Left singular vectors: orthonormal grid maps; Gamma's columns lie in their span.
+  ASSERT_EQ(r.left.cols(), 4);
+  const Eigen::MatrixXd u2 = r.left.leftCols(2);
+  EXPECT_NEAR((u2.transpose() * u2 - Eigen::MatrixXd::Identity(2, 2)).norm(), 0, 1e-9);
+  EXPECT_NEAR((r.gamma - u2 * (u2.transpose() * r.gamma)).norm() / r.gamma.norm(), 0, 1e-9);
+  // Cell centres lie inside the bounds and Gamma is the kNN mean at the first cell.
+  EXPECT_GE(r.cells.col(0).minCoeff(), r.bounds.x_min);
+  EXPECT_LE(r.cells.col(1).maxCoeff(), r.bounds.y_max);
+  std::vector<std::uint32_t> idx;
+  std::vector<double> d;
+  map->index().knn({r.cells(0, 0), r.cells(0, 1)}, 9, idx, d);
+  double s = 0;
+  for (auto i : idx) s += map->measurements()(i, 1);
+  EXPECT_NEAR(r.gamma(0, 0), s / 9, 1e-12);
+}
+
+TEST(TactileSvd, BadInputIsAClearError) {
+  const auto map = rank2_map();
+  TactileSvdConfig cfg;
+  cfg.sensor = "middle_tip";
+  try {
+    tactile_svd(*map, cfg);
+    FAIL() << "expected ConfigError";
+  } catch (const ConfigError& e) {
+    EXPECT_THAT(e.what(), ::testing::HasSubstr("its sensors: s"));
+  }
+  cfg.sensor = "s";
+  cfg.grid_step = 0;
+  EXPECT_THROW(tactile_svd(*map, cfg), ConfigError);
+  cfg.grid_step = 0.05;
+  cfg.k = map->size() + 1;
+  EXPECT_THROW(tactile_svd(*map, cfg), ConfigError);
+}
+
+}  // namespace
+}  // namespace hapticloc
