@@ -1,0 +1,61 @@
+// The paper's findings on simulated data (issue 3), label "slow": per feature, 2 seeds through
+// run_experiment (simulate -> train -> evaluate -> SVD, the path `hapticloc results` takes), figures
+// averaged over the seeds. Margins are wide against the seed-to-seed spread; docs/results.md has
+// the numbers. Each feature is one test so ctest -j runs them in parallel.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "hapticloc/eval/experiment.hpp"
+
+namespace hapticloc {
+namespace {
+
+const std::string P = "proprio", T = "proprio+tactile", G = "proprio+tactile-gmm", O = "proprio+tactile-gmm-onoff";
+
+double fig(const ExperimentResult& r, const std::string& f, const std::string& m, const std::string& k) {
+  const auto* a = r.find(f, m);
+  if (!a || !a->figures.count(k)) return std::nan("");
+  return a->figures.at(k).mean;
+}
+
+void check_feature(const std::string& feature) {
+  ExperimentConfig cfg;
+  cfg.features = {feature};
+  cfg.seeds = {11, 12};
+  const ExperimentResult r = run_experiment(cfg);
+  auto F = [&](const std::string& m, const std::string& k) { return fig(r, feature, m, k); };
+
+  // (1) Tactile data helps over the window where the fingers cross the feature (Fig. 9).
+  EXPECT_LT(F(T, "window_mean_error"), 0.8 * F(P, "window_mean_error"));
+  // (2) The mixture is at least as good as the single Gaussian over the same window (Fig. 11a).
+  EXPECT_LE(F(G, "window_mean_error"), F(T, "window_mean_error"));
+  // (3) On/off-feature: no localization before contact (error near the prior's over the same bins),
+  // variance high before contact and sharply lower on the feature (Fig. 12b); the plain mixture
+  // localizes earlier.
+  EXPECT_GT(F(O, "pre_contact_mean_error"), 0.7 * F(O, "pre_contact_prior_error"));
+  EXPECT_LT(F(O, "window_mean_variance"), 0.5 * F(O, "pre_contact_mean_variance"));
+  EXPECT_LT(F(G, "pre_contact_mean_error"), F(O, "pre_contact_mean_error"));
+  // (4) The headline: < 0.2 in once the fingers have crossed the feature.
+  EXPECT_LT(F(O, "post_contact_mean_error"), 0.2);
+  // (5) A few dominant singular values and a long tail (measured: sigma_4/sigma_1 ~ 0.04,
+  // sigma_8/sigma_1 ~ 0.004 on the bump; the paper's 0.38 and 0.034).
+  for (const auto& run : r.runs) {
+    const auto& s = run.svd_uncentred.normalized;
+    ASSERT_EQ(s.size(), 8);
+    EXPECT_GT(s(3), 0.02) << "seed " << run.seed;
+    EXPECT_LT(s(s.size() - 1), 0.1) << "seed " << run.seed;
+    EXPECT_LT(s(1), 0.9) << "seed " << run.seed;  // sigma_1 dominates
+  }
+  for (const auto& m : {P, T, G, O})
+    std::printf("[%s] %-26s window %.3f pre %.3f (prior %.3f) post %.3f | var pre %.4f window %.4f\n", feature.c_str(),
+                m.c_str(), F(m, "window_mean_error"), F(m, "pre_contact_mean_error"), F(m, "pre_contact_prior_error"),
+                F(m, "post_contact_mean_error"), F(m, "pre_contact_mean_variance"), F(m, "window_mean_variance"));
+}
+
+TEST(PaperFindings, Bump) { check_feature("bump"); }
+TEST(PaperFindings, Snap) { check_feature("snap"); }
+TEST(PaperFindings, Grommet) { check_feature("grommet"); }
+
+}  // namespace
+}  // namespace hapticloc
