@@ -49,6 +49,8 @@ KernelMixture::KernelMixture(StateMatrix states, MeasurementMatrix z, KernelMixt
   if (!(params_.cutoff_sigmas > 0.0) || !std::isfinite(params_.cutoff_sigmas))
     throw ConfigError("lazy mixture: gmm_cutoff_sigmas must be > 0, got " + std::to_string(params_.cutoff_sigmas));
   if (params_.fallback_k == 0) params_.fallback_k = 1;
+  if (!(params_.grid_cell >= 0.0) || !std::isfinite(params_.grid_cell))
+    throw ConfigError("lazy mixture: state_grid must be >= 0 (inches), got " + std::to_string(params_.grid_cell));
   radius_ = params_.cutoff_sigmas * std::sqrt(params_.sigma_x);
   log_norm_t_ = -0.5 * static_cast<double>(z_.cols()) * std::log(2.0 * std::numbers::pi * params_.sigma_t);
 
@@ -83,6 +85,7 @@ KernelMixture::KernelMixture(StateMatrix states, MeasurementMatrix z, KernelMixt
 }
 
 void KernelMixture::prepare(const double* z, Scratch& s) const {
+  s.node_cache.clear();  // lattice mode: nodes are evaluated once per prepared call
   const Eigen::Index n = gz_.rows(), d = gz_.cols();
   Eigen::ArrayXd dz2(n);
   for (Eigen::Index i = 0; i < n; ++i) {
@@ -101,6 +104,24 @@ void KernelMixture::prepare(const double* z, Scratch& s) const {
 
 double KernelMixture::log_density(Point2 x, const double* z, Scratch& s) const {
   if (!std::isfinite(x.x) || !std::isfinite(x.y)) return kNegInf;
+  if (params_.grid_cell > 0.0) {
+    const double h = params_.grid_cell;
+    const double fx = std::round(x.x / h), fy = std::round(x.y / h);
+    if (!(std::abs(fx) < 2e9) || !(std::abs(fy) < 2e9)) return exact_log_density(x, z, s);  // far away: exact
+    const Point2 node{fx * h, fy * h};
+    if (s.prepared_for != z) return exact_log_density(node, z, s);  // not prepared: no cache
+    const auto key = (static_cast<std::uint64_t>(static_cast<std::uint32_t>(static_cast<std::int32_t>(fx))) << 32) |
+                     static_cast<std::uint32_t>(static_cast<std::int32_t>(fy));
+    const auto it = s.node_cache.find(key);
+    if (it != s.node_cache.end()) return it->second;
+    const double v = prepared_log_density(node, z, s);
+    s.node_cache.emplace(key, v);
+    return v;
+  }
+  return prepared_log_density(x, z, s);
+}
+
+double KernelMixture::prepared_log_density(Point2 x, const double* z, Scratch& s) const {
   if (s.prepared_for != z) return exact_log_density(x, z, s);
   // Prepared path: log p = log_norm_t - dz2_min / (2 st) + log(sum phi_i psi_i) - log(sum phi_i).
   const double r2 = radius_ * radius_, inv2sx = 0.5 / params_.sigma_x;

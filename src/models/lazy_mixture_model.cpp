@@ -31,7 +31,8 @@ LazyMixtureModel::LazyMixtureModel(std::shared_ptr<const HapticMap> map, std::ve
       name_(std::move(name)),
       mixture_(map_->states(), detail::gather_columns(map_->measurements(), channels_),
                KernelMixtureParams{config.gmm_sigma_x, resolve_sigma_t(*map_, channels_, config.gmm_sigma_t),
-                                   config.gmm_cutoff_sigmas, std::min(std::max<std::size_t>(config.k, 1), map_->size())}) {}
+                                   config.gmm_cutoff_sigmas, std::min(std::max<std::size_t>(config.k, 1), map_->size()),
+                                   config.state_grid}) {}
 
 void LazyMixtureModel::log_likelihood(const StateMatrix& states, const Measurement& z,
                                       Eigen::Ref<Eigen::VectorXd> out) const {

@@ -21,7 +21,7 @@ using Parts = std::vector<MeasurementModelPtr>;
 MeasurementModelPtr proprio_part(const std::string& name, const std::shared_ptr<const HapticMap>& map,
                                  const ModelConfig& c) {
   return std::make_shared<LocalGaussianModel>(map, select_channels(map->channels(), c.proprio_channels, name), c.k,
-                                              c.floor_fraction, name + "/prop");
+                                              c.floor_fraction, name + "/prop", c.state_grid);
 }
 
 // Eq. 6-7 per tactile sensor: the sensors are conditionally independent given state (Eq. 8 applied
@@ -31,7 +31,7 @@ void add_tactile_gaussians(Parts& parts, const std::string& name, const std::sha
                            const ModelConfig& c) {
   for (auto& g : tactile_groups(map->channels(), c.tactile_channels, name))
     parts.push_back(std::make_shared<LocalGaussianModel>(map, std::move(g.channels), c.k, c.floor_fraction,
-                                                         name + "/" + g.sensor));
+                                                         name + "/" + g.sensor, c.state_grid));
 }
 
 // Eq. 9 per tactile sensor, so the -gmm and -gmm-onoff models differ only by the off-feature lumping.

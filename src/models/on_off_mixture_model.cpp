@@ -62,7 +62,7 @@ OnOffMixtureModel::OnOffMixtureModel(std::shared_ptr<const HapticMap> map, std::
     StateMatrix on_states(static_cast<Eigen::Index>(on_rows.size()), 2);
     for (std::size_t j = 0; j < on_rows.size(); ++j) on_states.row(static_cast<Eigen::Index>(j)) = X.row(on_rows[j]);
     const KernelMixtureParams p{config.gmm_sigma_x, resolve_sigma_t(*map_, g.channels, config.gmm_sigma_t),
-                                config.gmm_cutoff_sigmas, std::min(std::max<std::size_t>(config.k, 1), on_rows.size())};
+                                config.gmm_cutoff_sigmas, std::min(std::max<std::size_t>(config.k, 1), on_rows.size()), config.state_grid};
     s.on.emplace(std::move(on_states), detail::gather_columns(map_->measurements(), g.channels, on_rows), p);
     // Eq. 12: one Gaussian over every off-feature training pair, floored like the local Gaussians.
     sample_moments(map_->measurements(), off_rows, g.channels, s.off_mean, s.off_cov);

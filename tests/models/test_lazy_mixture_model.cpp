@@ -50,6 +50,7 @@ TEST_P(LazyMixtureDense, EqualsDenseSumWhenTheCutoffCoversTheMap) {
   for (std::uint64_t seed : {11u, 12u, 13u, 14u, 15u}) {
     const auto map = HapticMap::build(random_corpus(seed, 150, 3));
     ModelConfig cfg;
+    cfg.state_grid = 0.0;  // exact reference path
     cfg.gmm_sigma_t = st;
     cfg.gmm_cutoff_sigmas = 100.0;  // r = 8.7 in covers [0, 1]^2
     const std::vector<std::size_t> ch{0, 2};
@@ -76,6 +77,7 @@ TEST_P(LazyMixtureDense, DefaultCutoffStaysWithinTheTruncationBound) {
   for (std::uint64_t seed : {21u, 22u, 23u}) {
     const auto map = HapticMap::build(random_corpus(seed, 400, 3));
     ModelConfig cfg;
+    cfg.state_grid = 0.0;  // exact reference path
     cfg.gmm_sigma_t = st;
     const std::vector<std::size_t> ch{0, 1, 2};
     LazyMixtureModel model(map, ch, cfg);
@@ -123,6 +125,7 @@ INSTANTIATE_TEST_SUITE_P(SigmaT, LazyMixtureDense, ::testing::Values(0.001, 0.05
 TEST(LazyMixtureModel, OffTheMapUsesTheKNearestPoints) {
   const auto map = HapticMap::build(random_corpus(31, 200, 2));
   ModelConfig cfg;
+  cfg.state_grid = 0.0;  // exact reference path
   cfg.k = 12;
   cfg.gmm_sigma_t = 0.01;
   LazyMixtureModel model(map, {0, 1}, cfg);
@@ -153,6 +156,7 @@ TEST(LazyMixtureModel, AutoSigmaTIsScaleFree) {
   Corpus b = a;
   b.z *= 1000.0;
   ModelConfig cfg;
+  cfg.state_grid = 0.0;  // exact reference path
   cfg.gmm_sigma_t = 0.0;  // auto
   LazyMixtureModel ma(HapticMap::build(a), {0, 1, 2}, cfg);
   LazyMixtureModel mb(HapticMap::build(b), {0, 1, 2}, cfg);
@@ -173,6 +177,7 @@ TEST(LazyMixtureModel, AutoSigmaTIsScaleFree) {
 TEST(LazyMixtureModel, RejectsBadParameters) {
   const auto map = HapticMap::build(random_corpus(51, 50, 2));
   ModelConfig cfg;
+  cfg.state_grid = 0.0;  // exact reference path
   cfg.gmm_sigma_x = 0.0;
   EXPECT_THROW(LazyMixtureModel(map, {0, 1}, cfg), ConfigError);
   cfg = {};

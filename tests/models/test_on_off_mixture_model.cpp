@@ -68,6 +68,7 @@ double brute_onoff(const HapticMap& map, const std::vector<ChannelGroup>& groups
 TEST(OnOffMixtureModel, EqualsBruteForceEq11And12) {
   const auto map = small_map();
   ModelConfig cfg;
+  cfg.state_grid = 0.0;  // exact reference path
   cfg.gmm_cutoff_sigmas = 100.0;  // visit every on-feature point: exact Eq. 9
   const auto groups = tactile_groups(map->channels(), "tact.*");
   OnOffMixtureModel model(map, groups, cfg);
@@ -112,6 +113,7 @@ TEST(OnOffMixtureModel, OverridesTakePrecedenceOverTheSidecar) {
   const auto groups = tactile_groups(map->channels(), "tact.*");
   OnOffMixtureModel from_sidecar(map, groups);
   ModelConfig cfg;
+  cfg.state_grid = 0.0;  // exact reference path
   Region small;
   small.discs.push_back({testing::kBumpCenter, 0.3});
   cfg.on_feature = small;

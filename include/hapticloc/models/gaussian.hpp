@@ -36,6 +36,8 @@ class CholeskyGaussian {
   bool ok() const { return ok_; }
   double log_det() const { return log_det_; }   ///< log |Sigma + jitter I|
   double jitter() const { return jitter_; }     ///< jitter added by the fallback (0 if none)
+  /// The lower Cholesky factor L (Sigma + jitter I = L L^T); valid if ok().
+  Eigen::MatrixXd lower() const { return llt_.matrixL(); }
 
  private:
   Eigen::LLT<Eigen::MatrixXd> llt_;

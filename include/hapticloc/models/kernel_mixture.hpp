@@ -10,6 +10,7 @@
 // fallback. The exps run vectorized (Eigen) over the visited terms.
 // Immutable after construction; const calls are thread-safe (scratch is passed in).
 #include <cstdint>
+#include <unordered_map>
 #include <vector>
 
 #include "hapticloc/core/types.hpp"
@@ -22,6 +23,9 @@ struct KernelMixtureParams {
   double sigma_t = 0.001;        ///< channel units^2 (measurement kernel variance, per channel)
   double cutoff_sigmas = 4.0;    ///< visit radius in units of sqrt(sigma_x)
   std::size_t fallback_k = 30;   ///< nearest points used when none lies within the radius
+  /// > 0: the state is rounded to the nearest node of a lattice of this spacing (inches) and Eq. 9 is
+  /// evaluated exactly there, once per node per prepared call (ModelConfig::state_grid). 0 = exact.
+  double grid_cell = 0.0;
 };
 
 class KernelMixture {
@@ -35,6 +39,8 @@ class KernelMixture {
     Eigen::ArrayXd psi, psi_visit;
     double dz2_min = 0.0;
     const double* prepared_for = nullptr;
+    // Lattice mode: log p at each node visited since prepare() (key = packed node indices).
+    std::unordered_map<std::uint64_t, double> node_cache;
   };
 
   /// `states` (n x 2, inches) and `z` (n x d) pair row by row; n >= 1, d >= 1. Throws ConfigError
@@ -63,6 +69,7 @@ class KernelMixture {
 
  private:
   double finish(std::size_t n, Scratch& s) const;
+  double prepared_log_density(Point2 x, const double* z, Scratch& s) const;  // at x, no lattice
   double exact_log_density(Point2 x, const double* z, Scratch& s) const;
 
   NeighborIndex index_;       // states in construction order (fallback kNN)

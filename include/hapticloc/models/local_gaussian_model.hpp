@@ -24,8 +24,11 @@ class LocalGaussianModel final : public MeasurementModel {
   /// `channels`: non-empty, distinct indices into map->channels(). Requires 1 <= k <= map->size()
   /// and floor_fraction >= 0 (0 = the paper's Eq. 5 without floor; the jitter fallback then applies).
   /// Throws ConfigError otherwise.
+  /// `grid_cell` > 0 (ModelConfig::state_grid): the moments and Cholesky factors are precomputed at the
+  /// nodes of a lattice of that spacing (inches) covering the map plus 0.1 in, and a state is scored
+  /// at its nearest node; states off that lattice are scored exactly. 0 = exact at every call.
   LocalGaussianModel(std::shared_ptr<const HapticMap> map, std::vector<std::size_t> channels, std::size_t k = 30,
-                     double floor_fraction = 0.05, std::string name = "local-gaussian");
+                     double floor_fraction = 0.05, std::string name = "local-gaussian", double grid_cell = 0.0);
 
   std::string name() const override { return name_; }
   std::vector<std::size_t> channels() const override { return channels_; }
@@ -39,6 +42,8 @@ class LocalGaussianModel final : public MeasurementModel {
   /// The diagonal added to every local covariance, one entry per channel of channels().
   const Eigen::VectorXd& floor_variance() const { return floor_; }
   std::size_t k() const { return k_; }
+  /// Lattice spacing in use (0 = exact; also 0 if the lattice would exceed 2^21 nodes).
+  double grid_cell() const { return grid_.empty() ? 0.0 : h_; }
 
  private:
   std::shared_ptr<const HapticMap> map_;
@@ -47,6 +52,15 @@ class LocalGaussianModel final : public MeasurementModel {
   std::string name_;
   MeasurementMatrix zc_;     // training measurements of channels_, contiguous (n x d)
   Eigen::VectorXd floor_;
+  // Lattice of precomputed moments: node (ix, iy) = (ix0_ + i, iy0_ + j) * h_, row-major j * nx_ + i.
+  struct Node {
+    double log_c;  // -(log|Sigma| + d log 2 pi) / 2, or -inf if the factorization failed
+  };
+  double h_ = 0.0;
+  long ix0_ = 0, iy0_ = 0, nx_ = 0, ny_ = 0;
+  std::vector<Node> grid_;
+  std::vector<double> mean_;   // d per node
+  std::vector<double> lower_;  // d x d per node, row-major lower Cholesky factor
 };
 
 }  // namespace hapticloc
