@@ -96,7 +96,12 @@ TEST(SwipeSimulator, TestScanIsTwentySwipesCentredOnTheFeature) {
   }
   const Point2 center = *c.sidecar.feature_center;
   EXPECT_NEAR(std::accumulate(ys.begin(), ys.end(), 0.0) / 20.0, center.y, 0.02);
-  EXPECT_NEAR((ys.back() - ys.front()) / 19.0, 0.1, 0.005);
+  // Auto spacing spreads the swipes over the lines where a fingertip's centre crosses the feature:
+  // 2 R + (middle - index lateral offset), about 0.084 in apart for the bump ("approximately 0.1 in").
+  const sim::HandConfig hand;
+  const double band = 2.0 * sim::Feature::bump().outer_radius + (hand.middle_offset.y - hand.index_offset.y);
+  EXPECT_NEAR((ys.back() - ys.front()) / 19.0, band / 19.0, 0.005);
+  EXPECT_NEAR(band / 19.0, 0.1, 0.02);
   EXPECT_EQ(c.sidecar.extra.at("scan_kind"), "test");
   EXPECT_EQ(bump_run().train.sidecar.extra.at("scan_kind"), "train");
 }
