@@ -165,14 +165,6 @@ std::vector<std::uint64_t> parse_seeds(const std::string& s) {
   return out;
 }
 
-std::vector<std::string> split(const std::string& s) {
-  std::vector<std::string> out;
-  std::stringstream ss(s);
-  for (std::string item; std::getline(ss, item, ',');)
-    if (!item.empty()) out.push_back(item);
-  return out;
-}
-
 }  // namespace
 
 void add_results(CLI::App& app) {
@@ -194,8 +186,8 @@ void add_results(CLI::App& app) {
   sub->callback([args] {
     ExperimentConfig cfg;
     cfg.seeds = parse_seeds(args->seeds);
-    cfg.features = split(args->features);
-    cfg.models = split(args->models);
+    cfg.features = split_list(args->features);
+    cfg.models = split_list(args->models);
     cfg.work_dir = args->work;
     cfg.evaluation.threads = args->threads;
     const bool tty = ::isatty(STDERR_FILENO) == 1;

@@ -2,7 +2,17 @@
 
 #include <unistd.h>
 
+#include <sstream>
+
 namespace hapticloc::cli {
+
+std::vector<std::string> split_list(const std::string& s) {
+  std::vector<std::string> out;
+  std::stringstream ss(s);
+  for (std::string item; std::getline(ss, item, ',');)
+    if (!item.empty()) out.push_back(item);
+  return out;
+}
 
 void add_filter_options(CLI::App* sub, FilterOptions& o) {
   auto& f = o.localizer.filter;

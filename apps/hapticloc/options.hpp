@@ -3,6 +3,7 @@
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <string>
+#include <vector>
 
 #include "hapticloc/eval/localizer.hpp"
 #include "hapticloc/models/model_registry.hpp"
@@ -13,6 +14,9 @@ struct FilterOptions {
   LocalizerOptions localizer;
   ModelConfig model;
 };
+
+/// Non-empty items of a comma-separated list ("a,b,,c" -> a, b, c).
+std::vector<std::string> split_list(const std::string& s);
 
 /// --seed, --particles, --process-var, --inject-fraction, --keep-belief, --k, --floor-fraction,
 /// --sigma-x, --sigma-t, --proprio-channels, --tactile-channels. Defaults are the paper's.

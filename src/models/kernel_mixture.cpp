@@ -121,49 +121,9 @@ double KernelMixture::log_density(Point2 x, const double* z, Scratch& s) const {
   return prepared_log_density(x, z, s);
 }
 
-double KernelMixture::prepared_log_density(Point2 x, const double* z, Scratch& s) const {
-  if (s.prepared_for != z) return exact_log_density(x, z, s);
-  // Prepared path: log p = log_norm_t - dz2_min / (2 st) + log(sum phi_i psi_i) - log(sum phi_i).
-  const double r2 = radius_ * radius_, inv2sx = 0.5 / params_.sigma_x;
-  std::size_t n = 0;
-  const long cy0 = cell_floor((x.y - radius_ - y0_) / cell_, 0, ncy_);
-  const long cy1 = cell_floor((x.y + radius_ - y0_) / cell_, -1, ncy_ - 1);
-  for (long cy = cy0; cy <= cy1; ++cy) {
-    const double row_lo = y0_ + static_cast<double>(cy) * cell_, row_hi = row_lo + cell_;
-    const double dy = x.y < row_lo ? row_lo - x.y : (x.y > row_hi ? x.y - row_hi : 0.0);
-    const double half = std::sqrt(std::max(0.0, r2 - dy * dy));
-    const long cx0 = cell_floor((x.x - half - x0_) / cell_, 0, ncx_);
-    const long cx1 = cell_floor((x.x + half - x0_) / cell_, -1, ncx_ - 1);
-    if (cx0 > cx1) continue;
-    const std::uint32_t begin = cell_start_[static_cast<std::size_t>(cy * ncx_ + cx0)];
-    const std::uint32_t end = cell_start_[static_cast<std::size_t>(cy * ncx_ + cx1) + 1];
-    reserve(s, n + (end - begin));
-    for (std::uint32_t i = begin; i < end; ++i) {
-      const double ex = gx_(i, 0) - x.x, ey = gx_(i, 1) - x.y;
-      const double dx2 = ex * ex + ey * ey;
-      if (dx2 > r2) continue;
-      s.log_phi[static_cast<Eigen::Index>(n)] = -dx2 * inv2sx;
-      s.psi_visit[static_cast<Eigen::Index>(n)] = s.psi[static_cast<Eigen::Index>(i)];
-      ++n;
-    }
-  }
-  if (n == 0) return exact_log_density(x, z, s);  // fallback to the nearest samples
-  const auto m = static_cast<Eigen::Index>(n);
-  const double max_phi = s.log_phi.head(m).maxCoeff();
-  s.log_phi.head(m) = (s.log_phi.head(m) - max_phi).exp();  // phi / max phi, in (0, 1]
-  const double den = s.log_phi.head(m).sum();
-  const double num = (s.log_phi.head(m) * s.psi_visit.head(m)).sum();
-  if (!(num > 0.0) || !(den > 0.0)) return exact_log_density(x, z, s);  // underflow: exact log path
-  const double v = log_norm_t_ - s.dz2_min * (0.5 / params_.sigma_t) + std::log(num) - std::log(den);
-  return std::isfinite(v) ? v : kNegInf;
-}
-
-double KernelMixture::exact_log_density(Point2 x, const double* z, Scratch& s) const {
-  // Eq. 9 with eta = 1 / sum phi: log p = LSE(log phi_i + log N_i) - LSE(log phi_i). The constant of
-  // phi cancels; that of N is added once in finish().
-  const Eigen::Index d = gz_.cols();
+template <class Visit>
+std::size_t KernelMixture::visit_within_cutoff(Point2 x, Scratch& s, Visit&& visit) const {
   const double r2 = radius_ * radius_;
-  const double inv2sx = 0.5 / params_.sigma_x, inv2st = 0.5 / params_.sigma_t;
   std::size_t n = 0;
   const long cy0 = cell_floor((x.y - radius_ - y0_) / cell_, 0, ncy_);
   const long cy1 = cell_floor((x.y + radius_ - y0_) / cell_, -1, ncy_ - 1);
@@ -182,18 +142,48 @@ double KernelMixture::exact_log_density(Point2 x, const double* z, Scratch& s) c
       const double ex = gx_(i, 0) - x.x, ey = gx_(i, 1) - x.y;
       const double dx2 = ex * ex + ey * ey;
       if (dx2 > r2) continue;
-      const double* zi = gz_.data() + static_cast<Eigen::Index>(i) * d;  // row-major, contiguous
-      double dz2 = 0.0;
-      for (Eigen::Index c = 0; c < d; ++c) {
-        const double e = z[c] - zi[c];
-        dz2 += e * e;
-      }
-      const double lp = -dx2 * inv2sx;
-      s.log_phi[static_cast<Eigen::Index>(n)] = lp;
-      s.log_term[static_cast<Eigen::Index>(n)] = lp - dz2 * inv2st;
+      visit(static_cast<Eigen::Index>(n), i, dx2);
       ++n;
     }
   }
+  return n;
+}
+
+double KernelMixture::prepared_log_density(Point2 x, const double* z, Scratch& s) const {
+  if (s.prepared_for != z) return exact_log_density(x, z, s);
+  // Prepared path: log p = log_norm_t - dz2_min / (2 st) + log(sum phi_i psi_i) - log(sum phi_i).
+  const double inv2sx = 0.5 / params_.sigma_x;
+  const std::size_t n = visit_within_cutoff(x, s, [&](Eigen::Index j, std::uint32_t i, double dx2) {
+    s.log_phi[j] = -dx2 * inv2sx;
+    s.psi_visit[j] = s.psi[static_cast<Eigen::Index>(i)];
+  });
+  if (n == 0) return exact_log_density(x, z, s);  // fallback to the nearest samples
+  const auto m = static_cast<Eigen::Index>(n);
+  const double max_phi = s.log_phi.head(m).maxCoeff();
+  s.log_phi.head(m) = (s.log_phi.head(m) - max_phi).exp();  // phi / max phi, in (0, 1]
+  const double den = s.log_phi.head(m).sum();
+  const double num = (s.log_phi.head(m) * s.psi_visit.head(m)).sum();
+  if (!(num > 0.0) || !(den > 0.0)) return exact_log_density(x, z, s);  // underflow: exact log path
+  const double v = log_norm_t_ - s.dz2_min * (0.5 / params_.sigma_t) + std::log(num) - std::log(den);
+  return std::isfinite(v) ? v : kNegInf;
+}
+
+double KernelMixture::exact_log_density(Point2 x, const double* z, Scratch& s) const {
+  // Eq. 9 with eta = 1 / sum phi: log p = LSE(log phi_i + log N_i) - LSE(log phi_i). The constant of
+  // phi cancels; that of N is added once in finish().
+  const Eigen::Index d = gz_.cols();
+  const double inv2sx = 0.5 / params_.sigma_x, inv2st = 0.5 / params_.sigma_t;
+  const std::size_t n = visit_within_cutoff(x, s, [&](Eigen::Index j, std::uint32_t i, double dx2) {
+    const double* zi = gz_.data() + static_cast<Eigen::Index>(i) * d;  // row-major, contiguous
+    double dz2 = 0.0;
+    for (Eigen::Index c = 0; c < d; ++c) {
+      const double e = z[c] - zi[c];
+      dz2 += e * e;
+    }
+    const double lp = -dx2 * inv2sx;
+    s.log_phi[j] = lp;
+    s.log_term[j] = lp - dz2 * inv2st;
+  });
   if (n == 0) {  // off the map: the map extends by its nearest samples
     index_.knn(x, params_.fallback_k, s.idx, s.dist);
     return log_density_over(x, z, s.idx, s);

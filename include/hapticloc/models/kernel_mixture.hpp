@@ -71,6 +71,10 @@ class KernelMixture {
   double finish(std::size_t n, Scratch& s) const;
   double prepared_log_density(Point2 x, const double* z, Scratch& s) const;  // at x, no lattice
   double exact_log_density(Point2 x, const double* z, Scratch& s) const;
+  /// Calls visit(n, i, |x_i - x|^2) for the n-th grid-sorted training point i within the cutoff
+  /// radius of x (Eq. 9's radius query), scratch reserved; returns how many were visited.
+  template <class Visit>
+  std::size_t visit_within_cutoff(Point2 x, Scratch& s, Visit&& visit) const;
 
   NeighborIndex index_;       // states in construction order (fallback kNN)
   MeasurementMatrix z_;       // construction order
