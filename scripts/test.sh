@@ -5,7 +5,8 @@
 #      report; tests labelled "slow" are left out there
 #   3. clang libFuzzer targets of every parser (build-fuzz/), each run briefly from its committed seeds
 #      in fuzz/corpus/<target>; new inputs go to a temporary directory, never into the repository
-# Knobs: HAPTICLOC_SKIP_ASAN=1, HAPTICLOC_SKIP_FUZZ=1, HAPTICLOC_FUZZ_SECONDS (default 60 per target).
+# Knobs: HAPTICLOC_SKIP_ASAN=1, HAPTICLOC_SKIP_FUZZ=1, HAPTICLOC_FUZZ_SECONDS (default 60 per target),
+# HAPTICLOC_FUZZ_SEED (default 1: CI's fuzzing is reproducible; the long run in docs/errors.md varies it).
 # The long fuzz run is documented in docs/errors.md.
 set -Eeuo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -60,7 +61,7 @@ if [ "${HAPTICLOC_SKIP_FUZZ:-0}" != "1" ]; then
     echo "== fuzz $target: ${secs}s from fuzz/corpus/$seeds"
     # First directory receives new inputs (temporary); the committed seeds are read only.
     if ! ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
-         "$fuzz/fuzz/$target" -max_total_time="$secs" -rss_limit_mb=2048 -timeout=10 -max_len=65536 \
+         "$fuzz/fuzz/$target" -max_total_time="$secs" -seed="${HAPTICLOC_FUZZ_SEED:-1}" -rss_limit_mb=2048 -timeout=10 -max_len=65536 \
          -artifact_prefix="$artifacts/$target-" -print_final_stats=1 \
          "$work/$target" "$here/fuzz/corpus/$seeds" > "$work/$target.log" 2>&1; then
       tail -n 60 "$work/$target.log"

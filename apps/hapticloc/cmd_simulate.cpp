@@ -38,7 +38,7 @@ void add_simulate(CLI::App& app) {
       nlohmann::json j;
       try {
         j = nlohmann::json::parse(in);
-      } catch (const nlohmann::json::parse_error& e) {
+      } catch (const nlohmann::json::exception& e) {  // syntax errors and numbers out of range alike
         throw InputError(args->config, 0, "", std::string("invalid JSON: ") + e.what());
       }
       try {

@@ -213,6 +213,11 @@ Sidecar read_sidecar(const std::string& path) {
     std::string what = e.what();
     const std::size_t pos = what.find("syntax error");
     throw InputError(path, line, "", "malformed JSON: " + (pos == std::string::npos ? what : what.substr(pos)));
+  } catch (const json::exception& e) {
+    // Not a syntax error but still unreadable, e.g. a number that overflows a double (found by fuzz_sidecar).
+    std::string what = e.what();
+    const std::size_t pos = what.find("] ");
+    throw InputError(path, 0, "", "malformed JSON: " + (pos == std::string::npos ? what : what.substr(pos + 2)));
   }
   return sidecar_from_json(j, path);
 }

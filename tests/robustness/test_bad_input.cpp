@@ -129,6 +129,19 @@ TEST(BadInput, MalformedSidecar) {
   EXPECT_FALSE(fs::exists(d.file("m.hlmap")));
 }
 
+// Regression (fuzz_sidecar crash): a number that overflows a double is not a JSON syntax error, and
+// escaped the reader as nlohmann's out_of_range.
+TEST(BadInput, SidecarNumberOutOfRange) {
+  TempDir d;
+  const std::string f = d.file("c.csv");
+  write_text(f, kHeader + rows(30));
+  write_text(f + ".json", "{\"unit\": 666666667e666666666}");
+  const auto r = run_cli("train --corpus " + q(f) + " --out " + q(d.file("m.hlmap")));
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_THAT(r.err, HasSubstr(f + ".json: malformed JSON: number overflow"));
+  EXPECT_FALSE(fs::exists(d.file("m.hlmap")));
+}
+
 TEST(BadInput, KLargerThanTheCorpus) {
   TempDir d;
   const std::string f = d.file("c.csv");
