@@ -74,7 +74,7 @@ std::vector<Finding> paper_findings(const ExperimentResult& r, SvdFindingThresho
     }
     {
       Finding x{"5", f, "A few dominant singular values and a long tail (Section III-D)",
-                "mean over seeds of the uncentred spectrum: sigma_4/sigma_1 > " + f3(th.fourth_min) +
+                "mean over seeds of the uncentred spectrum: sigma_4/sigma_last > " + f3(th.fourth_over_last_min) +
                     " and sigma_last/sigma_1 < " + f3(th.last_max),
                 "", false, true};
       std::vector<double> s4, sl;
@@ -85,8 +85,8 @@ std::vector<Finding> paper_findings(const ExperimentResult& r, SvdFindingThresho
         }
       const double a = stat_of(s4).mean, b = stat_of(sl).mean;
       x.computable = finite({a, b});
-      x.holds = x.computable && a > th.fourth_min && b < th.last_max;
-      x.numbers = "sigma_4/sigma_1 " + f3(a) + ", sigma_last/sigma_1 " + f3(b);
+      x.holds = x.computable && a > th.fourth_over_last_min * b && b < th.last_max;
+      x.numbers = "sigma_4/sigma_1 " + f3(a) + ", sigma_last/sigma_1 " + f3(b) + " (sigma_4/sigma_last " + f3(a / b) + ")";
       out.push_back(x);
     }
   }

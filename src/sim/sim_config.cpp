@@ -64,6 +64,8 @@ void visit(C& c, F&& f, NoiseConfig*) {
   f("start_sigma", c.start_sigma);
   f("material_shift_sigma", c.material_shift_sigma);
   f("test_material_shift_sigma", c.test_material_shift_sigma);
+  f("edge_drag_sigma", c.edge_drag_sigma);
+  f("test_edge_drag_sigma", c.test_edge_drag_sigma);
   f("edge_slip", c.edge_slip);
   f("edge_stay_probability", c.edge_stay_probability);
 }
@@ -162,7 +164,8 @@ void validate(const SimConfig& c) {
   const auto& n = c.noise;
   require(n.prop_sigma >= 0 && n.tactile_sigma >= 0 && n.squeeze_sigma >= 0 && n.stick_slip >= 0 &&
               n.wander_sigma >= 0 && n.lateral_offset_sigma >= 0 && n.start_sigma >= 0 &&
-              n.material_shift_sigma >= 0 && n.test_material_shift_sigma >= 0 && n.edge_slip >= 0,
+              n.material_shift_sigma >= 0 && n.test_material_shift_sigma >= 0 && n.edge_slip >= 0 &&
+              n.edge_drag_sigma >= 0 && n.test_edge_drag_sigma >= 0,
           "noise sigmas must be >= 0");
   require(n.stick_slip_corr >= 0 && n.stick_slip_corr < 1, "noise.stick_slip_corr must be in [0, 1)");
   require(n.wander_length > 0, "noise.wander_length must be > 0");

@@ -126,7 +126,9 @@ bool SwipeGenerator::next(LogRow& row, SampleTruth* truth) {
   row.state = state;
   row.line = 0;
   row.z.resize(static_cast<Eigen::Index>(sim_->channels().size()));
-  sim_->measure(state + request_.material_shift, step / dt, squeeze_, edge_state_, &rng_, row.z.data(), truth);
+  const Point2 shifted = state + request_.material_shift;
+  const Point2 position = shifted + sim_->edge_drag_weight(shifted) * request_.edge_drag;
+  sim_->measure(position, step / dt, squeeze_, edge_state_, &rng_, row.z.data(), truth);
   ++k_;
   return true;
 }
@@ -190,6 +192,17 @@ void SwipeSimulator::measure(Point2 pos, double speed, const std::array<double, 
   if (truth) truth->material_position = pos;
 }
 
+double SwipeSimulator::edge_drag_weight(Point2 pos) const {
+  const Feature& feature = material_.feature();
+  const double half_width = feature.edge_band + config_.hand.tip_radius;
+  double w = 0.0;
+  for (int fi = 0; fi < kFingers; ++fi) {
+    const double u = (norm(pos + hand_.offset(static_cast<Finger>(fi)) - feature.center) - feature.edge_radius) / half_width;
+    if (std::abs(u) < 1.0) w = std::max(w, std::pow(std::cos(0.5 * std::numbers::pi * u), 2));
+  }
+  return w;
+}
+
 Measurement SwipeSimulator::noise_free(Point2 state) const {
   Measurement z(kChannels);
   measure(state, 0.0, {1.0, 1.0}, {0, 0}, nullptr, z.data(), nullptr);
@@ -250,6 +263,8 @@ Corpus SwipeSimulator::training_corpus() const {
       // The material shifts a little in the jig between swipes: recorded states are off (Section III-A).
       const double s = config_.noise.material_shift_sigma;
       req.material_shift = {s * normal(rng), s * normal(rng)};
+      const double e = config_.noise.edge_drag_sigma;  // the finger drags the material at the rim
+      req.edge_drag = {e * normal(rng), e * normal(rng)};
       SwipeGenerator gen(*this, req, rng);
       row = fill_rows(gen, c, row);
       t += p.samples_per_swipe * sample_period() + p.return_time;
@@ -286,6 +301,8 @@ Corpus SwipeSimulator::test_corpus() const {
     req.t0 = t;
     const double s = config_.noise.test_material_shift_sigma;
     req.material_shift = {s * normal(rng), s * normal(rng)};
+    const double e = config_.noise.test_edge_drag_sigma;
+    req.edge_drag = {e * normal(rng), e * normal(rng)};
     append_swipe(req, rng, c);
     t += p.samples_per_swipe * sample_period() + p.return_time;
   }

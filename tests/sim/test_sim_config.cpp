@@ -31,6 +31,7 @@ TEST(SimConfig, JsonRoundTripsEveryField) {
   c.protocol.base_offset = {-1.5, 2.5};
   c.hand.calibration_seed = 0xfedcba9876543210ULL;
   c.noise.edge_slip = 0.123;
+  c.noise.edge_drag_sigma = 0.077;
   c.material.variation_waves = 4;
   const nlohmann::json j = to_json(c);
   EXPECT_EQ(j.at("protocol").at("base_offset"), nlohmann::json({-1.5, 2.5}));
@@ -38,6 +39,7 @@ TEST(SimConfig, JsonRoundTripsEveryField) {
   EXPECT_EQ(to_json(back), j);
   EXPECT_EQ(back.hand.calibration_seed, 0xfedcba9876543210ULL);
   EXPECT_EQ(back.feature, "snap");
+  EXPECT_DOUBLE_EQ(back.noise.edge_drag_sigma, 0.077);
   // Missing keys keep their defaults.
   EXPECT_EQ(to_json(sim_config_from_json(nlohmann::json::object())), to_json(SimConfig{}));
 }

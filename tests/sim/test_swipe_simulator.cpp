@@ -174,9 +174,44 @@ TEST(SwipeSimulator, TrainingStatesAreSlightlyWrongTestStatesExact) {
   }
   EXPECT_EQ(n, 182);
   EXPECT_FALSE(gen.next(row));
-  // Per-swipe shifts in the training corpus: ~0.01-0.02 in (config sigma 0.012 per axis).
+  // Per-swipe shifts in the training corpus: ~0.04 in (config sigma 0.03 per axis); none in the test scan.
   EXPECT_DOUBLE_EQ(SimConfig{}.noise.test_material_shift_sigma, 0.0);
-  EXPECT_NEAR(SimConfig{}.noise.material_shift_sigma * std::sqrt(2.0), 0.017, 0.005);
+  EXPECT_DOUBLE_EQ(SimConfig{}.noise.test_edge_drag_sigma, 0.0);
+  EXPECT_NEAR(SimConfig{}.noise.material_shift_sigma * std::sqrt(2.0), 0.042, 0.005);
+}
+
+// Section III-A: shifts are stochastic near feature edges, not elsewhere. The drag reaches the
+// physics only while a fingertip rides the rim, in full on it, and never off the feature.
+TEST(SwipeSimulator, EdgeDragActsOnlyWhereAFingertipRidesTheRim) {
+  const SwipeSimulator sim(SimConfig{}, kSeed);
+  const Feature& f = sim.feature();
+  const Point2 mo = sim.hand().offset(Finger::Middle);
+  EXPECT_DOUBLE_EQ(sim.edge_drag_weight(f.center + Point2{f.edge_radius, 0.0} - mo), 1.0);
+  EXPECT_DOUBLE_EQ(sim.edge_drag_weight(f.center + Point2{-1.2, -1.0}), 0.0);
+  for (double x = -1.0; x <= 1.0; x += 0.05)
+    for (double y = -1.0; y <= 1.0; y += 0.05) {
+      const double w = sim.edge_drag_weight(f.center + Point2{x, y});
+      EXPECT_GE(w, 0.0);
+      EXPECT_LE(w, 1.0);
+    }
+  Rng rng(4);
+  SwipeRequest req;
+  req.start = {f.center.x - 1.0, f.center.y + f.edge_radius - mo.y};  // middle tip along the rim
+  req.edge_drag = {0.1, -0.05};
+  SwipeGenerator gen = sim.swipe(req, rng);
+  LogRow row;
+  SampleTruth truth;
+  int dragged = 0, exact = 0;
+  while (gen.next(row, &truth)) {
+    const Point2 d = truth.material_position - *row.state;
+    const double w = sim.edge_drag_weight(*row.state);
+    EXPECT_NEAR(d.x, 0.1 * w, 1e-12);
+    EXPECT_NEAR(d.y, -0.05 * w, 1e-12);
+    dragged += w > 0.9;
+    exact += w == 0.0;
+  }
+  EXPECT_GT(dragged, 5);
+  EXPECT_GT(exact, 20);
 }
 
 TEST(SwipeSimulator, AppendSwipeStreamsTheSameRowsAsTheGenerator) {
@@ -306,6 +341,9 @@ TEST(SwipeSimulator, RejectsBadConfigurations) {
   EXPECT_THROW(simulate(cfg, 1), ConfigError);
   cfg = SimConfig{};
   cfg.noise.edge_stay_probability = 1.5;
+  EXPECT_THROW(simulate(cfg, 1), ConfigError);
+  cfg = SimConfig{};
+  cfg.noise.edge_drag_sigma = -0.1;
   EXPECT_THROW(simulate(cfg, 1), ConfigError);
   cfg = SimConfig{};
   cfg.protocol.samples_per_swipe = 0;

@@ -21,7 +21,9 @@ struct Finding {
 
 /// SVD thresholds of finding 5: "a few dominant singular values and a long tail".
 struct SvdFindingThresholds {
-  double fourth_min = 0.02;  ///< sigma_4 / sigma_1 above this: more than three dimensions carry signal
+  /// sigma_4 / sigma_last above this: more than three dimensions carry signal above the tail (scale-
+  /// free; the paper's middle fingertip: 0.7418 / 0.0664 = 11).
+  double fourth_over_last_min = 3.0;
   double last_max = 0.1;     ///< sigma_last / sigma_1 below this: the tail is small
 };
 

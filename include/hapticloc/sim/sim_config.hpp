@@ -70,8 +70,14 @@ struct NoiseConfig {
   double wander_length = 0.3;         ///< correlation length of the wander, inches
   double lateral_offset_sigma = 0.008;  ///< per-swipe error of the commanded swipe line, inches
   double start_sigma = 0.01;          ///< per-swipe error of the start position along the swipe
-  double material_shift_sigma = 0.012;  ///< per swipe and axis, training only: recorded state is off by this
+  double material_shift_sigma = 0.03;   ///< per swipe and axis, training only: recorded state is off by this
   double test_material_shift_sigma = 0.0;  ///< same for the test scan (0: exact ground truth)
+  /// Section III-A: shifts are "stochastic in some regions of state space": where a fingertip rides
+  /// a feature's rim it drags the material by a per-swipe N(0, s^2) amount per axis (training only),
+  /// fading in and out with the fingertip's distance to the rim. The paper's Sigma_x of Eq. 9
+  /// (sqrt(0.0075) = 0.087 in) is of this order.
+  double edge_drag_sigma = 0.1;
+  double test_edge_drag_sigma = 0.0;  ///< same for the test scan (0: exact ground truth)
   double edge_slip = 0.08;            ///< lateral displacement of a fingertip that stays on / slides off
   double edge_stay_probability = 0.5; ///< per swipe and finger Bernoulli: stay on the edge
 };

@@ -34,6 +34,8 @@ struct SwipeRequest {
   /// True material-frame position minus recorded state during this swipe (Section III-A shifts);
   /// zero for a perfectly fixtured material.
   Point2 material_shift;
+  /// Extra shift while a fingertip rides the feature's rim, weighted by edge_drag_weight().
+  Point2 edge_drag;
 };
 
 /// Latent values of one sample, for tests and analyses (never written to a corpus).
@@ -105,6 +107,10 @@ class SwipeSimulator {
   /// The noise-free measurement for a thumb at `state` (no shift, nominal squeeze, no edge slip,
   /// rest speed): the "mean map" of the physics, for tests and plots.
   Measurement noise_free(Point2 state) const;
+
+  /// 0..1: how much a fingertip of a thumb at `material_position` rides the feature's rim
+  /// (cos^2 window of its distance to edge_radius, half-width edge_band + tip_radius; max over fingers).
+  double edge_drag_weight(Point2 material_position) const;
 
   /// Computes the measurement of one sample (used by SwipeGenerator); adds noise from `rng` unless null.
   void measure(Point2 material_position, double speed, const std::array<double, kFingers>& squeeze,
