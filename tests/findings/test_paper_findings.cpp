@@ -30,7 +30,7 @@ void check_feature(const std::string& feature) {
   // (1) Tactile data helps over the window where the fingers cross the feature (Fig. 9).
   EXPECT_LT(F(T, "window_mean_error"), 0.8 * F(P, "window_mean_error"));
   // (2) The mixture beats the single Gaussian over the same window (Fig. 11a). The effect is modest
-  // per seed (bump, seeds 1-14: the mixture ahead on 11, mean 0.085 vs 0.091 in), hence 4 seeds.
+  // per seed (bump, seeds 1-14: the mixture ahead on 12, mean 0.085 vs 0.091 in), hence 4 seeds.
   EXPECT_LE(F(G, "window_mean_error"), F(T, "window_mean_error"));
   // (3) On/off-feature: no localization before contact (error near the prior's over the same bins),
   // variance high before contact and sharply lower on the feature (Fig. 12b); the plain mixture
