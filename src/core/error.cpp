@@ -5,7 +5,10 @@ namespace hapticloc {
 std::string format_input_error(const std::string& file, std::size_t line, const std::string& field,
                                const std::string& reason) {
   std::string msg = file.empty() ? std::string("<input>") : file;
-  if (line > 0) msg += ":" + std::to_string(line);
+  if (line > 0) {
+    msg += ':';  // two appends: GCC 12 -O2 warns falsely on ":" + std::string (stringop-overflow)
+    msg += std::to_string(line);
+  }
   msg += ": ";
   if (!field.empty()) msg += "field '" + field + "': ";
   return msg + reason;

@@ -23,8 +23,10 @@ struct KernelMixtureParams {
   double sigma_t = 0.001;        ///< channel units^2 (measurement kernel variance, per channel)
   double cutoff_sigmas = 4.0;    ///< visit radius in units of sqrt(sigma_x)
   std::size_t fallback_k = 30;   ///< nearest points used when none lies within the radius
-  /// > 0: the state is rounded to the nearest node of a lattice of this spacing (inches) and Eq. 9 is
-  /// evaluated exactly there, once per node per prepared call (ModelConfig::state_grid). 0 = exact.
+  /// > 0: the state is rounded to the nearest node of a lattice of this spacing (inches), and so are
+  /// the training states; phi then factorizes, phi = A[|dx|] A[|dy|] in lattice steps, and Eq. 9 at
+  /// a node is a separable Gaussian blur of the per-cell sums of psi (docs/models.md), truncated to
+  /// the square of half-side ceil(r / h) steps instead of the disc of radius r. 0 = exact.
   double grid_cell = 0.0;
 };
 
@@ -39,8 +41,14 @@ class KernelMixture {
     Eigen::ArrayXd psi, psi_visit;
     double dz2_min = 0.0;
     const double* prepared_for = nullptr;
-    // Lattice mode: log p at each node visited since prepare() (key = packed node indices).
+    // Lattice mode: log p at each node visited since prepare() (key = packed node indices), used
+    // when the separable path is off (lattice too large).
     std::unordered_map<std::uint64_t, double> node_cache;
+    // Separable lattice path: psi summed per lattice cell, and its blur along x, computed lazily per
+    // (row, node column) and valid where row_stamp == epoch.
+    std::vector<double> cell_psi, row_blur;
+    std::vector<std::uint32_t> row_stamp;
+    std::uint32_t epoch = 0;
   };
 
   /// `states` (n x 2, inches) and `z` (n x d) pair row by row; n >= 1, d >= 1. Throws ConfigError
@@ -69,12 +77,19 @@ class KernelMixture {
 
  private:
   double finish(std::size_t n, Scratch& s) const;
+  void build_separable_lattice();
   double prepared_log_density(Point2 x, const double* z, Scratch& s) const;  // at x, no lattice
+  // Eq. 9 at lattice node (fx, fy) by the separable path; NaN if it does not apply there.
+  double separable_log_density(long fx, long fy, Scratch& s) const;
+  // The same sum in log space (when psi underflowed), visiting the pairs of the window.
+  double separable_log_space(long fx, long fy, const double* z, Scratch& s) const;
   double exact_log_density(Point2 x, const double* z, Scratch& s) const;
   /// Calls visit(n, i, |x_i - x|^2) for the n-th grid-sorted training point i within the cutoff
   /// radius of x (Eq. 9's radius query), scratch reserved; returns how many were visited.
   template <class Visit>
-  std::size_t visit_within_cutoff(Point2 x, Scratch& s, Visit&& visit) const;
+  std::size_t visit_within_cutoff(Point2 x, Scratch& s, Visit&& visit) const { return visit_within(x, radius_, s, visit); }
+  template <class Visit>
+  std::size_t visit_within(Point2 x, double radius, Scratch& s, Visit&& visit) const;
 
   NeighborIndex index_;       // states in construction order (fallback kNN)
   MeasurementMatrix z_;       // construction order
@@ -87,6 +102,13 @@ class KernelMixture {
   KernelMixtureParams params_;
   double radius_;
   double log_norm_t_;   // -(d/2) log(2 pi sigma_t)
+  // Separable lattice path (empty lattice_phi_: off). Training states rounded to lattice cells of
+  // the box [lx0_, lx0_ + lw_) x [ly0_, ly0_ + lh_) (lattice steps); cell_of_[i] = cell of the i-th
+  // grid-sorted pair; lattice_phi_[k] = exp(-(k h)^2 / (2 sigma_x)), k = 0..half_; den_ = sum of phi
+  // over the window at every node of the box grown by half_ on each side.
+  std::vector<std::uint32_t> cell_of_;
+  std::vector<double> lattice_phi_, den_;
+  long lx0_ = 0, ly0_ = 0, lw_ = 0, lh_ = 0, half_ = 0;
 };
 
 }  // namespace hapticloc
