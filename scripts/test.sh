@@ -30,8 +30,10 @@ if [ "${HAPTICLOC_SKIP_ASAN:-0}" != "1" ]; then
   t0=$(date +%s)
   current="asan+ubsan"
   asan="$here/build-asan"
+  # -O1 -g1 (line tables: symbolized reports) as the sanitizer docs advise; compiles ~30-50 % faster
+  # than -O2 -g, which is most of this stage.
   cmake -S "$here" -B "$asan" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DHAPTICLOC_SANITIZE=ON \
-        -DHAPTICLOC_BUILD_BENCH=OFF >/dev/null
+        -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" -DHAPTICLOC_BUILD_BENCH=OFF >/dev/null
   cmake --build "$asan" -j "$jobs"
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
     ctest --test-dir "$asan" --output-on-failure -j "$jobs" -LE slow
