@@ -13,5 +13,6 @@ void add_evaluate(CLI::App& app);
 void add_query(CLI::App& app);
 void add_analyze(CLI::App& app);
 void add_results(CLI::App& app);
+void add_bench(CLI::App& app);
 
 }  // namespace hapticloc::cli

@@ -18,6 +18,7 @@ int main(int argc, char** argv) {
   hapticloc::cli::add_query(app);
   hapticloc::cli::add_analyze(app);
   hapticloc::cli::add_results(app);
+  hapticloc::cli::add_bench(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -70,6 +70,29 @@ TEST_F(BumpPipeline, EvaluateIsReproducibleFromItsSeedAndIndependentOfThreads) {
   EXPECT_NE(read_text(path("r1/curve.csv")), read_text(path("r3/curve.csv")));
 }
 
+// Speed is measured, not asserted: what is checked is that every measurement ran and is reported,
+// with its baseline, and that the log's sample rate is the simulator's (1.3 in/s / 0.011 in).
+TEST_F(BumpPipeline, BenchReportsEveryMeasurementWithItsBaseline) {
+  const auto r = run_cli("bench --map '" + path("map.hlmap") + "' --log '" + path("test.csv") +
+                         "' --models proprio,tactile-gmm --particle-counts 75,500 --steps 20 --json '" + path("bench.json") + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(read_text(path("bench.json")));
+  EXPECT_NEAR(static_cast<double>(j["log_rows_per_s"]), 1.3 / 0.011, 0.5);
+  ASSERT_EQ(j["rows"].size(), 8u);  // 2 models x 2 counts x (lattice, exact)
+  int exact = 0;
+  for (const auto& row : j["rows"]) {
+    EXPECT_EQ(row["steps"], 20);
+    EXPECT_GT(static_cast<double>(row["updates_per_s"]), 0.0);
+    exact += row["path"] == "exact";
+  }
+  EXPECT_EQ(exact, 4);
+  EXPECT_NE(r.out.find("x realtime"), std::string::npos);
+  EXPECT_NE(r.out.find("tactile-gmm"), std::string::npos);
+  const auto bad = run_cli("bench --map '" + path("map.hlmap") + "' --log '" + path("test.csv") + "' --particle-counts 75,0");
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find("--particle-counts: '0' is not a positive integer"), std::string::npos) << bad.err;
+}
+
 TEST_F(BumpPipeline, LocalizeWritesOneRowPerInputRow) {
   const auto r = run_cli("localize --map '" + path("map.hlmap") + "' --log '" + path("test.csv") + "' --out -");
   ASSERT_EQ(r.exit_code, 0) << r.err;

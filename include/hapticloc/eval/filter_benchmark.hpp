@@ -1,0 +1,47 @@
+#pragma once
+// Throughput of the whole filter update (resample, predict, Eq. 2 weighting) over a real or simulated
+// log, per model and particle count, on the state lattice and on the exact path (the baseline,
+// measured in the same run), plus the log's own sample rate: updates/s over rows/s is the real-time
+// factor. The library side of `hapticloc bench`; Google Benchmark (bench/) covers single model calls.
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "hapticloc/eval/localizer.hpp"
+#include "hapticloc/io/corpus.hpp"
+#include "hapticloc/map/haptic_map.hpp"
+#include "hapticloc/models/model_config.hpp"
+
+namespace hapticloc {
+
+struct FilterBenchConfig {
+  std::vector<std::string> models{"proprio+tactile-gmm-onoff"};
+  std::vector<std::size_t> particles{75, 1000, 100000};
+  std::size_t steps = 300;         ///< filter updates per (model, particles, path), rows cycled
+  double max_seconds = 5.0;        ///< per measurement: stop early (>= 3 steps) once this is spent
+  bool exact_baseline = true;      ///< also time state_grid = 0 (the reference path)
+  LocalizerOptions localizer;      ///< particles is overridden per row of the table
+  ModelConfig model;
+};
+
+struct FilterBenchRow {
+  std::string model;
+  std::size_t particles = 0;
+  bool lattice = true;             ///< false: the exact baseline (state_grid = 0)
+  std::size_t steps = 0;
+  double seconds = 0.0;            ///< wall time of the steps
+  double updates_per_s = 0.0;
+};
+
+struct FilterBenchResult {
+  std::vector<FilterBenchRow> rows;
+  double log_rows_per_s = 0.0;     ///< the log's sample rate: rows over the time they span within swipes
+};
+
+/// Throws ConfigError on an empty log, no models or a zero particle count. `progress(done, total)`
+/// is called after each measurement.
+FilterBenchResult bench_filter(std::shared_ptr<const HapticMap> map, const Corpus& log, const FilterBenchConfig& config,
+                               const std::function<void(std::size_t, std::size_t)>& progress = {});
+
+}  // namespace hapticloc

@@ -1,0 +1,78 @@
+#include "hapticloc/eval/filter_benchmark.hpp"
+
+#include <algorithm>
+#include <chrono>
+
+#include "hapticloc/core/error.hpp"
+#include "hapticloc/models/model_registry.hpp"
+
+namespace hapticloc {
+
+namespace {
+
+// Rows per second of recording: consecutive rows of one swipe, over the time between them.
+double sample_rate(const Corpus& log) {
+  double span = 0.0;
+  std::size_t intervals = 0;
+  for (std::size_t i = 1; i < log.size(); ++i)
+    if (log.scan[i] == log.scan[i - 1] && log.swipe[i] == log.swipe[i - 1] && log.t[i] > log.t[i - 1]) {
+      span += log.t[i] - log.t[i - 1];
+      ++intervals;
+    }
+  return span > 0.0 ? static_cast<double>(intervals) / span : 0.0;
+}
+
+FilterBenchRow time_filter(const MeasurementModelPtr& model, const HapticMap& map, const Corpus& log,
+                           LocalizerOptions options, std::size_t particles, const FilterBenchConfig& cfg) {
+  options.filter.particles = particles;
+  Localizer loc(model, map.bounds(), options);
+  FilterBenchRow row;
+  row.model = model->name();
+  row.particles = particles;
+  const auto t0 = std::chrono::steady_clock::now();
+  double elapsed = 0.0;
+  for (std::size_t k = 0; k < cfg.steps; ++k) {
+    loc.process(log.row(k % log.size()));
+    ++row.steps;
+    elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (row.steps >= 3 && elapsed > cfg.max_seconds) break;
+  }
+  row.seconds = elapsed;
+  row.updates_per_s = elapsed > 0.0 ? static_cast<double>(row.steps) / elapsed : 0.0;
+  return row;
+}
+
+}  // namespace
+
+FilterBenchResult bench_filter(std::shared_ptr<const HapticMap> map, const Corpus& log, const FilterBenchConfig& cfg,
+                               const std::function<void(std::size_t, std::size_t)>& progress) {
+  if (!map) throw ConfigError("bench: no map");
+  if (log.size() == 0) throw ConfigError("bench: the log has no rows");
+  if (cfg.models.empty()) throw ConfigError("bench: no model named");
+  if (cfg.steps == 0) throw ConfigError("bench: steps must be > 0");
+  for (std::size_t n : cfg.particles)
+    if (n == 0) throw ConfigError("bench: particle counts must be > 0");
+  FilterBenchResult out;
+  out.log_rows_per_s = sample_rate(log);
+  const std::size_t paths = cfg.exact_baseline ? 2 : 1;
+  const std::size_t total = cfg.models.size() * cfg.particles.size() * paths;
+  for (const auto& name : cfg.models) {
+    ModelConfig exact = cfg.model;
+    exact.state_grid = 0.0;
+    const MeasurementModelPtr fast = make_model(name, map, cfg.model);
+    const MeasurementModelPtr reference = cfg.exact_baseline ? make_model(name, map, exact) : nullptr;
+    for (std::size_t n : cfg.particles) {
+      out.rows.push_back(time_filter(fast, *map, log, cfg.localizer, n, cfg));
+      out.rows.back().lattice = cfg.model.state_grid > 0.0;
+      if (progress) progress(out.rows.size(), total);
+      if (reference) {
+        out.rows.push_back(time_filter(reference, *map, log, cfg.localizer, n, cfg));
+        out.rows.back().lattice = false;
+        if (progress) progress(out.rows.size(), total);
+      }
+    }
+  }
+  return out;
+}
+
+}  // namespace hapticloc

@@ -1,0 +1,55 @@
+// bench_filter: every (model, particle count, path) is measured over the requested steps, the exact
+// baseline is the state_grid = 0 model, and the log's sample rate is read from its timestamps.
+#include <gtest/gtest.h>
+
+#include "hapticloc/core/error.hpp"
+#include "hapticloc/eval/filter_benchmark.hpp"
+#include "hapticloc/sim/swipe_simulator.hpp"
+
+namespace hapticloc {
+namespace {
+
+TEST(FilterBenchmark, MeasuresEveryModelCountAndPath) {
+  sim::SimConfig sc;
+  sc.protocol.train_scans = 2;
+  sc.protocol.test_swipes = 2;
+  const auto data = sim::simulate(sc, 4);
+  const auto map = HapticMap::build(data.train);
+  FilterBenchConfig cfg;
+  cfg.models = {"proprio", "tactile-gmm"};
+  cfg.particles = {10, 40};
+  cfg.steps = 7;
+  const FilterBenchResult r = bench_filter(map, data.test, cfg);
+  ASSERT_EQ(r.rows.size(), 8u);
+  for (std::size_t i = 0; i < r.rows.size(); ++i) {
+    const auto& row = r.rows[i];
+    EXPECT_EQ(row.lattice, i % 2 == 0);  // each lattice row is followed by its exact baseline
+    EXPECT_EQ(row.particles, (i / 2) % 2 == 0 ? 10u : 40u);
+    EXPECT_EQ(row.model, i < 4 ? "proprio" : "tactile-gmm");
+    EXPECT_EQ(row.steps, 7u);
+    EXPECT_GT(row.updates_per_s, 0.0);
+  }
+  EXPECT_NEAR(r.log_rows_per_s, sc.protocol.speed / sc.protocol.sample_spacing, 1e-6);
+  cfg.exact_baseline = false;
+  EXPECT_EQ(bench_filter(map, data.test, cfg).rows.size(), 4u);
+}
+
+TEST(FilterBenchmark, RejectsAnEmptyLogNoModelAndZeroParticles) {
+  sim::SimConfig sc;
+  sc.protocol.train_scans = 1;
+  sc.protocol.test_swipes = 1;
+  const auto data = sim::simulate(sc, 5);
+  const auto map = HapticMap::build(data.train);
+  FilterBenchConfig cfg;
+  cfg.models = {"proprio"};
+  cfg.particles = {10};
+  EXPECT_THROW(bench_filter(map, Corpus{}, cfg), ConfigError);
+  cfg.particles = {0};
+  EXPECT_THROW(bench_filter(map, data.test, cfg), ConfigError);
+  cfg.particles = {10};
+  cfg.models.clear();
+  EXPECT_THROW(bench_filter(map, data.test, cfg), ConfigError);
+}
+
+}  // namespace
+}  // namespace hapticloc
