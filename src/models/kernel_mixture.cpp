@@ -239,9 +239,13 @@ double KernelMixture::log_density(Point2 x, const double* z, Scratch& s) const {
                      static_cast<std::uint32_t>(static_cast<std::int32_t>(fy));
     const auto it = s.node_cache.find(key);
     if (it != s.node_cache.end()) return it->second;
-    double v = separable ? separable_log_space(static_cast<long>(fx), static_cast<long>(fy), z, s) : kNegInf;
-    if (!separable) v = prepared_log_density(node, z, s);
-    else if (!(v > kNegInf)) v = exact_log_density(node, z, s);  // no pair in the window: off the map
+    double v = 0.0;
+    if (separable) {
+      v = separable_log_space(static_cast<long>(fx), static_cast<long>(fy), z, s);
+      if (!(v > kNegInf)) v = exact_log_density(node, z, s);  // no pair in the window: off the map
+    } else {
+      v = prepared_log_density(node, z, s);
+    }
     s.node_cache.emplace(key, v);
     return v;
   }

@@ -41,8 +41,8 @@ class KernelMixture {
     Eigen::ArrayXd psi, psi_visit;
     double dz2_min = 0.0;
     const double* prepared_for = nullptr;
-    // Lattice mode: log p at each node visited since prepare() (key = packed node indices), used
-    // when the separable path is off (lattice too large).
+    // Lattice mode: log p at each node visited since prepare() (key = packed node indices) where
+    // the separable path does not apply (off, underflow, off the map).
     std::unordered_map<std::uint64_t, double> node_cache;
     // Separable lattice path: psi summed per lattice cell, and its blur along x, computed lazily per
     // (row, node column) and valid where row_stamp == epoch.
