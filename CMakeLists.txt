@@ -19,6 +19,9 @@ find_package(nanoflann REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(Threads REQUIRED)
+# Optional: the per-node/per-block loops run in parallel where it is available (results do not
+# depend on the thread count).
+find_package(OpenMP COMPONENTS CXX QUIET)
 
 # Warnings and sanitizers apply to our targets only.
 add_library(hapticloc_options INTERFACE)
@@ -63,6 +66,13 @@ hapticloc_layer(map DEPS hapticloc_io)
 target_link_libraries(hapticloc_map PRIVATE $<BUILD_INTERFACE:nanoflann::nanoflann>)
 hapticloc_layer(models DEPS hapticloc_map)
 hapticloc_layer(filter DEPS hapticloc_models)
+foreach(_t hapticloc_models hapticloc_filter)
+  if(OpenMP_CXX_FOUND)
+    target_link_libraries(${_t} PUBLIC OpenMP::OpenMP_CXX)
+  else()
+    target_compile_options(${_t} PRIVATE -Wno-unknown-pragmas)
+  endif()
+endforeach()
 hapticloc_layer(eval DEPS hapticloc_filter hapticloc_sim)
 
 add_library(hapticloc INTERFACE)

@@ -70,8 +70,8 @@ void add_bench(CLI::App& app) {
     nlohmann::json j = {{"log_rows_per_s", rate}, {"rows", nlohmann::json::array()}};
     for (std::size_t i = 0; i < r.rows.size(); ++i) {
       const auto& a = r.rows[i];
-      if (!a.lattice && cfg.model.state_grid > 0.0) continue;  // printed beside its lattice row
-      const FilterBenchRow* b = (i + 1 < r.rows.size() && !r.rows[i + 1].lattice && cfg.model.state_grid > 0.0 &&
+      if (!a.lattice && cfg.model.state_grid != 0.0) continue;  // printed beside its lattice row
+      const FilterBenchRow* b = (i + 1 < r.rows.size() && !r.rows[i + 1].lattice && cfg.model.state_grid != 0.0 &&
                                  r.rows[i + 1].model == a.model && r.rows[i + 1].particles == a.particles)
                                     ? &r.rows[i + 1]
                                     : nullptr;

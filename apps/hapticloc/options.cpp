@@ -29,6 +29,11 @@ void add_filter_options(CLI::App* sub, FilterOptions& o) {
   sub->add_option("--sigma-t", o.model.gmm_sigma_t, "Sigma_t = diag(s) of Eq. 9, channel units^2 (paper: 0.001)")->capture_default_str();
   sub->add_option("--proprio-channels", o.model.proprio_channels, "Channel selector of the proprioceptive part")->capture_default_str();
   sub->add_option("--tactile-channels", o.model.tactile_channels, "Channel selector of the tactile part")->capture_default_str();
+  sub->add_option("--state-grid", o.model.state_grid,
+                  "Lattice spacing the models are evaluated on, inches: < 0 auto from the data, 0 exact")
+      ->capture_default_str();
+  sub->add_option("--filter-threads", f.threads, "Threads of the filter's per-particle loops (results do not depend on it)")
+      ->capture_default_str()->check(CLI::Range(1, 256));
 }
 
 Progress::Progress(std::string label) : label_(std::move(label)), enabled_(::isatty(STDERR_FILENO) == 1) {}

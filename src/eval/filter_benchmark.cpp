@@ -63,7 +63,7 @@ FilterBenchResult bench_filter(std::shared_ptr<const HapticMap> map, const Corpu
     const MeasurementModelPtr reference = cfg.exact_baseline ? make_model(name, map, exact) : nullptr;
     for (std::size_t n : cfg.particles) {
       out.rows.push_back(time_filter(fast, *map, log, cfg.localizer, n, cfg));
-      out.rows.back().lattice = cfg.model.state_grid > 0.0;
+      out.rows.back().lattice = cfg.model.state_grid != 0.0;
       if (progress) progress(out.rows.size(), total);
       if (reference) {
         out.rows.push_back(time_filter(reference, *map, log, cfg.localizer, n, cfg));

@@ -25,20 +25,13 @@ StateQuery query_state(const MeasurementModel& model, const ChannelLayout& layou
   StateQuery q;
   q.state = state;
   q.log_likelihood = score_one(model, state, z);
-  std::vector<const MeasurementModel*> parts;
-  if (const auto* p = dynamic_cast<const ProductModel*>(&model))
-    for (const auto& part : p->parts()) parts.push_back(part.get());
-  else
-    parts.push_back(&model);
+  const std::vector<const MeasurementModel*> parts = model.components();
   for (const auto* part : parts) {
     PartQuery pq;
     pq.name = part->name();
     for (auto c : part->channels()) pq.channels.push_back(layout.names().at(c));
     pq.log_likelihood = parts.size() == 1 ? q.log_likelihood : score_one(*part, state, z);
-    if (const auto* g = dynamic_cast<const LocalGaussianModel*>(part)) {
-      g->moments(state, pq.mean, pq.covariance);
-      pq.has_moments = true;
-    }
+    pq.has_moments = part->local_moments(state, pq.mean, pq.covariance);
     q.parts.push_back(std::move(pq));
   }
   return q;

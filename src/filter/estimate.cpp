@@ -1,38 +1,49 @@
 #include "hapticloc/filter/estimate.hpp"
 
 #include <cmath>
+#include <limits>
 
 namespace hapticloc {
 
 Estimate estimate_from_particles(const StateMatrix& particles, const Eigen::Ref<const Eigen::VectorXd>& log_w) {
+  const Eigen::VectorXd w = log_w.array().exp();
+  return estimate_from_weights(particles, w);
+}
+
+Estimate estimate_from_weights(const StateMatrix& particles, const Eigen::Ref<const Eigen::VectorXd>& wv) {
   Estimate e;
-  double sw = 0.0, mx = 0.0, my = 0.0, best = -std::numeric_limits<double>::infinity();
+  const Eigen::Index n = particles.rows();
+  if (n == 0 || wv.size() != n) return e;
+  // One pass for the sums (weights renormalized here, so slightly unnormalized input is fine).
+  double sw = 0.0, s2 = 0.0, mx = 0.0, my = 0.0, sxx = 0.0, sxy = 0.0, syy = 0.0;
+  double best = -std::numeric_limits<double>::infinity();
   Eigen::Index arg = 0;
-  for (Eigen::Index i = 0; i < particles.rows(); ++i) {
-    const double w = std::exp(log_w[i]);
+  const double* xy = particles.data();
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const double w = wv[i];
+    const double x = xy[2 * i], y = xy[2 * i + 1];
     sw += w;
-    mx += w * particles(i, 0);
-    my += w * particles(i, 1);
-    if (log_w[i] > best) best = log_w[i], arg = i;
+    s2 += w * w;
+    mx += w * x;
+    my += w * y;
+    if (w > best) best = w, arg = i;
   }
   if (!(sw > 0.0)) return e;
   mx /= sw;
   my /= sw;
-  double cxx = 0.0, cxy = 0.0, cyy = 0.0, s2 = 0.0;
-  for (Eigen::Index i = 0; i < particles.rows(); ++i) {
-    const double w = std::exp(log_w[i]) / sw;
-    const double dx = particles(i, 0) - mx, dy = particles(i, 1) - my;
-    cxx += w * dx * dx;
-    cxy += w * dx * dy;
-    cyy += w * dy * dy;
-    s2 += w * w;
+  for (Eigen::Index i = 0; i < n; ++i) {  // centred second pass: no cancellation
+    const double w = wv[i];
+    const double dx = xy[2 * i] - mx, dy = xy[2 * i + 1] - my;
+    sxx += w * dx * dx;
+    sxy += w * dx * dy;
+    syy += w * dy * dy;
   }
   e.mean = {mx, my};
-  e.cov_xx = cxx;
-  e.cov_xy = cxy;
-  e.cov_yy = cyy;
+  e.cov_xx = sxx / sw;
+  e.cov_xy = sxy / sw;
+  e.cov_yy = syy / sw;
   e.max_weight = {particles(arg, 0), particles(arg, 1)};
-  e.ess = s2 > 0.0 ? 1.0 / s2 : 0.0;
+  e.ess = s2 > 0.0 ? (sw * sw) / s2 : 0.0;
   return e;
 }
 

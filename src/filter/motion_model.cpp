@@ -4,12 +4,13 @@
 
 namespace hapticloc {
 
-void GaussianMotionModel::predict(StateMatrix& particles, Point2 u, Rng& rng) const {
+void GaussianMotionModel::predict(double* xy, std::size_t n, Point2 u, FastRng& rng, double* noise) const {
   // Eq. 3: x_{t+1} ~ N(x_t + u_t, Q), Q = diag(q_var).
-  std::normal_distribution<double> noise(0.0, std::sqrt(q_var));
-  for (Eigen::Index i = 0; i < particles.rows(); ++i) {
-    particles(i, 0) += u.x + noise(rng);
-    particles(i, 1) += u.y + noise(rng);
+  const double s = std::sqrt(q_var);
+  fill_standard_normal(rng, noise, 2 * n);
+  for (std::size_t i = 0; i < n; ++i) {
+    xy[2 * i] += u.x + s * noise[2 * i];
+    xy[2 * i + 1] += u.y + s * noise[2 * i + 1];
   }
 }
 

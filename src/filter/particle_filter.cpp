@@ -2,11 +2,17 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "hapticloc/core/error.hpp"
 #include "hapticloc/filter/resampling.hpp"
 
 namespace hapticloc {
+
+namespace {
+constexpr double kNegInf = -std::numeric_limits<double>::infinity();
+constexpr std::uint64_t kNoiseStream = 0, kInjectStream = 1;
+}  // namespace
 
 ParticleFilter::ParticleFilter(MeasurementModelPtr model, Box2 prior, FilterConfig config)
     : model_(std::move(model)), prior_(prior), config_(config), motion_{config.process_var}, rng_(config.seed) {
@@ -18,60 +24,97 @@ ParticleFilter::ParticleFilter(MeasurementModelPtr model, Box2 prior, FilterConf
     throw ConfigError("inject fraction must lie in [0, 1]");
   if (!(prior_.width() >= 0.0 && prior_.height() >= 0.0) || !std::isfinite(prior_.width() + prior_.height()))
     throw ConfigError("prior region is empty or not finite");
+  if (config_.threads < 1) config_.threads = 1;
+  ws_ = model_->make_workspace();
   const auto n = static_cast<Eigen::Index>(config_.particles);
   particles_.resize(n, 2);
   scratch_.resize(n, 2);
   log_w_.resize(n);
   log_lik_.resize(n);
+  w_.resize(n);
   indices_.resize(config_.particles);
+  noise_.resize(2 * config_.particles);
   reset();
 }
 
-void ParticleFilter::draw_uniform(Eigen::Index begin, Eigen::Index end) {
-  std::uniform_real_distribution<double> ux(prior_.x_min, prior_.x_max), uy(prior_.y_min, prior_.y_max);
-  for (Eigen::Index i = begin; i < end; ++i) {
-    particles_(i, 0) = prior_.width() > 0 ? ux(rng_) : prior_.x_min;
-    particles_(i, 1) = prior_.height() > 0 ? uy(rng_) : prior_.y_min;
+void ParticleFilter::draw_uniform(double* xy, std::size_t n, FastRng& rng) const {
+  const double w = prior_.width(), h = prior_.height();
+  for (std::size_t i = 0; i < n; ++i) {
+    xy[2 * i] = prior_.x_min + w * rng.uniform();
+    xy[2 * i + 1] = prior_.y_min + h * rng.uniform();
   }
 }
 
 void ParticleFilter::reset() {
-  draw_uniform(0, particles_.rows());
-  log_w_.setConstant(-std::log(static_cast<double>(particles_.rows())));
+  const std::uint64_t seed = rng_();
+  const std::size_t n = config_.particles, blocks = (n + kBlock - 1) / kBlock;
+  for (std::size_t b = 0; b < blocks; ++b) {
+    FastRng r(seed, 2 * b + kInjectStream);
+    const std::size_t lo = b * kBlock, len = std::min(kBlock, n - lo);
+    draw_uniform(particles_.data() + 2 * lo, len, r);
+  }
+  log_w_.setConstant(-std::log(static_cast<double>(n)));
   fresh_ = true;
 }
 
 void ParticleFilter::reset(std::uint64_t seed) {
-  rng_.seed(seed);
+  rng_.seed_with(seed);
   reset();
 }
 
+void ParticleFilter::predict(Point2 u, std::uint64_t step_seed) {
+  // Eq. 1, 3, per block of particles with the block's own noise stream.
+  const std::size_t n = config_.particles;
+  const auto blocks = static_cast<long>((n + kBlock - 1) / kBlock);
+#pragma omp parallel for schedule(static) num_threads(config_.threads) if (blocks > 1 && config_.threads > 1)
+  for (long b = 0; b < blocks; ++b) {
+    const std::size_t lo = static_cast<std::size_t>(b) * kBlock, len = std::min(kBlock, n - lo);
+    FastRng r(step_seed, 2 * static_cast<std::uint64_t>(b) + kNoiseStream);
+    motion_.predict(particles_.data() + 2 * lo, len, u, r, noise_.data() + 2 * lo);
+  }
+}
+
 Estimate ParticleFilter::step(Point2 u, const Measurement& z) {
-  const Eigen::Index n = particles_.rows();
+  const std::size_t n = config_.particles;
+  const std::uint64_t step_seed = rng_();
+  resampled_ = !fresh_;
   if (!fresh_) {
-    // Resample (SIR), then re-draw a random subset uniformly over the prior so the set never
-    // collapses onto one mode (Section III-B: 13 % per step).
-    systematic_resample(log_w_, rng_, indices_);
-    for (Eigen::Index i = 0; i < n; ++i) scratch_.row(i) = particles_.row(static_cast<Eigen::Index>(indices_[i]));
-    particles_.swap(scratch_);
-    const auto m = static_cast<Eigen::Index>(std::llround(config_.inject_fraction * static_cast<double>(n)));
-    // Partial Fisher-Yates: the injected particles are a uniformly random subset.
-    for (Eigen::Index i = 0; i < m; ++i) {
-      std::uniform_int_distribution<Eigen::Index> pick(i, n - 1);
-      const Eigen::Index j = pick(rng_);
-      if (j != i) particles_.row(i).swap(particles_.row(j));
+    // Resample (SIR) n - m particles by weight, then re-draw m uniformly over the prior so the set
+    // never collapses onto one mode (Section III-B: 13 % per step).
+    const auto m = static_cast<std::size_t>(std::llround(config_.inject_fraction * static_cast<double>(n)));
+    w_ = log_w_.array().exp();
+    const double u0 = FastRng(step_seed, ~0ULL).uniform();
+    systematic_resample(std::span<const double>(w_.data(), n), u0, std::span<std::size_t>(indices_.data(), n - m));
+    for (std::size_t i = 0; i < n - m; ++i) {
+      scratch_(static_cast<Eigen::Index>(i), 0) = particles_(static_cast<Eigen::Index>(indices_[i]), 0);
+      scratch_(static_cast<Eigen::Index>(i), 1) = particles_(static_cast<Eigen::Index>(indices_[i]), 1);
     }
-    draw_uniform(0, m);
+    const std::size_t blocks = (n + kBlock - 1) / kBlock;
+    for (std::size_t b = 0; b < blocks; ++b) {  // injected particles: [n - m, n), per block stream
+      const std::size_t lo = std::max(b * kBlock, n - m), hi = std::min((b + 1) * kBlock, n);
+      if (lo >= hi) continue;
+      FastRng r(step_seed, 2 * b + kInjectStream);
+      draw_uniform(scratch_.data() + 2 * lo, hi - lo, r);
+    }
+    particles_.swap(scratch_);
     log_w_.setConstant(-std::log(static_cast<double>(n)));
   }
   fresh_ = false;
-  motion_.predict(particles_, u, rng_);  // Eq. 1, 3
-  model_->log_likelihood(particles_, z, log_lik_);
+  predict(u, step_seed);
+  model_->log_likelihood(particles_, z, log_lik_, *ws_);
   log_w_ += log_lik_;  // Eq. 2
-  const double evidence = normalize_log_weights(log_w_);
-  Estimate e = estimate_from_particles(particles_, log_w_);
+  // Normalize: the model's values are finite or -inf, so no NaN and no +inf reach the weights.
+  const double mx = log_w_.maxCoeff();
+  double evidence = kNegInf;
+  if (mx > kNegInf) {
+    evidence = mx + std::log((log_w_.array() - mx).exp().sum());
+    log_w_.array() -= evidence;
+  } else {
+    log_w_.setConstant(-std::log(static_cast<double>(n)));
+  }
+  Estimate e = finish_estimate();
   e.log_evidence = evidence;
-  if (!std::isfinite(evidence) && evidence < 0) {
+  if (!(evidence > kNegInf)) {
     // Every likelihood underflowed: keep the predicted particles with equal weights rather than
     // dividing by zero; the injection keeps exploring.
     e.recovered = true;
@@ -81,10 +124,15 @@ Estimate ParticleFilter::step(Point2 u, const Measurement& z) {
 }
 
 Estimate ParticleFilter::predict_only(Point2 u) {
-  motion_.predict(particles_, u, rng_);
-  Estimate e = estimate_from_particles(particles_, log_w_);
+  predict(u, rng_());
+  Estimate e = finish_estimate();
   e.log_evidence = 0.0;
   return e;
+}
+
+Estimate ParticleFilter::finish_estimate() {
+  w_ = log_w_.array().exp();
+  return estimate_from_weights(particles_, w_);
 }
 
 }  // namespace hapticloc

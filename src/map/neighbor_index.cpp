@@ -48,16 +48,20 @@ void NeighborIndex::knn(Point2 q, std::size_t k, std::vector<std::uint32_t>& ind
 }
 
 void NeighborIndex::radius(Point2 q, double radius, std::vector<std::uint32_t>& indices) const {
+  RadiusScratch scratch;
+  this->radius(q, radius, indices, scratch);
+}
+
+void NeighborIndex::radius(Point2 q, double radius, std::vector<std::uint32_t>& indices, RadiusScratch& scratch) const {
   indices.clear();
   if (size() == 0 || !(radius >= 0.0)) return;
   const double query[2] = {q.x, q.y};
-  std::vector<std::pair<std::uint32_t, double>> matches;
+  auto& matches = scratch.matches;
   nanoflann::SearchParams params;
   params.sorted = false;
   // Inclusive bound on the squared distance: nanoflann's RadiusResultSet keeps d < r^2.
   const double r2 = std::nextafter(radius * radius, std::numeric_limits<double>::infinity());
   impl_->tree.radiusSearch(query, r2, matches, params);
-  indices.reserve(matches.size());
   for (const auto& m : matches) indices.push_back(m.first);
 }
 

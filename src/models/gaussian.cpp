@@ -11,16 +11,6 @@ namespace {
 constexpr double kNegInf = -std::numeric_limits<double>::infinity();
 }
 
-double log_sum_exp(std::span<const double> v) {
-  double m = kNegInf;
-  for (double x : v) m = std::max(m, x);
-  if (!(m > kNegInf)) return kNegInf;  // empty or all -inf
-  if (std::isinf(m)) return m;         // +inf dominates
-  double s = 0.0;
-  for (double x : v) s += std::exp(x - m);
-  return m + std::log(s);
-}
-
 void sample_moments(const MeasurementMatrix& z, std::span<const std::uint32_t> rows,
                     std::span<const std::size_t> cols, Eigen::VectorXd& mean_out, Eigen::MatrixXd& cov_out) {
   const Eigen::Index d = cols.empty() ? z.cols() : static_cast<Eigen::Index>(cols.size());

@@ -1,11 +1,21 @@
 #include "hapticloc/models/lazy_mixture_model.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "hapticloc/core/error.hpp"
+#include "hapticloc/models/model_registry.hpp"
 #include "model_common.hpp"
 
 namespace hapticloc {
+
+namespace {
+struct Workspace final : ModelWorkspace {
+  Eigen::VectorXd zs;
+  ExactKernelMixture::Scratch exact;
+  LatticeKernelMixture::Scratch lattice;
+};
+}  // namespace
 
 double resolve_sigma_t(const HapticMap& map, const std::vector<std::size_t>& channels, double configured) {
   if (configured > 0.0) return configured;
@@ -25,23 +35,58 @@ double resolve_sigma_t(const HapticMap& map, const std::vector<std::size_t>& cha
 }
 
 LazyMixtureModel::LazyMixtureModel(std::shared_ptr<const HapticMap> map, std::vector<std::size_t> channels,
-                                   const ModelConfig& config, std::string name)
+                                   KernelMixtureParams params, std::optional<StateLattice> lattice, std::string name)
     : map_(map ? std::move(map) : throw ConfigError("model '" + name + "': no map")),
-      channels_((detail::check_channels(*map_, channels, name), std::move(channels))),
-      name_(std::move(name)),
-      mixture_(map_->states(), detail::gather_columns(map_->measurements(), channels_),
-               KernelMixtureParams{config.gmm_sigma_x, resolve_sigma_t(*map_, channels_, config.gmm_sigma_t),
-                                   config.gmm_cutoff_sigmas, std::min(std::max<std::size_t>(config.k, 1), map_->size()),
-                                   config.state_grid}) {}
+      channels_((detail::check_channels(*map_, channels, name), std::move(channels))), name_(std::move(name)) {
+  sorted_channels_ = channels_;
+  std::sort(sorted_channels_.begin(), sorted_channels_.end());
+  ExactKernelMixture exact(map_, channels_, {}, params);
+  if (lattice)
+    lattice_mix_.emplace(std::move(exact), *lattice);
+  else
+    exact_mix_.emplace(std::move(exact));
+}
 
-void LazyMixtureModel::log_likelihood(const StateMatrix& states, const Measurement& z,
-                                      Eigen::Ref<Eigen::VectorXd> out) const {
-  detail::check_call(*map_, channels_, states, z, out.size(), name_);
-  const Eigen::VectorXd zs = detail::gather(z, channels_);
-  KernelMixture::Scratch scratch;
-  mixture_.prepare(zs.data(), scratch);  // always, so results do not depend on the batch size
-  for (Eigen::Index i = 0; i < states.rows(); ++i)
-    out(i) = mixture_.log_density({states(i, 0), states(i, 1)}, zs.data(), scratch);
+namespace {
+KernelMixtureParams params_from(const HapticMap& map, const std::vector<std::size_t>& ch, const ModelConfig& c) {
+  return {c.gmm_sigma_x, resolve_sigma_t(map, ch, c.gmm_sigma_t), c.gmm_cutoff_sigmas,
+          std::min(std::max<std::size_t>(c.k, 1), map.size())};
+}
+}  // namespace
+
+LazyMixtureModel::LazyMixtureModel(std::shared_ptr<const HapticMap> map, std::vector<std::size_t> channels,
+                                   const ModelConfig& config, std::string name)
+    : LazyMixtureModel(map, channels,
+                       (map ? params_from(*map, (detail::check_channels(*map, channels, name), channels), config)
+                            : throw ConfigError("model '" + name + "': no map")),
+                       map ? choose_lattice(*map, config, false, true, 8.0 * 9.0) : std::nullopt, name) {}
+
+std::unique_ptr<ModelWorkspace> LazyMixtureModel::make_workspace() const {
+  auto ws = std::make_unique<Workspace>();
+  ws->zs.resize(static_cast<Eigen::Index>(channels_.size()));
+  if (lattice_mix_)
+    ws->lattice = lattice_mix_->make_scratch();
+  else
+    ws->exact = exact_mix_->make_scratch();
+  return ws;
+}
+
+void LazyMixtureModel::prepare(const Measurement& z, ModelWorkspace& base) const {
+  auto& ws = static_cast<Workspace&>(base);
+  detail::check_measurement(*map_, channels_, z, name_);
+  for (std::size_t j = 0; j < channels_.size(); ++j)
+    ws.zs(static_cast<Eigen::Index>(j)) = z(static_cast<Eigen::Index>(channels_[j]));
+  if (lattice_mix_) lattice_mix_->prepare(ws.zs.data(), ws.lattice);
+}
+
+void LazyMixtureModel::exact_log_likelihood(const double* xy, std::size_t n, double* out, ModelWorkspace& base) const {
+  auto& ws = static_cast<Workspace&>(base);
+  auto& scratch = lattice_mix_ ? ws.lattice.exact : ws.exact;
+  for (std::size_t r = 0; r < n; ++r) out[r] = mixture().log_density({xy[2 * r], xy[2 * r + 1]}, ws.zs.data(), scratch);
+}
+
+void LazyMixtureModel::node_log_likelihood(std::span<const std::uint32_t> nodes, double* out, ModelWorkspace& base) const {
+  lattice_mix_->at_nodes(nodes, out, static_cast<Workspace&>(base).lattice);
 }
 
 }  // namespace hapticloc

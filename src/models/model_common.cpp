@@ -33,6 +33,17 @@ void check_call(const HapticMap& map, const std::vector<std::size_t>& channels, 
                         "' is not finite (skip such rows with a prediction-only step)");
 }
 
+void check_measurement(const HapticMap& map, const std::vector<std::size_t>& channels, const Measurement& z,
+                       const std::string& model) {
+  if (z.size() != static_cast<Eigen::Index>(map.channels().size()))
+    throw ConfigError("model '" + model + "': measurement has " + std::to_string(z.size()) +
+                      " values, the map has " + std::to_string(map.channels().size()) + " channels");
+  for (std::size_t c : channels)
+    if (!std::isfinite(z(static_cast<Eigen::Index>(c))))
+      throw ConfigError("model '" + model + "': measurement channel '" + map.channels().names()[c] +
+                        "' is not finite (skip such rows with a prediction-only step)");
+}
+
 Eigen::VectorXd gather(const Measurement& z, const std::vector<std::size_t>& channels) {
   Eigen::VectorXd out(static_cast<Eigen::Index>(channels.size()));
   for (std::size_t j = 0; j < channels.size(); ++j)

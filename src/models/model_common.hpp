@@ -16,6 +16,10 @@ void check_channels(const HapticMap& map, const std::vector<std::size_t>& channe
 void check_call(const HapticMap& map, const std::vector<std::size_t>& channels, const StateMatrix& states,
                 const Measurement& z, Eigen::Index out_size, const std::string& model);
 
+/// Throws ConfigError unless z has one value per map channel and the model's channels are finite.
+void check_measurement(const HapticMap& map, const std::vector<std::size_t>& channels, const Measurement& z,
+                       const std::string& model);
+
 /// Gathers z(channels) into a contiguous vector.
 Eigen::VectorXd gather(const Measurement& z, const std::vector<std::size_t>& channels);
 

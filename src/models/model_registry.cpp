@@ -1,6 +1,7 @@
 #include "hapticloc/models/model_registry.hpp"
 
 #include <algorithm>
+#include <cmath>
 
 #include "hapticloc/core/error.hpp"
 #include "hapticloc/models/channel_groups.hpp"
@@ -11,58 +12,154 @@
 
 namespace hapticloc {
 
+const std::vector<ModelRecipe>& model_recipes() {
+  using P = PartKind;
+  static const std::vector<ModelRecipe> table{
+      {"proprio", {P::kProprioGaussian}, "local Gaussian over the proprioceptive channels (Eq. 4-5)"},
+      {"proprio+tactile", {P::kProprioGaussian, P::kTactileGaussians}, "proprio x local Gaussian per tactile sensor (Eq. 6-8)"},
+      {"proprio+tactile-gmm", {P::kProprioGaussian, P::kTactileMixtures}, "proprio x lazy mixture per tactile sensor (Eq. 9)"},
+      {"proprio+tactile-gmm-onoff", {P::kProprioGaussian, P::kOnOffMixture}, "proprio x on-/off-feature hybrid (Eq. 10-12)"},
+      {"tactile", {P::kTactileGaussians}, "local Gaussian per tactile sensor (Eq. 6-7)"},
+      {"tactile-gmm", {P::kTactileMixtures}, "lazy mixture per tactile sensor (Eq. 9)"},
+  };
+  return table;
+}
+
 std::vector<std::string> model_names() {
-  return {"proprio", "proprio+tactile", "proprio+tactile-gmm", "proprio+tactile-gmm-onoff", "tactile", "tactile-gmm"};
+  std::vector<std::string> out;
+  for (const auto& r : model_recipes()) out.push_back(r.name);
+  return out;
+}
+
+double neighbourhood_radius(const HapticMap& map, std::size_t k) {
+  const std::size_t n = map.size();
+  k = std::clamp<std::size_t>(k, 1, n);
+  const std::size_t samples = std::min<std::size_t>(n, 512), stride = n / samples;
+  std::vector<double> r;
+  std::vector<std::uint32_t> idx;
+  std::vector<double> dist;
+  for (std::size_t s = 0; s < samples; ++s) {
+    const auto i = static_cast<Eigen::Index>(s * stride);
+    map.index().knn({map.states()(i, 0), map.states()(i, 1)}, k, idx, dist);
+    if (!dist.empty()) r.push_back(dist.back());
+  }
+  if (r.empty()) return 0.0;
+  std::nth_element(r.begin(), r.begin() + static_cast<std::ptrdiff_t>(r.size() / 2), r.end());
+  return r[r.size() / 2];
+}
+
+namespace {
+bool has(const ModelRecipe& r, PartKind k) { return std::find(r.parts.begin(), r.parts.end(), k) != r.parts.end(); }
+bool has_mixture(const ModelRecipe& r) { return has(r, PartKind::kTactileMixtures) || has(r, PartKind::kOnOffMixture); }
+
+// Doubles per lattice node: the parts' tables (local Gaussians: mean + packed factor; mixtures: den)
+// plus one workspace (engine stamps/values; mixtures: cell sums, three row blurs and their stamps).
+double doubles_per_node(const ModelRecipe& r, const HapticMap& map, const ModelConfig& c) {
+  double total = 2.0;  // engine: value + stamp
+  for (PartKind k : r.parts) {
+    if (k == PartKind::kProprioGaussian) {
+      total += LocalGaussianModel::doubles_per_node(select_channels(map.channels(), c.proprio_channels, r.name).size());
+    } else {
+      for (const auto& g : tactile_groups(map.channels(), c.tactile_channels, r.name))
+        total += k == PartKind::kTactileGaussians ? LocalGaussianModel::doubles_per_node(g.channels.size()) : 7.0;
+    }
+  }
+  return total;
+}
+}  // namespace
+
+std::optional<StateLattice> choose_lattice(const ModelRecipe& recipe, const HapticMap& map, const ModelConfig& c) {
+  if (c.state_grid == 0.0) return std::nullopt;
+  return choose_lattice(map, c, has(recipe, PartKind::kProprioGaussian) || has(recipe, PartKind::kTactileGaussians),
+                        has_mixture(recipe), doubles_per_node(recipe, map, c) * 8.0);
+}
+
+std::optional<StateLattice> choose_lattice(const HapticMap& map, const ModelConfig& c, bool gaussian, bool mixture,
+                                           double bytes_per_node) {
+  if (c.state_grid == 0.0) return std::nullopt;
+  if (!std::isfinite(c.state_grid)) throw ConfigError("state_grid must be finite, got " + std::to_string(c.state_grid));
+  const double r_k = gaussian ? neighbourhood_radius(map, c.k) : 0.0;
+  const double mix_r = mixture ? c.gmm_cutoff_sigmas * std::sqrt(c.gmm_sigma_x) : 0.0;
+  double h = c.state_grid;
+  if (h < 0.0) {  // auto: fine enough for every part (docs/models.md)
+    h = std::numeric_limits<double>::infinity();
+    if (gaussian && r_k > 0.0) h = std::min(h, 0.25 * r_k);
+    if (mixture) h = std::min(h, 0.25 * std::sqrt(c.gmm_sigma_x));
+    if (!std::isfinite(h)) h = 0.01 * std::max(map.bounds().width(), map.bounds().height());
+    if (!(h > 0.0)) return std::nullopt;  // degenerate map: exact
+  }
+  // Beyond the training states: the mixtures' window radius (no pair reaches further), else a few
+  // neighbourhood radii (the local Gaussians are constant-ish past the map's edge).
+  const double margin = std::max({mix_r, 2.0 * r_k, 2.0 * h});
+  const Box2 b = map.bounds();
+  const double max_nodes = std::min(kMaxLatticeNodes, kMaxLatticeBytes / std::max(bytes_per_node, 8.0));
+  for (int attempt = 0; attempt < 64; ++attempt) {
+    if (auto lat = StateLattice::covering(b, h, margin, max_nodes)) return lat;
+    if (c.state_grid > 0.0) break;  // an explicit spacing is not coarsened silently
+    h *= 1.25;
+  }
+  if (c.state_grid > 0.0)
+    throw ConfigError("state_grid = " + std::to_string(c.state_grid) + " gives a lattice over the limit of " +
+                      std::to_string(static_cast<long>(max_nodes)) + " nodes on this map; use a larger spacing, or 0 for the exact path");
+  return std::nullopt;
 }
 
 namespace {
 using Parts = std::vector<MeasurementModelPtr>;
 
-MeasurementModelPtr proprio_part(const std::string& name, const std::shared_ptr<const HapticMap>& map,
-                                 const ModelConfig& c) {
-  return std::make_shared<LocalGaussianModel>(map, select_channels(map->channels(), c.proprio_channels, name), c.k,
-                                              c.floor_fraction, name + "/prop", c.state_grid);
+KernelMixtureParams mixture_params(const ModelConfig& c, std::size_t pairs) {
+  return {c.gmm_sigma_x, c.gmm_sigma_t, c.gmm_cutoff_sigmas, std::min(std::max<std::size_t>(c.k, 1), pairs)};
 }
 
-// Eq. 6-7 per tactile sensor: the sensors are conditionally independent given state (Eq. 8 applied
-// per sensor), which keeps each covariance small (d = channels of one sensor) and well estimated
-// from k = 30 neighbours.
-void add_tactile_gaussians(Parts& parts, const std::string& name, const std::shared_ptr<const HapticMap>& map,
-                           const ModelConfig& c) {
-  for (auto& g : tactile_groups(map->channels(), c.tactile_channels, name))
-    parts.push_back(std::make_shared<LocalGaussianModel>(map, std::move(g.channels), c.k, c.floor_fraction,
-                                                         name + "/" + g.sensor, c.state_grid));
-}
-
-// Eq. 9 per tactile sensor, so the -gmm and -gmm-onoff models differ only by the off-feature lumping.
-void add_tactile_mixtures(Parts& parts, const std::string& name, const std::shared_ptr<const HapticMap>& map,
-                          const ModelConfig& c) {
-  for (auto& g : tactile_groups(map->channels(), c.tactile_channels, name))
-    parts.push_back(std::make_shared<LazyMixtureModel>(map, std::move(g.channels), c, name + "/" + g.sensor));
-}
-
-MeasurementModelPtr product(const std::string& name, Parts parts) {
-  return std::make_shared<ProductModel>(name, std::move(parts));
+void add_parts(Parts& parts, PartKind kind, const std::string& name, const std::shared_ptr<const HapticMap>& map,
+               const ModelConfig& c, const std::optional<StateLattice>& lat) {
+  const LocalGaussianParams lg{c.k, c.floor_fraction};
+  switch (kind) {
+    case PartKind::kProprioGaussian:
+      parts.push_back(std::make_shared<LocalGaussianModel>(map, select_channels(map->channels(), c.proprio_channels, name),
+                                                           lg, lat, name + "/prop"));
+      break;
+    case PartKind::kTactileGaussians:
+      // Eq. 6-7 per tactile sensor: the sensors are conditionally independent given state (Eq. 8
+      // applied per sensor), which keeps each covariance small and well estimated from k neighbours.
+      for (auto& g : tactile_groups(map->channels(), c.tactile_channels, name))
+        parts.push_back(std::make_shared<LocalGaussianModel>(map, std::move(g.channels), lg, lat, name + "/" + g.sensor));
+      break;
+    case PartKind::kTactileMixtures:
+      // Eq. 9 per tactile sensor, so the -gmm and -gmm-onoff models differ only by the off-feature lumping.
+      for (auto& g : tactile_groups(map->channels(), c.tactile_channels, name)) {
+        KernelMixtureParams p = mixture_params(c, map->size());
+        p.sigma_t = resolve_sigma_t(*map, g.channels, c.gmm_sigma_t);
+        parts.push_back(std::make_shared<LazyMixtureModel>(map, std::move(g.channels), p, lat, name + "/" + g.sensor));
+      }
+      break;
+    case PartKind::kOnOffMixture: {
+      OnOffParams p{mixture_params(c, map->size()), c.floor_fraction, c.on_feature, c.hand};
+      parts.push_back(std::make_shared<OnOffMixtureModel>(
+          map, tactile_groups(map->channels(), c.tactile_channels, name), p, lat, name + "/onoff"));
+      break;
+    }
+  }
 }
 }  // namespace
 
 MeasurementModelPtr make_model(const std::string& name, std::shared_ptr<const HapticMap> map,
                                const ModelConfig& config) {
-  const auto names = model_names();
-  if (std::find(names.begin(), names.end(), name) == names.end()) {
+  const auto& table = model_recipes();
+  const auto it = std::find_if(table.begin(), table.end(), [&](const ModelRecipe& r) { return r.name == name; });
+  if (it == table.end()) {
     std::string list;
-    for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
+    for (const auto& r : table) list += (list.empty() ? "" : ", ") + r.name;
     throw ConfigError("unknown model '" + name + "'; valid models: " + list);
   }
   if (!map) throw ConfigError("model '" + name + "': no map");
+  if (config.k == 0 || config.k > map->size())
+    throw ConfigError("model '" + name + "': k = " + std::to_string(config.k) + " must be between 1 and the map size " +
+                      std::to_string(map->size()));
+  const auto lat = choose_lattice(*it, *map, config);
   Parts parts;
-  if (name.rfind("proprio", 0) == 0) parts.push_back(proprio_part(name, map, config));
-  if (name == "proprio+tactile" || name == "tactile") add_tactile_gaussians(parts, name, map, config);
-  if (name == "proprio+tactile-gmm" || name == "tactile-gmm") add_tactile_mixtures(parts, name, map, config);
-  if (name == "proprio+tactile-gmm-onoff")
-    parts.push_back(std::make_shared<OnOffMixtureModel>(
-        map, tactile_groups(map->channels(), config.tactile_channels, name), config, name + "/onoff"));
-  return product(name, std::move(parts));
+  for (PartKind kind : it->parts) add_parts(parts, kind, name, map, config, lat);
+  return std::make_shared<ProductModel>(name, std::move(parts));
 }
 
 }  // namespace hapticloc

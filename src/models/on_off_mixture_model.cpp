@@ -3,47 +3,65 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numbers>
 
 #include "hapticloc/core/error.hpp"
 #include "hapticloc/models/gaussian.hpp"
 #include "hapticloc/models/lazy_mixture_model.hpp"
+#include "hapticloc/models/model_registry.hpp"
 #include "model_common.hpp"
 
 namespace hapticloc {
 
+namespace {
+constexpr double kNegInf = -std::numeric_limits<double>::infinity();
+
+struct SensorScratch {
+  Eigen::VectorXd zs, y;
+  double log_off = 0.0;
+  ExactKernelMixture::Scratch exact;
+  LatticeKernelMixture::Scratch lattice;
+  std::vector<std::uint32_t> on_nodes;
+  std::vector<std::size_t> on_pos;
+  std::vector<double> on_values;
+};
+struct Workspace final : ModelWorkspace {
+  std::vector<SensorScratch> sensors;
+};
+}  // namespace
+
 OnOffMixtureModel::OnOffMixtureModel(std::shared_ptr<const HapticMap> map, std::vector<ChannelGroup> groups,
-                                     const ModelConfig& config, std::string name)
-    : map_(std::move(map)), name_(std::move(name)) {
+                                     OnOffParams params, std::optional<StateLattice> lattice, std::string name)
+    : map_(std::move(map)), name_(std::move(name)), lattice_(std::move(lattice)) {
   if (!map_) throw ConfigError("model '" + name_ + "': no map");
   if (groups.empty()) throw ConfigError("model '" + name_ + "': no tactile sensors selected");
   const std::string src = map_->source().empty() ? std::string("the map") : "map '" + map_->source() + "'";
 
-  if (config.on_feature) {
-    if (config.on_feature->empty())
+  if (params.on_feature) {
+    if (params.on_feature->empty())
       throw ConfigError("model '" + name_ + "': the on-feature region given in the model configuration is empty; "
                         "give at least one disc or box");
-    region_ = *config.on_feature;
+    region_ = *params.on_feature;
   } else if (!map_->meta().on_feature.empty()) {
     region_ = map_->meta().on_feature;
   } else {
     throw ConfigError("model '" + name_ + "' needs an on-feature region (Section IV-A), but " + src +
                       " has none: add 'on_feature' (discs and/or boxes) to the training corpus sidecar JSON and "
-                      "retrain, or set ModelConfig::on_feature");
+                      "retrain");
   }
-
-  const HandGeometry* hand = config.hand ? &*config.hand : (map_->meta().hand ? &*map_->meta().hand : nullptr);
+  const HandGeometry* hand = params.hand ? &*params.hand : (map_->meta().hand ? &*map_->meta().hand : nullptr);
   if (!hand)
     throw ConfigError("model '" + name_ + "' needs the hand geometry (tactile sensor offsets from the thumb, Eq. 11), "
-                      "but " + src + " has none: add 'hand' to the training corpus sidecar JSON and retrain, or set "
-                      "ModelConfig::hand");
+                      "but " + src + " has none: add 'hand' to the training corpus sidecar JSON and retrain");
   std::string missing;
   for (const auto& g : groups)
     if (!hand->has(g.sensor)) missing += (missing.empty() ? "'" : ", '") + g.sensor + "'";
   if (!missing.empty())
     throw ConfigError("model '" + name_ + "': the hand geometry has no offset for tactile sensor(s) " + missing +
-                      "; add them to 'hand' in the sidecar or to ModelConfig::hand");
+                      "; add them to 'hand' in the training corpus sidecar");
 
   const StateMatrix& X = map_->states();
+  const double log2pi = std::log(2.0 * std::numbers::pi);
   for (auto& g : groups) {
     detail::check_channels(*map_, g.channels, name_);
     Sensor s;
@@ -58,48 +76,122 @@ OnOffMixtureModel::OnOffMixtureModel(std::shared_ptr<const HapticMap> map, std::
     if (on_rows.empty() || off_rows.empty())
       throw ConfigError("model '" + name_ + "': no training state puts sensor '" + g.sensor + "' " +
                         (on_rows.empty() ? "on" : "off") + " the feature (offset " + std::to_string(s.offset.x) +
-                        ", " + std::to_string(s.offset.y) + " in); check the on-feature region and the hand offsets");
-    StateMatrix on_states(static_cast<Eigen::Index>(on_rows.size()), 2);
-    for (std::size_t j = 0; j < on_rows.size(); ++j) on_states.row(static_cast<Eigen::Index>(j)) = X.row(on_rows[j]);
-    const KernelMixtureParams p{config.gmm_sigma_x, resolve_sigma_t(*map_, g.channels, config.gmm_sigma_t),
-                                config.gmm_cutoff_sigmas, std::min(std::max<std::size_t>(config.k, 1), on_rows.size()), config.state_grid};
-    s.on.emplace(std::move(on_states), detail::gather_columns(map_->measurements(), g.channels, on_rows), p);
+                        ", " + std::to_string(s.offset.y) + "); check the on-feature region and the hand offsets");
+    KernelMixtureParams p = params.mixture;
+    p.sigma_t = resolve_sigma_t(*map_, g.channels, p.sigma_t);
+    p.fallback_k = std::min(std::max<std::size_t>(p.fallback_k, 1), on_rows.size());
     // Eq. 12: one Gaussian over every off-feature training pair, floored like the local Gaussians.
     sample_moments(map_->measurements(), off_rows, g.channels, s.off_mean, s.off_cov);
-    s.off_cov.diagonal() += variance_floor(map_->channel_std(), g.channels, config.floor_fraction);
+    s.off_cov.diagonal() += variance_floor(map_->channel_std(), g.channels, params.floor_fraction);
+    CholeskyGaussian gauss;
+    if (!gauss.compute(s.off_cov))
+      throw ConfigError("model '" + name_ + "': the off-feature covariance of sensor '" + g.sensor + "' is not finite");
+    s.off_lower = gauss.factor().triangularView<Eigen::Lower>();
+    s.off_log_c = -0.5 * (gauss.log_det() + static_cast<double>(g.channels.size()) * log2pi);
+    ExactKernelMixture exact(map_, g.channels, std::move(on_rows), p);
+    if (lattice_)
+      s.on_lattice.emplace(std::move(exact), *lattice_);
+    else
+      s.on.emplace(std::move(exact));
+    channels_.insert(channels_.end(), g.channels.begin(), g.channels.end());
     s.group = std::move(g);
     sensors_.push_back(std::move(s));
   }
+  std::sort(channels_.begin(), channels_.end());
 }
 
-std::vector<std::size_t> OnOffMixtureModel::channels() const {
-  std::vector<std::size_t> out;
-  for (const auto& s : sensors_) out.insert(out.end(), s.group.channels.begin(), s.group.channels.end());
-  std::sort(out.begin(), out.end());
-  return out;
+OnOffMixtureModel::OnOffMixtureModel(std::shared_ptr<const HapticMap> map, std::vector<ChannelGroup> groups,
+                                     const ModelConfig& c, std::string name)
+    : OnOffMixtureModel(map, std::move(groups),
+                        OnOffParams{{c.gmm_sigma_x, c.gmm_sigma_t, c.gmm_cutoff_sigmas, std::max<std::size_t>(c.k, 1)},
+                                    c.floor_fraction, c.on_feature, c.hand},
+                        map ? choose_lattice(*map, c, false, true, 8.0 * 9.0) : std::nullopt, std::move(name)) {}
+
+std::unique_ptr<ModelWorkspace> OnOffMixtureModel::make_workspace() const {
+  auto ws = std::make_unique<Workspace>();
+  ws->sensors.resize(sensors_.size());
+  for (std::size_t k = 0; k < sensors_.size(); ++k) {
+    auto& ss = ws->sensors[k];
+    const auto d = static_cast<Eigen::Index>(sensors_[k].group.channels.size());
+    ss.zs.resize(d);
+    ss.y.resize(d);
+    if (sensors_[k].on_lattice)
+      ss.lattice = sensors_[k].on_lattice->make_scratch();
+    else
+      ss.exact = sensors_[k].on->make_scratch();
+  }
+  return ws;
 }
 
-void OnOffMixtureModel::log_likelihood(const StateMatrix& states, const Measurement& z,
-                                       Eigen::Ref<Eigen::VectorXd> out) const {
-  const auto chans = channels();
-  detail::check_call(*map_, chans, states, z, out.size(), name_);
-  out.setZero();
-  KernelMixture::Scratch scratch;
-  CholeskyGaussian gauss;
-  for (const auto& s : sensors_) {
-    const Eigen::VectorXd zs = detail::gather(z, s.group.channels);
-    gauss.compute(s.off_cov);
-    const double log_off = gauss.log_density(zs - s.off_mean);  // Eq. 12: the same for every off-feature particle
-    s.on->prepare(zs.data(), scratch);
-    for (Eigen::Index i = 0; i < states.rows(); ++i) {
-      const Point2 x{states(i, 0), states(i, 1)};
-      if (!std::isfinite(x.x) || !std::isfinite(x.y)) {
-        out(i) = -std::numeric_limits<double>::infinity();
-        continue;
-      }
-      // Eq. 11 with the delta approximation: the sensor sits at A(x) = x + o_s.
-      out(i) += region_.contains(x + s.offset) ? s.on->log_density(x, zs.data(), scratch) : log_off;
+void OnOffMixtureModel::reserve(std::size_t n, ModelWorkspace& base) const {
+  MeasurementModel::reserve(n, base);
+  const std::size_t nodes = lattice_ ? std::min(lattice_->nodes(), 4 * n) : 0;
+  for (auto& ss : static_cast<Workspace&>(base).sensors) {
+    ss.on_nodes.reserve(nodes);
+    ss.on_pos.reserve(nodes);
+    ss.on_values.reserve(nodes);
+  }
+}
+
+void OnOffMixtureModel::prepare(const Measurement& z, ModelWorkspace& base) const {
+  auto& ws = static_cast<Workspace&>(base);
+  detail::check_measurement(*map_, channels_, z, name_);
+  for (std::size_t k = 0; k < sensors_.size(); ++k) {
+    const Sensor& s = sensors_[k];
+    auto& ss = ws.sensors[k];
+    for (std::size_t j = 0; j < s.group.channels.size(); ++j)
+      ss.zs(static_cast<Eigen::Index>(j)) = z(static_cast<Eigen::Index>(s.group.channels[j]));
+    ss.y = ss.zs - s.off_mean;
+    s.off_lower.triangularView<Eigen::Lower>().solveInPlace(ss.y);
+    const double v = s.off_log_c - 0.5 * ss.y.squaredNorm();  // Eq. 12: the same for every off-feature state
+    ss.log_off = std::isfinite(v) ? v : kNegInf;
+    if (s.on_lattice) s.on_lattice->prepare(ss.zs.data(), ss.lattice);
+  }
+}
+
+void OnOffMixtureModel::exact_log_likelihood(const double* xy, std::size_t n, double* out, ModelWorkspace& base) const {
+  auto& ws = static_cast<Workspace&>(base);
+  for (std::size_t r = 0; r < n; ++r) {
+    const Point2 x{xy[2 * r], xy[2 * r + 1]};
+    if (!std::isfinite(x.x) || !std::isfinite(x.y)) {
+      out[r] = kNegInf;
+      continue;
     }
+    double acc = 0.0;
+    for (std::size_t k = 0; k < sensors_.size(); ++k) {
+      const Sensor& s = sensors_[k];
+      auto& ss = ws.sensors[k];
+      // Eq. 11 with the delta approximation: the sensor sits at A(x) = x + o_s.
+      acc += region_.contains(x + s.offset)
+                 ? s.mixture().log_density(x, ss.zs.data(), s.on_lattice ? ss.lattice.exact : ss.exact)
+                 : ss.log_off;
+    }
+    out[r] = acc;
+  }
+}
+
+void OnOffMixtureModel::node_log_likelihood(std::span<const std::uint32_t> nodes, double* out,
+                                            ModelWorkspace& base) const {
+  auto& ws = static_cast<Workspace&>(base);
+  std::fill_n(out, nodes.size(), 0.0);
+  const auto nx = static_cast<std::uint32_t>(lattice_->nx);
+  for (std::size_t k = 0; k < sensors_.size(); ++k) {
+    const Sensor& s = sensors_[k];
+    auto& ss = ws.sensors[k];
+    ss.on_nodes.clear();
+    ss.on_pos.clear();
+    for (std::size_t q = 0; q < nodes.size(); ++q) {
+      const Point2 x = lattice_->node(static_cast<long>(nodes[q] % nx), static_cast<long>(nodes[q] / nx));
+      if (region_.contains(x + s.offset)) {
+        ss.on_nodes.push_back(nodes[q]);
+        ss.on_pos.push_back(q);
+      } else {
+        out[q] += ss.log_off;
+      }
+    }
+    ss.on_values.resize(ss.on_nodes.size());
+    s.on_lattice->at_nodes(ss.on_nodes, ss.on_values.data(), ss.lattice);
+    for (std::size_t q = 0; q < ss.on_nodes.size(); ++q) out[ss.on_pos[q]] += ss.on_values[q];
   }
 }
 

@@ -6,35 +6,68 @@
 
 namespace hapticloc {
 
+namespace {
+struct Workspace final : ModelWorkspace {
+  std::vector<std::unique_ptr<ModelWorkspace>> parts;
+  std::vector<double> part;
+};
+bool same(const StateLattice& a, const StateLattice& b) {
+  return a.spacing == b.spacing && a.ix0 == b.ix0 && a.iy0 == b.iy0 && a.nx == b.nx && a.ny == b.ny;
+}
+}  // namespace
+
 ProductModel::ProductModel(std::string name, std::vector<MeasurementModelPtr> parts)
     : name_(std::move(name)), parts_(std::move(parts)) {
   if (parts_.empty()) throw ConfigError("product model '" + name_ + "' has no parts");
   for (const auto& p : parts_)
     if (!p) throw ConfigError("product model '" + name_ + "' has a null part");
+  for (const auto& p : parts_) channels_.insert(channels_.end(), p->channels().begin(), p->channels().end());
+  std::sort(channels_.begin(), channels_.end());
+  channels_.erase(std::unique(channels_.begin(), channels_.end()), channels_.end());
+  const StateLattice* first = parts_.front()->lattice();
+  bool shared = first != nullptr;
+  for (const auto& p : parts_) shared = shared && p->lattice() && same(*p->lattice(), *first);
+  if (shared) common_ = *first;
 }
 
-std::vector<std::size_t> ProductModel::channels() const {
-  std::vector<std::size_t> out;
-  for (const auto& p : parts_) {
-    const auto c = p->channels();
-    out.insert(out.end(), c.begin(), c.end());
+std::unique_ptr<ModelWorkspace> ProductModel::make_workspace() const {
+  auto ws = std::make_unique<Workspace>();
+  for (const auto& p : parts_) ws->parts.push_back(p->make_workspace());
+  return ws;
+}
+
+void ProductModel::reserve(std::size_t n, ModelWorkspace& base) const {
+  MeasurementModel::reserve(n, base);
+  auto& ws = static_cast<Workspace&>(base);
+  ws.part.reserve(std::max(n, common_ ? std::min(common_->nodes(), 4 * n) : 0));
+  for (std::size_t j = 0; j < parts_.size(); ++j) {
+    parts_[j]->reserve(n, *ws.parts[j]);
+    ws.parts[j]->reserved = std::max(ws.parts[j]->reserved, n);
   }
-  std::sort(out.begin(), out.end());
-  out.erase(std::unique(out.begin(), out.end()), out.end());
-  return out;
 }
 
-void ProductModel::log_likelihood(const StateMatrix& states, const Measurement& z,
-                                  Eigen::Ref<Eigen::VectorXd> out) const {
-  if (out.size() != states.rows())
-    throw ConfigError("model '" + name_ + "': output has " + std::to_string(out.size()) + " entries for " +
-                      std::to_string(states.rows()) + " states");
-  parts_.front()->log_likelihood(states, z, out);
-  if (parts_.size() == 1) return;
-  Eigen::VectorXd part(states.rows());
+void ProductModel::prepare(const Measurement& z, ModelWorkspace& base) const {
+  auto& ws = static_cast<Workspace&>(base);
+  for (std::size_t j = 0; j < parts_.size(); ++j) parts_[j]->prepare(z, *ws.parts[j]);
+}
+
+void ProductModel::exact_log_likelihood(const double* xy, std::size_t n, double* out, ModelWorkspace& base) const {
+  auto& ws = static_cast<Workspace&>(base);
+  ws.part.resize(n);
+  parts_.front()->evaluate_prepared(xy, n, out, *ws.parts.front());
   for (std::size_t j = 1; j < parts_.size(); ++j) {
-    parts_[j]->log_likelihood(states, z, part);
-    out += part;  // Eq. 8: log of a product; parts are finite or -inf, so no NaN (no +inf)
+    parts_[j]->evaluate_prepared(xy, n, ws.part.data(), *ws.parts[j]);
+    for (std::size_t r = 0; r < n; ++r) out[r] += ws.part[r];  // Eq. 8; parts are finite or -inf: no NaN
+  }
+}
+
+void ProductModel::node_log_likelihood(std::span<const std::uint32_t> nodes, double* out, ModelWorkspace& base) const {
+  auto& ws = static_cast<Workspace&>(base);
+  ws.part.resize(nodes.size());
+  parts_.front()->node_log_likelihood(nodes, out, *ws.parts.front());
+  for (std::size_t j = 1; j < parts_.size(); ++j) {
+    parts_[j]->node_log_likelihood(nodes, ws.part.data(), *ws.parts[j]);
+    for (std::size_t r = 0; r < nodes.size(); ++r) out[r] += ws.part[r];
   }
 }
 

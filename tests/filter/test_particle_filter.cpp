@@ -15,29 +15,34 @@ class LinearGaussianModel final : public MeasurementModel {
  public:
   explicit LinearGaussianModel(double r) : r_(r) {}
   std::string name() const override { return "linear-gaussian"; }
-  std::vector<std::size_t> channels() const override { return {0, 1}; }
-  void log_likelihood(const StateMatrix& s, const Measurement& z, Eigen::Ref<Eigen::VectorXd> out) const override {
-    for (Eigen::Index i = 0; i < s.rows(); ++i) {
-      const double dx = z[0] - s(i, 0), dy = z[1] - s(i, 1);
+  const std::vector<std::size_t>& channels() const override { return channels_; }
+  void prepare(const Measurement& z, ModelWorkspace&) const override { z_ = z; }
+  void exact_log_likelihood(const double* xy, std::size_t n, double* out, ModelWorkspace&) const override {
+    for (std::size_t i = 0; i < n; ++i) {
+      const double dx = z_[0] - xy[2 * i], dy = z_[1] - xy[2 * i + 1];
       out[i] = -0.5 * (dx * dx + dy * dy) / r_ - std::log(2 * M_PI * r_);
     }
   }
 
  private:
   double r_;
+  std::vector<std::size_t> channels_{0, 1};
+  mutable Eigen::Vector2d z_;  // test model: single-threaded
 };
 
 class ConstantModel final : public MeasurementModel {
  public:
   explicit ConstantModel(double v) : v_(v) {}
   std::string name() const override { return "constant"; }
-  std::vector<std::size_t> channels() const override { return {}; }
-  void log_likelihood(const StateMatrix&, const Measurement&, Eigen::Ref<Eigen::VectorXd> out) const override {
-    out.setConstant(v_);
+  const std::vector<std::size_t>& channels() const override { return channels_; }
+  void prepare(const Measurement&, ModelWorkspace&) const override {}
+  void exact_log_likelihood(const double*, std::size_t n, double* out, ModelWorkspace&) const override {
+    std::fill_n(out, n, v_);
   }
 
  private:
   double v_;
+  std::vector<std::size_t> channels_;
 };
 
 struct KalmanResult {
@@ -164,6 +169,36 @@ TEST(ParticleFilter, RejectsInvalidConfiguration) {
   cfg.particles = 10;
   cfg.inject_fraction = 1.5;
   EXPECT_THROW(ParticleFilter(std::make_shared<ConstantModel>(0.0), {0, 0, 1, 1}, cfg), ConfigError);
+}
+
+}  // namespace
+}  // namespace hapticloc
+
+namespace hapticloc {
+namespace {
+
+// Threads change nothing: every block of particles draws from its own stream of the step's seed.
+TEST(ParticleFilterThreads, IdenticalResultsForAnyThreadCount) {
+  auto model = std::make_shared<LinearGaussianModel>(0.05);
+  std::vector<Estimate> runs[2];
+  for (int t : {1, 2}) {
+    FilterConfig c;
+    c.particles = 3 * ParticleFilter::kBlock + 17;  // several blocks and a partial one
+    c.seed = 21;
+    c.threads = t;
+    ParticleFilter pf(model, {0, 0, 2, 2}, c);
+    Measurement z(2);
+    for (int s = 0; s < 6; ++s) {
+      z << 1.0 + 0.05 * s, 0.7;
+      runs[t - 1].push_back(pf.step({0.05, 0.0}, z));
+    }
+  }
+  for (std::size_t s = 0; s < runs[0].size(); ++s) {
+    EXPECT_EQ(runs[0][s].mean.x, runs[1][s].mean.x);
+    EXPECT_EQ(runs[0][s].mean.y, runs[1][s].mean.y);
+    EXPECT_EQ(runs[0][s].cov_xy, runs[1][s].cov_xy);
+    EXPECT_EQ(runs[0][s].ess, runs[1][s].ess);
+  }
 }
 
 }  // namespace

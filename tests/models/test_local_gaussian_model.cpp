@@ -47,7 +47,7 @@ TEST(LocalGaussianModel, MomentsMatchBruteForceKnn) {
   for (std::uint64_t seed : {1u, 2u, 3u}) {
     const auto map = HapticMap::build(random_corpus(seed, 300, 4));
     const std::vector<std::size_t> ch{0, 2, 3};
-    LocalGaussianModel model(map, ch, 30, 0.05);
+    LocalGaussianModel model(map, ch, {30, 0.05});
     Rng rng(seed + 100);
     std::uniform_real_distribution<double> u(-0.5, 1.5);
     for (int q = 0; q < 20; ++q) {
@@ -65,7 +65,7 @@ TEST(LocalGaussianModel, MomentsMatchBruteForceKnn) {
 
 TEST(LocalGaussianModel, FloorIsFractionOfCorpusStd) {
   const auto map = HapticMap::build(random_corpus(4, 100, 2));
-  LocalGaussianModel model(map, {0, 1}, 10, 0.1);
+  LocalGaussianModel model(map, {0, 1}, {10, 0.1});
   for (Eigen::Index c = 0; c < 2; ++c)
     EXPECT_DOUBLE_EQ(model.floor_variance()(c), std::pow(0.1 * map->channel_std()(c), 2));
 }
@@ -73,7 +73,7 @@ TEST(LocalGaussianModel, FloorIsFractionOfCorpusStd) {
 TEST(LocalGaussianModel, LogLikelihoodMatchesDirectFormula) {
   const auto map = HapticMap::build(random_corpus(5, 400, 3));
   const std::vector<std::size_t> ch{0, 1, 2};
-  LocalGaussianModel model(map, ch, 30, 0.05);
+  LocalGaussianModel model(map, ch, {30, 0.05});
   Rng rng(55);
   std::uniform_real_distribution<double> u(0.0, 1.0);
   StateMatrix states(25, 2);
@@ -96,7 +96,7 @@ TEST(LocalGaussianModel, FloorKeepsIdenticalMeasurementsFinite) {
   Corpus c = random_corpus(6, 60, 3);
   c.z.setConstant(0.25);
   const auto map = HapticMap::build(c);
-  LocalGaussianModel model(map, {0, 1, 2}, 30, 0.05);
+  LocalGaussianModel model(map, {0, 1, 2}, {30, 0.05});
   StateMatrix s(3, 2);
   s << 0.5, 0.5, 100.0, -100.0, 0.0, 0.0;
   Measurement z = Measurement::Constant(3, 0.25);
@@ -115,7 +115,7 @@ TEST(LocalGaussianModel, FloorKeepsLocallyDegenerateNeighbourhoodFinite) {
   for (Eigen::Index i = 0; i < c.z.rows(); ++i)
     if (c.state(i, 0) < 0.5) c.z.row(i) << 0.5, 0.5;
   const auto map = HapticMap::build(c);
-  LocalGaussianModel model(map, {0, 1}, 30, 0.05);
+  LocalGaussianModel model(map, {0, 1}, {30, 0.05});
   Eigen::VectorXd mean;
   Eigen::MatrixXd cov;
   model.moments({0.2, 0.5}, mean, cov);
@@ -141,8 +141,8 @@ TEST(LocalGaussianModel, TactileUnitVectorsRankDeficiencyIsHandledByTheFloor) {
   const auto map = HapticMap::build(c);
   const auto ch = map->channels().select("tact.middle_tip.*");
   const Point2 q = testing::true_state();
-  LocalGaussianModel raw(map, ch, 30, 0.0);
-  LocalGaussianModel floored(map, ch, 30, 0.05);
+  LocalGaussianModel raw(map, ch, {30, 0.0});
+  LocalGaussianModel floored(map, ch, {30, 0.05});
   Eigen::VectorXd mean;
   Eigen::MatrixXd cov;
   raw.moments(q, mean, cov);
@@ -170,7 +170,7 @@ TEST(LocalGaussianModel, TactileUnitVectorsRankDeficiencyIsHandledByTheFloor) {
 
 TEST(LocalGaussianModel, NonFiniteStateGivesMinusInfinity) {
   const auto map = HapticMap::build(random_corpus(9, 50, 2));
-  LocalGaussianModel model(map, {0, 1}, 10);
+  LocalGaussianModel model(map, {0, 1}, {10});
   StateMatrix s(2, 2);
   s << std::nan(""), 0.5, 0.5, 0.5;
   Eigen::VectorXd out(2);
@@ -181,13 +181,13 @@ TEST(LocalGaussianModel, NonFiniteStateGivesMinusInfinity) {
 
 TEST(LocalGaussianModel, RejectsBadArguments) {
   const auto map = HapticMap::build(random_corpus(10, 50, 2));
-  EXPECT_THROW(LocalGaussianModel(map, {0, 1}, 0), ConfigError);
-  EXPECT_THROW(LocalGaussianModel(map, {0, 1}, 51), ConfigError);
-  EXPECT_THROW(LocalGaussianModel(map, {0, 1}, 10, -0.1), ConfigError);
-  EXPECT_THROW(LocalGaussianModel(map, {}, 10), ConfigError);
-  EXPECT_THROW(LocalGaussianModel(map, {0, 2}, 10), ConfigError);
-  EXPECT_THROW(LocalGaussianModel(map, {1, 1}, 10), ConfigError);
-  LocalGaussianModel model(map, {0, 1}, 10);
+  EXPECT_THROW(LocalGaussianModel(map, {0, 1}, {0}), ConfigError);
+  EXPECT_THROW(LocalGaussianModel(map, {0, 1}, {51}), ConfigError);
+  EXPECT_THROW(LocalGaussianModel(map, {0, 1}, {10, -0.1}), ConfigError);
+  EXPECT_THROW(LocalGaussianModel(map, {}, {10}), ConfigError);
+  EXPECT_THROW(LocalGaussianModel(map, {0, 2}, {10}), ConfigError);
+  EXPECT_THROW(LocalGaussianModel(map, {1, 1}, {10}), ConfigError);
+  LocalGaussianModel model(map, {0, 1}, {10});
   StateMatrix s(2, 2);
   s.setZero();
   Eigen::VectorXd out(3);

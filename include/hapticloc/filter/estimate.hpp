@@ -17,4 +17,7 @@ struct Estimate {
 /// Weighted mean, covariance and argmax of `particles` under normalized log weights.
 Estimate estimate_from_particles(const StateMatrix& particles, const Eigen::Ref<const Eigen::VectorXd>& normalized_log_w);
 
+/// The same from linear weights w >= 0 (renormalized here); the filter's allocation-free path.
+Estimate estimate_from_weights(const StateMatrix& particles, const Eigen::Ref<const Eigen::VectorXd>& w);
+
 }  // namespace hapticloc

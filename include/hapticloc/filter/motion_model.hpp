@@ -1,16 +1,20 @@
 #pragma once
-// Gaussian motion model of Eq. 3: x_{t+1} = x_t + u_t + w, w ~ N(0, Q), Q = diag(q) (inches^2).
+// Gaussian motion model of Eq. 3: x_{t+1} = x_t + u_t + w, w ~ N(0, Q), Q = diag(q) (length^2).
 // u_t is the change of hand position between log rows, which for a fixtured or grasped material
-// equals the thumb's displacement in the material frame.
+// equals the thumb's displacement in the material frame. The default of q lives in FilterConfig.
+#include <cstddef>
+
+#include "hapticloc/core/random.hpp"
 #include "hapticloc/core/types.hpp"
 
 namespace hapticloc {
 
 struct GaussianMotionModel {
-  double q_var = 0.0004;  ///< Q = diag(q_var), inches^2 (paper: 0.0004)
+  double q_var = 0.0;  ///< Q = diag(q_var), >= 0
 
-  /// Moves every row of `particles` by u and adds N(0, Q) noise drawn from rng.
-  void predict(StateMatrix& particles, Point2 u, Rng& rng) const;
+  /// Moves the n states `xy` (interleaved x, y) by u and adds N(0, Q) noise drawn from rng.
+  /// `noise` is scratch of at least 2n doubles.
+  void predict(double* xy, std::size_t n, Point2 u, FastRng& rng, double* noise) const;
 };
 
 }  // namespace hapticloc

@@ -1,11 +1,17 @@
 #pragma once
 // The SIR particle filter of Section III-B (Eq. 1-3), assembled from a motion model, a measurement
-// model, systematic resampling and a uniform injector (13 % of particles re-drawn over the prior
-// region every step, so the set never collapses onto one mode). Weights live in log space.
-// Not thread-safe (it owns its RNG and scratch); the measurement model it shares is.
+// model (with its workspace), systematic resampling and a uniform injector (13 % of particles
+// re-drawn over the prior region every step, so the set never collapses onto one mode). Weights
+// live in log space. After the first step, a step allocates nothing.
+// Randomness: a master FastRng seeded from FilterConfig::seed draws one seed per step; every block
+// of kBlock particles draws its noise and injections from its own stream of that seed, so results
+// are identical for any thread count. Not thread-safe (it owns its RNG and workspace); the
+// measurement model it shares is.
 #include <cstdint>
+#include <memory>
 #include <vector>
 
+#include "hapticloc/core/random.hpp"
 #include "hapticloc/core/types.hpp"
 #include "hapticloc/filter/estimate.hpp"
 #include "hapticloc/filter/motion_model.hpp"
@@ -15,14 +21,17 @@ namespace hapticloc {
 
 struct FilterConfig {
   std::size_t particles = 75;       ///< paper: 75
-  double process_var = 0.0004;      ///< Q = diag(process_var), inches^2 (paper: 0.0004)
+  double process_var = 0.0004;      ///< Q = diag(process_var), map length unit^2 (paper: 0.0004 in^2)
   double inject_fraction = 0.13;    ///< fraction re-drawn uniformly over the prior each step (paper: 13 %)
   std::uint64_t seed = 1;
+  int threads = 1;                  ///< OpenMP threads for the per-particle loops (results do not depend on it)
 };
 
 class ParticleFilter {
  public:
-  /// `prior` is the region particles are drawn from at reset and at injection (inches).
+  static constexpr std::size_t kBlock = 4096;  ///< particles per random stream
+
+  /// `prior` is the region particles are drawn from at reset and at injection.
   ParticleFilter(MeasurementModelPtr model, Box2 prior, FilterConfig config);
 
   /// Redraws all particles uniformly over the prior with equal weights (start of a swipe).
@@ -44,22 +53,26 @@ class ParticleFilter {
   const FilterConfig& config() const { return config_; }
   const Box2& prior() const { return prior_; }
   std::size_t underflow_count() const { return underflows_; }
+  /// True if the last step resampled and re-drew particles (false on the first step of a swipe).
+  bool resampled() const { return resampled_; }
 
  private:
-  void draw_uniform(Eigen::Index begin, Eigen::Index end);
+  void draw_uniform(double* xy, std::size_t n, FastRng& rng) const;
+  void predict(Point2 u, std::uint64_t step_seed);
+  Estimate finish_estimate();
 
   MeasurementModelPtr model_;
+  std::unique_ptr<ModelWorkspace> ws_;
   Box2 prior_;
   FilterConfig config_;
   GaussianMotionModel motion_;
-  Rng rng_;
-  StateMatrix particles_;
-  StateMatrix scratch_;
-  Eigen::VectorXd log_w_;
-  Eigen::VectorXd log_lik_;
+  FastRng rng_;
+  StateMatrix particles_, scratch_;
+  Eigen::VectorXd log_w_, log_lik_, w_;
   std::vector<std::size_t> indices_;
+  std::vector<double> noise_;
   std::size_t underflows_ = 0;
-  bool fresh_ = true;
+  bool fresh_ = true, resampled_ = false;
 };
 
 }  // namespace hapticloc

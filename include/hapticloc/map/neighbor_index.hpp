@@ -26,6 +26,13 @@ class NeighborIndex {
   /// All points within Euclidean distance `radius` of q (inclusive), unsorted.
   void radius(Point2 q, double radius, std::vector<std::uint32_t>& indices) const;
 
+  /// Scratch of radius queries, reused across calls so a query allocates only while it grows.
+  struct RadiusScratch {
+    std::vector<std::pair<std::uint32_t, double>> matches;  // nanoflann's (index, squared distance)
+  };
+  /// The same into `indices`, using `scratch`.
+  void radius(Point2 q, double radius, std::vector<std::uint32_t>& indices, RadiusScratch& scratch) const;
+
  private:
   struct Impl;
   std::unique_ptr<Impl> impl_;

@@ -8,12 +8,11 @@
 #include <span>
 #include <vector>
 
+#include "hapticloc/core/log_math.hpp"
 #include "hapticloc/core/types.hpp"
 
 namespace hapticloc {
 
-/// log(sum_i exp(v_i)), stable. Empty input or all -inf gives -inf. Never NaN for finite/-inf input.
-double log_sum_exp(std::span<const double> v);
 
 /// Mean and covariance (1/n, as Eq. 4-7 and 12) of rows `rows` of `z`, restricted to columns
 /// `cols` of `z` (all columns if `cols` is empty). mean_out: d, cov_out: d x d. n = 0 gives zeros.
@@ -38,6 +37,8 @@ class CholeskyGaussian {
   double jitter() const { return jitter_; }     ///< jitter added by the fallback (0 if none)
   /// The lower Cholesky factor L (Sigma + jitter I = L L^T); valid if ok().
   Eigen::MatrixXd lower() const { return llt_.matrixL(); }
+  /// The factorization's storage: its lower triangle is L (no copy).
+  const Eigen::MatrixXd& factor() const { return llt_.matrixLLT(); }
 
  private:
   Eigen::LLT<Eigen::MatrixXd> llt_;

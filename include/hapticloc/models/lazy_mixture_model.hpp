@@ -1,15 +1,16 @@
 #pragma once
-// The lazy Gaussian mixture of Section IV (Eq. 9) over a channel subset:
+// The lazy Gaussian mixture of Section IV (Eq. 9) over a channel subset (one tactile sensor):
 //   p(z | x) = eta * sum_i phi(x_i) N(z; z(x_i), Sigma_t),  phi(x_i) = N(x_i | x, Sigma_x),
-// with eta = 1 / sum_i phi(x_i), evaluated in log space (log-sum-exp) over the training states
-// within the cutoff radius (ModelConfig::gmm_cutoff_sigmas); see KernelMixture and docs/models.md.
-// Immutable; const calls are thread-safe.
+// with eta = 1 / sum_i phi(x_i). Exact (ExactKernelMixture) without a lattice; on a lattice, the
+// separable lattice evaluation (LatticeKernelMixture). Immutable; const calls are thread-safe.
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "hapticloc/map/haptic_map.hpp"
-#include "hapticloc/models/kernel_mixture.hpp"
+#include "hapticloc/models/exact_kernel_mixture.hpp"
+#include "hapticloc/models/lattice_kernel_mixture.hpp"
 #include "hapticloc/models/measurement_model.hpp"
 #include "hapticloc/models/model_config.hpp"
 
@@ -17,27 +18,37 @@ namespace hapticloc {
 
 class LazyMixtureModel final : public MeasurementModel {
  public:
-  /// Uses config.gmm_sigma_x, gmm_sigma_t (<= 0: auto, see ModelConfig), gmm_cutoff_sigmas and k
-  /// (fallback neighbours). Throws ConfigError on empty/invalid channels or parameters.
-  LazyMixtureModel(std::shared_ptr<const HapticMap> map, std::vector<std::size_t> channels,
-                   const ModelConfig& config = {}, std::string name = "lazy-mixture");
+  /// `params.sigma_t` must be resolved (> 0; see resolve_sigma_t). Throws ConfigError on empty or
+  /// invalid channels or parameters.
+  LazyMixtureModel(std::shared_ptr<const HapticMap> map, std::vector<std::size_t> channels, KernelMixtureParams params,
+                   std::optional<StateLattice> lattice = std::nullopt, std::string name = "lazy-mixture");
+
+  /// From a ModelConfig: Sigma_x, Sigma_t (auto rule if <= 0), cutoff, k (fallback) and the lattice
+  /// rule of ModelConfig::state_grid.
+  LazyMixtureModel(std::shared_ptr<const HapticMap> map, std::vector<std::size_t> channels, const ModelConfig& config = {},
+                   std::string name = "lazy-mixture");
 
   std::string name() const override { return name_; }
-  std::vector<std::size_t> channels() const override { return channels_; }
-  void log_likelihood(const StateMatrix& states, const Measurement& z,
-                      Eigen::Ref<Eigen::VectorXd> out) const override;
+  const std::vector<std::size_t>& channels() const override { return sorted_channels_; }
+  std::unique_ptr<ModelWorkspace> make_workspace() const override;
+  const StateLattice* lattice() const override { return lattice_mix_ ? &lattice_mix_->lattice() : nullptr; }
+  void prepare(const Measurement& z, ModelWorkspace& ws) const override;
+  void exact_log_likelihood(const double* xy, std::size_t n, double* out, ModelWorkspace& ws) const override;
+  void node_log_likelihood(std::span<const std::uint32_t> nodes, double* out, ModelWorkspace& ws) const override;
 
-  const KernelMixture& mixture() const { return mixture_; }
-  double sigma_t() const { return mixture_.params().sigma_t; }  ///< after the auto rule
+  const ExactKernelMixture& mixture() const { return lattice_mix_ ? lattice_mix_->exact() : *exact_mix_; }
+  const LatticeKernelMixture* lattice_mixture() const { return lattice_mix_ ? &*lattice_mix_ : nullptr; }
+  double sigma_t() const { return mixture().params().sigma_t; }
 
  private:
   std::shared_ptr<const HapticMap> map_;
-  std::vector<std::size_t> channels_;
+  std::vector<std::size_t> channels_, sorted_channels_;
   std::string name_;
-  KernelMixture mixture_;
+  std::optional<ExactKernelMixture> exact_mix_;
+  std::optional<LatticeKernelMixture> lattice_mix_;
 };
 
-/// Sigma_t for a channel group: config value if > 0, else the auto rule 0.01 * mean corpus variance
+/// Sigma_t for a channel group: `configured` if > 0, else the auto rule 0.01 * mean corpus variance
 /// of the group's channels. Throws ConfigError if the auto value is 0 (all channels constant).
 double resolve_sigma_t(const HapticMap& map, const std::vector<std::size_t>& channels, double configured);
 

@@ -1,15 +1,46 @@
 #pragma once
-// The measurement-model interface (Eq. 2 weights). A model reads a fixed subset of the map's
-// channels and scores a whole batch of particle states against one measurement, so per-measurement
-// work (selecting channels, inverting a shared covariance) happens once per step, not per particle.
-// Implementations are immutable after construction: const calls are safe from many threads.
+// The measurement-model interface (Eq. 2 weights) and its evaluation engine.
+//
+// Model and workspace (as Pinocchio's Model/Data): a model is immutable after construction and may be
+// shared by many threads; every per-call buffer lives in a ModelWorkspace that the caller creates
+// once with make_workspace() and passes to every call. After the first call with a given particle
+// count, a call allocates nothing and clears nothing lattice-sized (stamps reset what it touched).
+//
+// The engine (log_likelihood): per measurement, prepare() does the z-dependent work once. A model
+// that has a lattice() is then evaluated once per lattice node that some particle's bilinear cell
+// touches (node_log_likelihood), and each particle's value is the bilinear interpolation of the log
+// likelihood of its cell's four nodes; so the per-step cost is bounded by the nodes the particles
+// occupy, not by their number. States outside the lattice are evaluated exactly
+// (exact_log_likelihood). A model without a lattice is evaluated exactly at every state.
+#include <cstdint>
 #include <memory>
+#include <span>
 #include <string>
 #include <vector>
 
+#include "hapticloc/core/state_lattice.hpp"
 #include "hapticloc/core/types.hpp"
 
 namespace hapticloc {
+
+/// Per-caller scratch of a model (one per thread). Models derive their own; this base holds the
+/// engine's buffers.
+class ModelWorkspace {
+ public:
+  virtual ~ModelWorkspace() = default;
+
+  // Engine scratch (see MeasurementModel::log_likelihood).
+  std::vector<std::uint32_t> node_stamp;  ///< lattice-sized; == epoch: node value known this call
+  std::vector<double> node_value;         ///< lattice-sized
+  std::vector<std::uint32_t> new_nodes;   ///< nodes first touched this call
+  std::vector<double> new_values;
+  std::vector<std::int64_t> cell;         ///< per state: lower-left node, or -1 (off the lattice)
+  std::vector<double> frac;               ///< per state: fx, fy
+  std::vector<std::uint32_t> off_rows;    ///< states off the lattice
+  std::vector<double> off_xy, off_out;
+  std::uint32_t epoch = 0;
+  std::size_t reserved = 0;               ///< largest state count reserve() was called for
+};
 
 class MeasurementModel {
  public:
@@ -18,13 +49,59 @@ class MeasurementModel {
   /// Registry name, e.g. "proprio", "proprio+tactile-gmm".
   virtual std::string name() const = 0;
 
-  /// Indices into the map's ChannelLayout that this model reads.
-  virtual std::vector<std::size_t> channels() const = 0;
+  /// Indices into the map's ChannelLayout that this model reads, sorted.
+  virtual const std::vector<std::size_t>& channels() const = 0;
 
-  /// out(i) = log p(z | states.row(i)). `z` is a full measurement in map channel order, all finite.
-  /// Results are finite or -infinity, never NaN. `out.size()` must equal `states.rows()`.
-  virtual void log_likelihood(const StateMatrix& states, const Measurement& z,
-                              Eigen::Ref<Eigen::VectorXd> out) const = 0;
+  /// A workspace for this model (and its parts). Create once per thread; reuse for every call.
+  virtual std::unique_ptr<ModelWorkspace> make_workspace() const { return std::make_unique<ModelWorkspace>(); }
+
+  /// out(i) = log p(z | states.row(i)). `z` is a full measurement in map channel order whose
+  /// channels() are finite. Results are finite or -infinity, never NaN. Throws ConfigError if
+  /// sizes disagree or a channel the model reads is not finite.
+  void log_likelihood(const StateMatrix& states, const Measurement& z, Eigen::Ref<Eigen::VectorXd> out,
+                      ModelWorkspace& ws) const;
+
+  /// The same with a temporary workspace: convenient for single queries, allocates.
+  void log_likelihood(const StateMatrix& states, const Measurement& z, Eigen::Ref<Eigen::VectorXd> out) const;
+
+  // ---- Capabilities for queries and reports (no casts needed) ----
+
+  /// The parts a query reports: a product's parts; any other model is its own single part.
+  virtual std::vector<const MeasurementModel*> components() const { return {this}; }
+
+  /// Eq. 4-7's local moments at x (mean d, covariance d x d, in channels() order as the model
+  /// stores them) if the model is a local Gaussian; false otherwise.
+  virtual bool local_moments(Point2 x, Eigen::VectorXd& mean, Eigen::MatrixXd& cov) const {
+    (void)x, (void)mean, (void)cov;
+    return false;
+  }
+
+  // ---- The engine's steps (what a model implements; callers use log_likelihood) ----
+
+  /// The lattice this model is evaluated on, or nullptr (exact at every state).
+  virtual const StateLattice* lattice() const { return nullptr; }
+
+  /// Per-measurement work for z (a full measurement in map channel order): validates it (throws
+  /// ConfigError on a wrong size or a non-finite channel the model reads), then does the
+  /// z-dependent work once. Called once per call, before any evaluation below.
+  virtual void prepare(const Measurement& z, ModelWorkspace& ws) const = 0;
+
+  /// Evaluates the prepared measurement at `states` (prepared before). Uses the lattice if the
+  /// model has one (then this is the engine), else exact_log_likelihood.
+  /// `xy` holds n states as interleaved (x, y) pairs (a row-major StateMatrix's data()).
+  void evaluate_prepared(const double* xy, std::size_t n, double* out, ModelWorkspace& ws) const;
+
+  /// log p(z | x) exactly (no lattice) at the n states `xy` (interleaved x, y); z as given to
+  /// prepare(). Finite or -inf.
+  virtual void exact_log_likelihood(const double* xy, std::size_t n, double* out, ModelWorkspace& ws) const = 0;
+
+  /// Grows the workspace's buffers for calls with up to n states, so later calls do not allocate.
+  /// Called by log_likelihood when n exceeds what was reserved; models with buffers extend it.
+  virtual void reserve(std::size_t n, ModelWorkspace& ws) const;
+
+  /// log p(z | node) at the lattice nodes `nodes` (StateLattice::index order); only called if
+  /// lattice() is non-null. out has nodes.size() entries.
+  virtual void node_log_likelihood(std::span<const std::uint32_t> nodes, double* out, ModelWorkspace& ws) const;
 };
 
 using MeasurementModelPtr = std::shared_ptr<const MeasurementModel>;

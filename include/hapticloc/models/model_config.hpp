@@ -26,12 +26,13 @@ struct ModelConfig {
   /// Eq. 9 visits only training states within r = gmm_cutoff_sigmas * sqrt(gmm_sigma_x) of the
   /// query (phi below exp(-c^2/2) of its peak: 3.4e-4 for c = 4). No state within r: the k nearest.
   double gmm_cutoff_sigmas = 4.0;
-  /// Speed: the local Gaussians (Eq. 4-7) and Eq. 9 are evaluated at the state rounded to the nearest
-  /// node of a square lattice of this spacing (inches, nodes at integer multiples); the local moments
-  /// are precomputed per node at construction, Eq. 9 is computed once per node per call. The position
-  /// error is <= state_grid / sqrt(2) (0.007 in), far below sqrt(Sigma_x) = 0.087 in. 0 = exact (the
-  /// reference path of the tests). docs/models.md gives the measured agreement.
-  double state_grid = 0.01;
+  /// Speed: the spacing of the StateLattice every part of a model is evaluated on (map length
+  /// units). < 0 (default) = chosen from the data: min over the model's parts of r_k / 4 (local
+  /// Gaussians; r_k = median distance from a training state to its k-th neighbour) and
+  /// sqrt(gmm_sigma_x) / 4 (mixtures), coarsened only if the lattice would exceed the node or memory
+  /// limits (model_registry.hpp). > 0 = this spacing. 0 = exact at every state (the tests'
+  /// reference). docs/models.md gives the approximation's bound and the measured agreement.
+  double state_grid = -1.0;
   std::optional<Region> on_feature;         ///< overrides the map sidecar's region (Eq. 10-12)
   std::optional<HandGeometry> hand;         ///< overrides the map sidecar's hand (Eq. 11)
 };

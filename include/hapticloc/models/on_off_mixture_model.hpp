@@ -7,9 +7,10 @@
 //                       the lazy mixture over that subset of training states;
 //   A_s(x) off-feature: one Gaussian N(z_s; z_off, Sigma_off) (Eq. 12), sample mean and covariance
 //                       (1/n) over every training pair with x_i + o_s off-feature, Sigma_off floored
-//                       like the local Gaussians.
-// Both branches are densities in z_s, so on- and off-feature particles compete fairly.
-// Immutable; const calls are thread-safe.
+//                       like the local Gaussians; factored once at construction.
+// Both branches are densities in z_s, so on- and off-feature particles compete fairly. On a lattice
+// the branch is chosen per node (the interpolation blends across the region's boundary within one
+// lattice cell). Immutable; const calls are thread-safe.
 #include <memory>
 #include <optional>
 #include <string>
@@ -18,33 +19,52 @@
 #include "hapticloc/core/region.hpp"
 #include "hapticloc/map/haptic_map.hpp"
 #include "hapticloc/models/channel_groups.hpp"
-#include "hapticloc/models/kernel_mixture.hpp"
+#include "hapticloc/models/exact_kernel_mixture.hpp"
+#include "hapticloc/models/lattice_kernel_mixture.hpp"
 #include "hapticloc/models/measurement_model.hpp"
 #include "hapticloc/models/model_config.hpp"
 
 namespace hapticloc {
 
+struct OnOffParams {
+  KernelMixtureParams mixture;   ///< sigma_t <= 0: the auto rule per sensor (resolve_sigma_t)
+  double floor_fraction = 0.05;  ///< Sigma_off's floor, as the local Gaussians'
+  std::optional<Region> on_feature;  ///< overrides the map's region
+  std::optional<HandGeometry> hand;  ///< overrides the map's hand
+};
+
 class OnOffMixtureModel final : public MeasurementModel {
  public:
-  /// One entry per tactile sensor in `groups` (see tactile_groups). The region is
-  /// config.on_feature, else map->meta().on_feature; the hand is config.hand, else
-  /// map->meta().hand. Throws ConfigError if the region is missing or empty, the hand is missing or
-  /// lacks a sensor's offset, or a sensor has no on-feature or no off-feature training pair.
-  OnOffMixtureModel(std::shared_ptr<const HapticMap> map, std::vector<ChannelGroup> groups,
-                    const ModelConfig& config = {}, std::string name = "onoff-mixture");
+  /// One entry per tactile sensor in `groups` (see tactile_groups). Throws ConfigError if the region
+  /// is missing or empty, the hand is missing or lacks a sensor's offset, or a sensor has no
+  /// on-feature or no off-feature training pair.
+  OnOffMixtureModel(std::shared_ptr<const HapticMap> map, std::vector<ChannelGroup> groups, OnOffParams params,
+                    std::optional<StateLattice> lattice = std::nullopt, std::string name = "onoff-mixture");
+
+  /// From a ModelConfig (Sigma_x, Sigma_t, cutoff, k, floor, region and hand overrides, lattice rule).
+  OnOffMixtureModel(std::shared_ptr<const HapticMap> map, std::vector<ChannelGroup> groups, const ModelConfig& config = {},
+                    std::string name = "onoff-mixture");
 
   std::string name() const override { return name_; }
-  std::vector<std::size_t> channels() const override;
-  void log_likelihood(const StateMatrix& states, const Measurement& z,
-                      Eigen::Ref<Eigen::VectorXd> out) const override;
+  const std::vector<std::size_t>& channels() const override { return channels_; }
+  std::unique_ptr<ModelWorkspace> make_workspace() const override;
+  const StateLattice* lattice() const override { return lattice_ ? &*lattice_ : nullptr; }
+  void prepare(const Measurement& z, ModelWorkspace& ws) const override;
+  void reserve(std::size_t n, ModelWorkspace& ws) const override;
+  void exact_log_likelihood(const double* xy, std::size_t n, double* out, ModelWorkspace& ws) const override;
+  void node_log_likelihood(std::span<const std::uint32_t> nodes, double* out, ModelWorkspace& ws) const override;
 
   struct Sensor {
     ChannelGroup group;
-    Point2 offset;                      ///< o_s, inches
-    std::optional<KernelMixture> on;    ///< Eq. 9 over on-feature training pairs
-    Eigen::VectorXd off_mean;           ///< z_off (Eq. 12)
-    Eigen::MatrixXd off_cov;            ///< Sigma_off including the floor
+    Point2 offset;                                ///< o_s
+    std::optional<ExactKernelMixture> on;         ///< Eq. 9 over on-feature pairs (exact)
+    std::optional<LatticeKernelMixture> on_lattice;  ///< the same on the lattice
+    Eigen::VectorXd off_mean;                     ///< z_off (Eq. 12)
+    Eigen::MatrixXd off_cov;                      ///< Sigma_off including the floor
+    Eigen::MatrixXd off_lower;                    ///< its Cholesky factor
+    double off_log_c = 0.0;                       ///< -(log|Sigma_off| + d log 2 pi) / 2
     std::size_t on_count = 0, off_count = 0;
+    const ExactKernelMixture& mixture() const { return on_lattice ? on_lattice->exact() : *on; }
   };
   const std::vector<Sensor>& sensors() const { return sensors_; }
   const Region& region() const { return region_; }
@@ -53,7 +73,9 @@ class OnOffMixtureModel final : public MeasurementModel {
   std::shared_ptr<const HapticMap> map_;
   std::string name_;
   Region region_;
+  std::optional<StateLattice> lattice_;
   std::vector<Sensor> sensors_;
+  std::vector<std::size_t> channels_;
 };
 
 }  // namespace hapticloc

@@ -1,6 +1,8 @@
 #pragma once
 // Conditional independence given state (Eq. 8, and Eq. 11 across sensors): the log-likelihood of
-// a product model is the sum of its parts' log-likelihoods. Immutable; const calls are thread-safe.
+// a product model is the sum of its parts' log-likelihoods. If every part shares one lattice, the
+// product is evaluated on it as one field (one interpolation per state, whatever the part count).
+// Immutable; const calls are thread-safe.
 #include <string>
 #include <vector>
 
@@ -15,15 +17,26 @@ class ProductModel final : public MeasurementModel {
 
   std::string name() const override { return name_; }
   /// Union of the parts' channels, sorted.
-  std::vector<std::size_t> channels() const override;
-  void log_likelihood(const StateMatrix& states, const Measurement& z,
-                      Eigen::Ref<Eigen::VectorXd> out) const override;
+  const std::vector<std::size_t>& channels() const override { return channels_; }
+  std::unique_ptr<ModelWorkspace> make_workspace() const override;
+  const StateLattice* lattice() const override { return common_ ? &*common_ : nullptr; }
+  void prepare(const Measurement& z, ModelWorkspace& ws) const override;
+  void reserve(std::size_t n, ModelWorkspace& ws) const override;
+  void exact_log_likelihood(const double* xy, std::size_t n, double* out, ModelWorkspace& ws) const override;
+  void node_log_likelihood(std::span<const std::uint32_t> nodes, double* out, ModelWorkspace& ws) const override;
 
   const std::vector<MeasurementModelPtr>& parts() const { return parts_; }
+  std::vector<const MeasurementModel*> components() const override {
+    std::vector<const MeasurementModel*> out;
+    for (const auto& p : parts_) out.push_back(p.get());
+    return out;
+  }
 
  private:
   std::string name_;
   std::vector<MeasurementModelPtr> parts_;
+  std::vector<std::size_t> channels_;
+  std::optional<StateLattice> common_;
 };
 
 }  // namespace hapticloc

@@ -1,0 +1,85 @@
+#pragma once
+// The lazy Gaussian mixture of Eq. 9, exactly, over a set of training pairs (x_i, z_i) of a map
+// (all rows, or a subset such as the on-feature pairs of Eq. 11):
+//   p(z | x) = eta * sum_i phi_i(x) N(z; z_i, sigma_t I),  phi_i(x) = N(x_i; x, sigma_x I),
+//   eta = 1 / sum_i phi_i(x),
+// i.e. a proper density in z whose weights are the normalized phi (docs/models.md says why),
+// evaluated in log space (log-sum-exp). Only training states within r = cutoff_sigmas *
+// sqrt(sigma_x) of x are visited (the map's neighbour index); if none lies there, the fallback_k
+// nearest are used instead (the map extends by its nearest samples).
+// The reference of the lattice evaluation (lattice_kernel_mixture.hpp) and its fallback.
+// Immutable; const calls are thread-safe (scratch is passed in).
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <vector>
+
+#include "hapticloc/map/haptic_map.hpp"
+
+namespace hapticloc {
+
+struct KernelMixtureParams {
+  double sigma_x = 0.0075;       ///< state kernel variance per axis (map length unit^2)
+  double sigma_t = 0.001;        ///< measurement kernel variance per channel (channel units^2)
+  double cutoff_sigmas = 4.0;    ///< visit radius in units of sqrt(sigma_x)
+  std::size_t fallback_k = 30;   ///< nearest pairs used when none lies within the radius
+};
+
+class ExactKernelMixture {
+ public:
+  struct Scratch {
+    NeighborIndex::RadiusScratch radius;
+    std::vector<std::uint32_t> idx;
+    std::vector<double> dist, log_phi, log_term;
+  };
+
+  /// The pairs are rows `rows` of `map` (all rows if empty), channels `channels` (non-empty).
+  /// Throws ConfigError on bad parameters or an empty set.
+  ExactKernelMixture(std::shared_ptr<const HapticMap> map, std::vector<std::size_t> channels,
+                     std::vector<std::uint32_t> rows, KernelMixtureParams params);
+
+  /// A scratch sized for this mixture (no allocation in later calls).
+  Scratch make_scratch() const;
+
+  /// log p(z | x) of Eq. 9; `z` points at dim() values (the mixture's channels). Finite, or -inf.
+  double log_density(Point2 x, const double* z, Scratch& s) const;
+
+  /// The same, visiting exactly the pairs `members` (positions in 0..size()): the brute-force
+  /// reference for tests.
+  double log_density_over(Point2 x, const double* z, std::span<const std::uint32_t> members, Scratch& s) const;
+
+  std::size_t size() const { return rows_.size(); }
+  std::size_t dim() const { return static_cast<std::size_t>(z_.cols()); }
+  double radius() const { return radius_; }
+  const KernelMixtureParams& params() const { return params_; }
+  const HapticMap& map() const { return *map_; }
+  /// Map row of pair m.
+  std::uint32_t row(std::size_t m) const { return rows_[m]; }
+  /// Measurements of the pairs (size() x dim(), row-major).
+  const MeasurementMatrix& measurements() const { return z_; }
+  /// -(d/2) log(2 pi sigma_t): the normalizer of N(z; z_i, sigma_t I).
+  double log_norm() const { return log_norm_t_; }
+
+ private:
+  double finish(std::size_t n, Scratch& s) const;
+
+  std::shared_ptr<const HapticMap> map_;
+  std::vector<std::uint32_t> rows_;      // pair m -> map row
+  std::vector<std::int32_t> member_;     // map row -> pair m, or -1 (empty when all rows are pairs)
+  MeasurementMatrix z_;                  // pairs' measurements, pair order
+  KernelMixtureParams params_;
+  double radius_ = 0.0;
+  double log_norm_t_ = 0.0;
+};
+
+/// |a - b|^2 over d values: the one squared-distance kernel of the mixtures.
+inline double squared_distance(const double* a, const double* b, std::size_t d) {
+  double acc = 0.0;
+  for (std::size_t c = 0; c < d; ++c) {
+    const double e = a[c] - b[c];
+    acc += e * e;
+  }
+  return acc;
+}
+
+}  // namespace hapticloc

@@ -1,0 +1,81 @@
+#pragma once
+// Eq. 9 evaluated at the nodes of a StateLattice (spacing h), the speed path of the mixture models.
+//
+// Each training state is rounded to its nearest node, so phi factorizes: phi = A[|dx|] A[|dy|] with
+// A[k] = exp(-(k h)^2 / (2 sigma_x)), |dx|, |dy| <= H = ceil(r / h) lattice steps (the square window
+// that contains the cutoff disc). Then, at a node,
+//   num = sum over window cells of A A cellpsi,   cellpsi(c) = sum of psi_i over the pairs rounded to c,
+//   den = the same blur of the pair counts (measurement-independent, precomputed),
+//   log p = -(d/2) log(2 pi sigma_t) + log(num) - log(den),  psi_i = exp(-|z - z_i|^2 / (2 sigma_t)).
+// psi spans hundreds of nats over a map, so it is kept relative to a reference per block of
+// (H+1) x (H+1) nodes (the block's best pair), and sums are taken per block and rescaled; psi is
+// computed only for the blocks that the nodes asked for touch, once per measurement.
+//
+// Approximation (docs/models.md): moving a pair by at most h/sqrt(2) changes its log phi by at most
+// (r h/sqrt(2) + h^2/4) / sigma_x; rounding errors are zero-mean, so the mixture is, on average, Eq. 9
+// with sigma_x + h^2/12. The test suite checks the lattice values against the exact sum.
+// Fallbacks, explicit: a node whose window holds no pair (den = 0) or whose sum underflows even
+// per block is evaluated by the exact mixture at the node (log space).
+// Immutable; const calls are thread-safe (scratch is passed in).
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "hapticloc/core/state_lattice.hpp"
+#include "hapticloc/models/exact_kernel_mixture.hpp"
+
+namespace hapticloc {
+
+class LatticeKernelMixture {
+ public:
+  struct Scratch {
+    ExactKernelMixture::Scratch exact;
+    std::vector<float> zq;                    // the measurement, centred and scaled like the pairs
+    std::vector<float> dz2;                   // per pair, for the blocks computed this call
+    std::vector<double> cell_psi;             // per node: sum of psi / exp(-ref) of its block
+    std::vector<double> block_ref;            // per block: min scaled |z - z_i|^2, +inf if empty
+    std::vector<std::uint32_t> block_stamp;   // == epoch: block computed this call
+    std::vector<double> row_blur;             // 3 per node: the x-blur of one block's cells
+    std::vector<std::uint32_t> row_stamp;
+    std::uint32_t epoch = 0;
+    const double* z = nullptr;                // the prepared measurement (double, for fallbacks)
+    bool exact_only = false;                  // the measurement does not fit the float path
+  };
+
+  /// `lattice` must cover the pairs' states (every pair rounds to a node). Throws ConfigError
+  /// otherwise, or if the window half-width H exceeds `max_half_window`.
+  LatticeKernelMixture(ExactKernelMixture exact, StateLattice lattice, long max_half_window = 256);
+
+  Scratch make_scratch() const;
+
+  /// Per-measurement work; `z` (dim() values) must stay valid until the next prepare().
+  void prepare(const double* z, Scratch& s) const;
+
+  /// log p(z | node) of the prepared measurement at lattice nodes `nodes` into out.
+  void at_nodes(std::span<const std::uint32_t> nodes, double* out, Scratch& s) const;
+
+  const ExactKernelMixture& exact() const { return exact_; }
+  const StateLattice& lattice() const { return lattice_; }
+  long half_window() const { return half_; }
+  /// Worst-case change of one pair's log phi by the rounding (the bound above), nats.
+  double rounding_bound() const;
+
+ private:
+  void compute_block(std::size_t b, Scratch& s) const;
+  double row_sum(long y, long xn, int seg, Scratch& s) const;
+  double node_value(long xn, long yn, Scratch& s) const;
+
+  ExactKernelMixture exact_;
+  StateLattice lattice_;
+  long half_ = 0, block_ = 1, nbx_ = 0, nby_ = 0;
+  std::vector<double> weights_;           // A[|k - H|] for k = 0..2H
+  std::vector<double> den_;               // per node
+  std::vector<std::uint32_t> block_start_;  // pairs of block b: block_start_[b] .. block_start_[b + 1]
+  std::vector<std::uint32_t> pair_node_;  // per pair (block order): its node
+  std::vector<std::uint32_t> pair_member_;  // per pair (block order): position in exact_
+  std::vector<float> zt_;                 // channel-major: zt_[c * n + j], (z - mean_c) * scale_
+  std::vector<double> mean_;              // per channel
+  double scale_ = 1.0;                    // 1 / sqrt(2 sigma_t)
+};
+
+}  // namespace hapticloc

@@ -1,0 +1,226 @@
+#include "hapticloc/models/lattice_kernel_mixture.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
+
+#include "hapticloc/core/error.hpp"
+
+namespace hapticloc {
+
+namespace {
+constexpr double kNegInf = -std::numeric_limits<double>::infinity();
+constexpr double kInf = std::numeric_limits<double>::infinity();
+// exp(-x) underflows past this (double): such blocks add nothing at the node's scale.
+constexpr double kMaxExponent = 740.0;
+// Sums below this lost their precision to underflow: the node takes the exact log-space path.
+constexpr double kUnderflow = 1e-280;
+// |z~| beyond this overflows float squares: the measurement takes the exact path.
+constexpr double kMaxScaled = 1e15;
+}  // namespace
+
+LatticeKernelMixture::LatticeKernelMixture(ExactKernelMixture exact, StateLattice lattice, long max_half_window)
+    : exact_(std::move(exact)), lattice_(lattice) {
+  if (!lattice_.valid()) throw ConfigError("lazy mixture: invalid lattice");
+  const double h = lattice_.spacing;
+  const double half = std::ceil(exact_.radius() / h);
+  if (!(half <= static_cast<double>(max_half_window)))
+    throw ConfigError("lazy mixture: the lattice spacing " + std::to_string(h) + " is too fine for the kernel radius " +
+                      std::to_string(exact_.radius()) + " (window half-width " + std::to_string(half) + " > " +
+                      std::to_string(max_half_window) + " nodes)");
+  half_ = std::max(1L, static_cast<long>(half));
+  block_ = half_ + 1;
+  nbx_ = (lattice_.nx + block_ - 1) / block_;
+  nby_ = (lattice_.ny + block_ - 1) / block_;
+  const double inv2sx = 0.5 / exact_.params().sigma_x;
+  weights_.resize(static_cast<std::size_t>(2 * half_ + 1));
+  for (long k = -half_; k <= half_; ++k) {
+    const double d = static_cast<double>(k) * h;
+    weights_[static_cast<std::size_t>(k + half_)] = std::exp(-d * d * inv2sx);
+  }
+
+  // Round every pair to its node; sort the pairs by (block, node).
+  const StateMatrix& X = exact_.map().states();
+  const std::size_t n = exact_.size();
+  std::vector<std::uint32_t> node(n), block(n), order(n);
+  std::vector<double> count(lattice_.nodes(), 0.0);
+  for (std::size_t m = 0; m < n; ++m) {
+    const auto r = static_cast<Eigen::Index>(exact_.row(m));
+    const double gi = std::round(X(r, 0) / h) - static_cast<double>(lattice_.ix0);
+    const double gj = std::round(X(r, 1) / h) - static_cast<double>(lattice_.iy0);
+    if (!(gi >= 0.0 && gj >= 0.0 && gi < static_cast<double>(lattice_.nx) && gj < static_cast<double>(lattice_.ny)))
+      throw ConfigError("lazy mixture: the lattice does not cover the training states");
+    const auto i = static_cast<long>(gi), j = static_cast<long>(gj);
+    node[m] = static_cast<std::uint32_t>(lattice_.index(i, j));
+    block[m] = static_cast<std::uint32_t>((j / block_) * nbx_ + i / block_);
+    count[node[m]] += 1.0;
+  }
+  std::iota(order.begin(), order.end(), 0u);
+  std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) {
+    return block[a] != block[b] ? block[a] < block[b] : (node[a] != node[b] ? node[a] < node[b] : a < b);
+  });
+  block_start_.assign(static_cast<std::size_t>(nbx_ * nby_) + 1, 0);
+  for (std::size_t m = 0; m < n; ++m) ++block_start_[block[m] + 1];
+  std::partial_sum(block_start_.begin(), block_start_.end(), block_start_.begin());
+  pair_node_.resize(n);
+  pair_member_.resize(n);
+  for (std::size_t j = 0; j < n; ++j) {
+    pair_node_[j] = node[order[j]];
+    pair_member_[j] = order[j];
+  }
+
+  // Measurements, centred per channel and scaled so that psi = exp(-|zq - zt|^2), channel-major.
+  const std::size_t d = exact_.dim();
+  const MeasurementMatrix& Z = exact_.measurements();
+  scale_ = 1.0 / std::sqrt(2.0 * exact_.params().sigma_t);
+  mean_.assign(d, 0.0);
+  for (std::size_t c = 0; c < d; ++c) mean_[c] = Z.col(static_cast<Eigen::Index>(c)).mean();
+  zt_.resize(d * n);
+  for (std::size_t c = 0; c < d; ++c)
+    for (std::size_t j = 0; j < n; ++j)
+      zt_[c * n + j] = static_cast<float>((Z(pair_member_[j], static_cast<Eigen::Index>(c)) - mean_[c]) * scale_);
+
+  // den: the separable blur of the counts (x, then y), at every node.
+  const long nx = lattice_.nx, ny = lattice_.ny;
+  std::vector<double> rows(lattice_.nodes(), 0.0);
+  for (long y = 0; y < ny; ++y)
+    for (long xn = 0; xn < nx; ++xn) {
+      double acc = 0.0;
+      for (long x = std::max(0L, xn - half_); x <= std::min(nx - 1, xn + half_); ++x)
+        acc += weights_[static_cast<std::size_t>(x - xn + half_)] * count[lattice_.index(x, y)];
+      rows[lattice_.index(xn, y)] = acc;
+    }
+  den_.assign(lattice_.nodes(), 0.0);
+  for (long yn = 0; yn < ny; ++yn)
+    for (long y = std::max(0L, yn - half_); y <= std::min(ny - 1, yn + half_); ++y) {
+      const double w = weights_[static_cast<std::size_t>(y - yn + half_)];
+      for (long xn = 0; xn < nx; ++xn) den_[lattice_.index(xn, yn)] += w * rows[lattice_.index(xn, y)];
+    }
+}
+
+double LatticeKernelMixture::rounding_bound() const {
+  const double h = lattice_.spacing, r = exact_.radius();
+  return (r * h / std::sqrt(2.0) + 0.25 * h * h) / exact_.params().sigma_x;
+}
+
+LatticeKernelMixture::Scratch LatticeKernelMixture::make_scratch() const {
+  Scratch s;
+  s.exact = exact_.make_scratch();
+  s.zq.resize(exact_.dim());
+  s.dz2.resize(exact_.size());
+  s.cell_psi.assign(lattice_.nodes(), 0.0);
+  s.block_ref.assign(static_cast<std::size_t>(nbx_ * nby_), kInf);
+  s.block_stamp.assign(static_cast<std::size_t>(nbx_ * nby_), 0);
+  s.row_blur.assign(3 * lattice_.nodes(), 0.0);
+  s.row_stamp.assign(3 * lattice_.nodes(), 0);
+  return s;
+}
+
+void LatticeKernelMixture::prepare(const double* z, Scratch& s) const {
+  s.z = z;
+  s.exact_only = false;
+  for (std::size_t c = 0; c < exact_.dim(); ++c) {
+    const double q = (z[c] - mean_[c]) * scale_;
+    if (!(std::abs(q) < kMaxScaled)) s.exact_only = true;
+    s.zq[c] = static_cast<float>(q);
+  }
+  if (++s.epoch == 0) {  // wrapped: clear the stamps once every 2^32 calls
+    std::fill(s.block_stamp.begin(), s.block_stamp.end(), 0u);
+    std::fill(s.row_stamp.begin(), s.row_stamp.end(), 0u);
+    s.epoch = 1;
+  }
+}
+
+void LatticeKernelMixture::compute_block(std::size_t b, Scratch& s) const {
+  s.block_stamp[b] = s.epoch;
+  const std::uint32_t j0 = block_start_[b], j1 = block_start_[b + 1];
+  // The block's nodes restart from zero (only what this block owns is cleared).
+  const long bx = static_cast<long>(b) % nbx_, by = static_cast<long>(b) / nbx_;
+  const long x0 = bx * block_, x1 = std::min(lattice_.nx, x0 + block_);
+  const long y0 = by * block_, y1 = std::min(lattice_.ny, y0 + block_);
+  for (long y = y0; y < y1; ++y) std::fill_n(s.cell_psi.data() + lattice_.index(x0, y), x1 - x0, 0.0);
+  if (j0 == j1) {
+    s.block_ref[b] = kInf;
+    return;
+  }
+  const std::size_t n = exact_.size(), d = exact_.dim(), len = j1 - j0;
+  float* dz2 = s.dz2.data() + j0;
+  std::fill_n(dz2, len, 0.0f);
+  for (std::size_t c = 0; c < d; ++c) {  // channel-major: the inner loop runs over pairs (SIMD)
+    const float q = s.zq[c];
+    const float* col = zt_.data() + c * n + j0;
+    for (std::size_t j = 0; j < len; ++j) {
+      const float e = q - col[j];
+      dz2[j] += e * e;
+    }
+  }
+  const float ref = *std::min_element(dz2, dz2 + len);
+  s.block_ref[b] = ref;
+  Eigen::Map<Eigen::ArrayXf> t(dz2, static_cast<Eigen::Index>(len));
+  t = (ref - t).exp();  // psi / exp(-ref), in (0, 1]
+  for (std::size_t j = 0; j < len; ++j) s.cell_psi[pair_node_[j0 + j]] += static_cast<double>(dz2[j]);
+}
+
+double LatticeKernelMixture::row_sum(long y, long xn, int seg, Scratch& s) const {
+  const std::size_t key = 3 * lattice_.index(xn, y) + static_cast<std::size_t>(seg);
+  if (s.row_stamp[key] == s.epoch) return s.row_blur[key];
+  const long bxs = std::max(0L, xn - half_) / block_ + seg;
+  const long lo = std::max({xn - half_, bxs * block_, 0L});
+  const long hi = std::min({xn + half_, bxs * block_ + block_ - 1, lattice_.nx - 1});
+  double acc = 0.0;
+  if (lo <= hi) {
+    const auto b = static_cast<std::size_t>((y / block_) * nbx_ + bxs);
+    if (s.block_stamp[b] != s.epoch) compute_block(b, s);
+    const double* row = s.cell_psi.data() + lattice_.index(lo, y);
+    const double* w = weights_.data() + (lo - xn + half_);
+    for (long k = 0; k <= hi - lo; ++k) acc += w[k] * row[k];
+  }
+  s.row_stamp[key] = s.epoch;
+  s.row_blur[key] = acc;
+  return acc;
+}
+
+double LatticeKernelMixture::node_value(long xn, long yn, Scratch& s) const {
+  const double den = den_[lattice_.index(xn, yn)];
+  const long ylo = std::max(0L, yn - half_), yhi = std::min(lattice_.ny - 1, yn + half_);
+  const long xlo = std::max(0L, xn - half_), xhi = std::min(lattice_.nx - 1, xn + half_);
+  const long bya = ylo / block_, byb = yhi / block_, bxa = xlo / block_, bxb = xhi / block_;
+  double ref[3][3], f[3][3];
+  double R = kInf;
+  for (long by = bya; by <= byb; ++by)
+    for (long bx = bxa; bx <= bxb; ++bx) {
+      const auto b = static_cast<std::size_t>(by * nbx_ + bx);
+      if (s.block_stamp[b] != s.epoch) compute_block(b, s);
+      ref[by - bya][bx - bxa] = s.block_ref[b];
+      R = std::min(R, s.block_ref[b]);
+    }
+  double num = 0.0;
+  if (den > 0.0 && R < kInf) {
+    for (long by = 0; by <= byb - bya; ++by)
+      for (long bx = 0; bx <= bxb - bxa; ++bx) {
+        const double e = ref[by][bx] - R;
+        f[by][bx] = e < kMaxExponent ? std::exp(-e) : 0.0;
+      }
+    for (long y = ylo; y <= yhi; ++y) {
+      const long by = y / block_ - bya;
+      double acc = 0.0;
+      for (long seg = 0; seg <= bxb - bxa; ++seg)
+        if (f[by][seg] > 0.0) acc += f[by][seg] * row_sum(y, xn, static_cast<int>(seg), s);
+      num += weights_[static_cast<std::size_t>(y - yn + half_)] * acc;
+    }
+  }
+  if (!(den > 0.0) || !(num > kUnderflow * den)) return exact_.log_density(lattice_.node(xn, yn), s.z, s.exact);
+  const double v = exact_.log_norm() - R + std::log(num) - std::log(den);
+  return std::isfinite(v) ? v : kNegInf;
+}
+
+void LatticeKernelMixture::at_nodes(std::span<const std::uint32_t> nodes, double* out, Scratch& s) const {
+  const auto nx = static_cast<std::uint32_t>(lattice_.nx);
+  for (std::size_t k = 0; k < nodes.size(); ++k) {
+    const long xn = static_cast<long>(nodes[k] % nx), yn = static_cast<long>(nodes[k] / nx);
+    out[k] = s.exact_only ? exact_.log_density(lattice_.node(xn, yn), s.z, s.exact) : node_value(xn, yn, s);
+  }
+}
+
+}  // namespace hapticloc

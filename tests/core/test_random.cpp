@@ -1,0 +1,68 @@
+#include "hapticloc/core/random.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+namespace hapticloc {
+namespace {
+
+TEST(FastRng, ReproducibleFromItsSeedAndStreamsDiffer) {
+  FastRng a(7), b(7), c(8), s0(7, 0), s1(7, 1);
+  for (int i = 0; i < 100; ++i) EXPECT_EQ(a(), b());
+  int same = 0;
+  for (int i = 0; i < 100; ++i) same += c() == a();
+  EXPECT_EQ(same, 0);
+  same = 0;
+  for (int i = 0; i < 100; ++i) same += s0() == s1();
+  EXPECT_EQ(same, 0);
+}
+
+TEST(FastRng, UniformsHaveTheRightMoments) {
+  FastRng r(3);
+  const int n = 200000;
+  double s = 0, s2 = 0, lo = 1, hi = 0;
+  for (int i = 0; i < n; ++i) {
+    const double u = r.uniform();
+    s += u;
+    s2 += u * u;
+    lo = std::min(lo, u);
+    hi = std::max(hi, u);
+  }
+  // Standard errors: mean 1/sqrt(12 n) = 6.5e-4, second moment ~6.7e-4; 5 sigma tolerances.
+  EXPECT_NEAR(s / n, 0.5, 0.0033);
+  EXPECT_NEAR(s2 / n, 1.0 / 3.0, 0.0034);
+  EXPECT_GE(lo, 0.0);
+  EXPECT_LT(hi, 1.0);
+  EXPECT_GT(r.uniform_open0(), 0.0);
+}
+
+TEST(FillStandardNormal, MomentsAndTailsOfAStandardNormal) {
+  FastRng r(11);
+  const std::size_t n = 200001;  // odd: the last pair is used once
+  std::vector<double> x(n);
+  fill_standard_normal(r, x.data(), n);
+  double s = 0, s2 = 0, s4 = 0;
+  int beyond2 = 0;
+  for (double v : x) {
+    ASSERT_TRUE(std::isfinite(v));
+    s += v;
+    s2 += v * v;
+    s4 += v * v * v * v;
+    beyond2 += std::abs(v) > 2.0;
+  }
+  const double dn = static_cast<double>(n);
+  // Standard errors: mean 2.2e-3, variance 3.2e-3, kurtosis ~0.022, P(|x| > 2) = 0.0455 +- 4.7e-4.
+  EXPECT_NEAR(s / dn, 0.0, 0.011);
+  EXPECT_NEAR(s2 / dn, 1.0, 0.016);
+  EXPECT_NEAR(s4 / dn, 3.0, 0.11);
+  EXPECT_NEAR(beyond2 / dn, 0.0455, 0.0024);
+  // Consecutive draws are uncorrelated (the two outputs of a Box-Muller pair included).
+  double c = 0;
+  for (std::size_t i = 0; i + 1 < n; ++i) c += x[i] * x[i + 1];
+  EXPECT_NEAR(c / dn, 0.0, 0.011);
+}
+
+}  // namespace
+}  // namespace hapticloc

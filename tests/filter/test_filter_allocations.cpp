@@ -1,0 +1,88 @@
+// No heap allocation inside a filter step after the first (issue: the per-call scratch was the
+// bottleneck). Counted with a replaced global operator new, for every registered model on its
+// default (lattice) path and on the exact path.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <new>
+
+#include "hapticloc/filter/particle_filter.hpp"
+#include "hapticloc/models/model_registry.hpp"
+#include "models/synthetic.hpp"
+
+namespace {
+std::atomic<long> g_allocations{0};
+}  // namespace
+
+void* operator new(std::size_t n) {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  if (void* p = std::malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t n) { return operator new(n); }
+void* operator new(std::size_t n, std::align_val_t a) {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  const std::size_t al = static_cast<std::size_t>(a);
+  if (void* p = std::aligned_alloc(al, (n + al - 1) / al * al)) return p;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t n, std::align_val_t a) { return operator new(n, a); }
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+
+namespace hapticloc {
+namespace {
+
+class FilterAllocations : public ::testing::TestWithParam<std::tuple<std::string, double, std::size_t>> {};
+
+TEST_P(FilterAllocations, NoneAfterTheFirstStep) {
+  const auto& [name, grid, particles] = GetParam();
+  const auto map = HapticMap::build(testing::synthetic_corpus(5));
+  ModelConfig cfg;
+  cfg.state_grid = grid;
+  const auto model = make_model(name, map, cfg);
+  FilterConfig fc;
+  fc.particles = particles;
+  fc.seed = 3;
+  ParticleFilter pf(model, map->bounds(), fc);
+  Rng rng(9);
+  // A swipe along x through the bump, with measurements from the synthetic generator.
+  std::vector<Measurement> zs;
+  for (int t = 0; t < 40; ++t) zs.push_back(testing::synthetic_measurement({0.3 + 0.035 * t, 1.0}, rng));
+  const Point2 u{0.035, 0.0};
+  for (int t = 0; t < 5; ++t) pf.step(u, zs[static_cast<std::size_t>(t)]);  // warm-up: buffers reach their size
+  const long before = g_allocations.load();
+  double trace = 0.0;
+  for (int t = 5; t < 40; ++t) trace += pf.step(u, zs[static_cast<std::size_t>(t)]).trace();
+  const long during = g_allocations.load() - before;
+  EXPECT_EQ(during, 0) << name << " (state_grid " << grid << ", " << particles << " particles) allocated " << during
+                       << " times in 35 steps";
+  EXPECT_TRUE(std::isfinite(trace));
+}
+
+std::vector<std::tuple<std::string, double, std::size_t>> cases() {
+  std::vector<std::tuple<std::string, double, std::size_t>> out;
+  for (const auto& n : model_names()) {
+    out.emplace_back(n, -1.0, 75);   // the default lattice
+    out.emplace_back(n, -1.0, 5000);
+  }
+  return out;
+}
+
+INSTANTIATE_TEST_SUITE_P(EveryModel, FilterAllocations, ::testing::ValuesIn(cases()),
+                         [](const auto& info) {
+                           std::string s = std::get<0>(info.param) + "_" + std::to_string(std::get<2>(info.param));
+                           for (char& c : s)
+                             if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+                           return s;
+                         });
+
+}  // namespace
+}  // namespace hapticloc

@@ -1,0 +1,143 @@
+// LatticeKernelMixture against brute force: at every node it equals Eq. 9 summed over the pairs with
+// their states rounded to the nearest node and phi truncated to the square window of half-side
+// H = ceil(r / h) (the definition of the lattice evaluation), to float precision of psi; and it stays
+// within the stated rounding bound of the exact Eq. 9 at the node.
+#include "hapticloc/models/lattice_kernel_mixture.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+#include "hapticloc/core/error.hpp"
+#include "hapticloc/core/log_math.hpp"
+#include "synthetic.hpp"
+
+namespace hapticloc {
+namespace {
+
+struct Fixture {
+  std::shared_ptr<const HapticMap> map;
+  std::vector<std::size_t> ch;
+  KernelMixtureParams p;
+  StateLattice lat;
+};
+
+Fixture make(std::uint64_t seed, double h, double st) {
+  Fixture f;
+  f.map = HapticMap::build(testing::synthetic_corpus(seed));
+  f.ch = {3, 4, 5, 6, 7, 8, 9, 10};  // one tactile sensor
+  f.p = {0.0075, st, 4.0, 30};
+  const double r = f.p.cutoff_sigmas * std::sqrt(f.p.sigma_x);
+  f.lat = *StateLattice::covering(f.map->bounds(), h, r, 1e7);
+  return f;
+}
+
+double brute_rounded(const Fixture& f, long xn, long yn, const std::vector<double>& z) {
+  const double h = f.lat.spacing;
+  const long H = static_cast<long>(std::ceil(f.p.cutoff_sigmas * std::sqrt(f.p.sigma_x) / h));
+  std::vector<double> lphi, lterm;
+  for (Eigen::Index r = 0; r < static_cast<Eigen::Index>(f.map->size()); ++r) {
+    const long i = std::lround(f.map->states()(r, 0) / h) - f.lat.ix0, j = std::lround(f.map->states()(r, 1) / h) - f.lat.iy0;
+    if (std::abs(i - xn) > H || std::abs(j - yn) > H) continue;
+    const double dx = static_cast<double>(i - xn) * h, dy = static_cast<double>(j - yn) * h;
+    const double lp = -(dx * dx + dy * dy) / (2 * f.p.sigma_x);
+    double dz2 = 0;
+    for (std::size_t c = 0; c < f.ch.size(); ++c) dz2 += std::pow(z[c] - f.map->measurements()(r, static_cast<Eigen::Index>(f.ch[c])), 2);
+    lphi.push_back(lp);
+    lterm.push_back(lp - 0.5 * static_cast<double>(f.ch.size()) * std::log(2 * M_PI * f.p.sigma_t) - dz2 / (2 * f.p.sigma_t));
+  }
+  return log_sum_exp(lterm) - log_sum_exp(lphi);
+}
+
+class LatticeKernelMixtureTest : public ::testing::TestWithParam<std::tuple<double, double>> {};
+
+TEST_P(LatticeKernelMixtureTest, EqualsTheBruteForceSumOnRoundedStatesAtNodes) {
+  const auto [h, st] = GetParam();
+  const Fixture f = make(41, h, st);
+  const LatticeKernelMixture mix(ExactKernelMixture(f.map, f.ch, {}, f.p), f.lat);
+  auto s = mix.make_scratch();
+  Rng rng(3);
+  int compared = 0;
+  for (Point2 at : {testing::true_state(), testing::flat_state(), Point2{1.4, 0.6}}) {
+    const Eigen::VectorXd full = testing::synthetic_measurement(at, rng);
+    std::vector<double> z;
+    for (std::size_t c : f.ch) z.push_back(full(static_cast<Eigen::Index>(c)));
+    mix.prepare(z.data(), s);
+    std::vector<std::uint32_t> nodes;
+    for (long j = 0; j < f.lat.ny; j += 9)
+      for (long i = 0; i < f.lat.nx; i += 7) nodes.push_back(static_cast<std::uint32_t>(f.lat.index(i, j)));
+    std::vector<double> out(nodes.size());
+    mix.at_nodes(nodes, out.data(), s);
+    const double best = *std::max_element(out.begin(), out.end());
+    for (std::size_t k = 0; k < nodes.size(); ++k) {
+      const long xn = static_cast<long>(nodes[k] % static_cast<std::uint32_t>(f.lat.nx));
+      const long yn = static_cast<long>(nodes[k] / static_cast<std::uint32_t>(f.lat.nx));
+      const double ref = brute_rounded(f, xn, yn, z);
+      if (!std::isfinite(ref)) continue;  // no pair in the window: the exact fallback (tested below)
+      // psi is accumulated in float: relative error ~1e-6 of the exponent's scale.
+      EXPECT_NEAR(out[k], ref, 1e-5 * std::max(1.0, std::abs(ref))) << "node " << xn << ", " << yn;
+      ++compared;
+    }
+    EXPECT_TRUE(std::isfinite(best));
+  }
+  EXPECT_GT(compared, 100);
+}
+
+TEST_P(LatticeKernelMixtureTest, StaysWithinTheRoundingBoundOfExactEq9) {
+  const auto [h, st] = GetParam();
+  const Fixture f = make(42, h, st);
+  const LatticeKernelMixture mix(ExactKernelMixture(f.map, f.ch, {}, f.p), f.lat);
+  auto s = mix.make_scratch();
+  auto es = mix.exact().make_scratch();
+  Rng rng(4);
+  const Eigen::VectorXd full = testing::synthetic_measurement(testing::true_state(), rng);
+  std::vector<double> z;
+  for (std::size_t c : f.ch) z.push_back(full(static_cast<Eigen::Index>(c)));
+  mix.prepare(z.data(), s);
+  std::vector<std::uint32_t> nodes;
+  for (long j = 0; j < f.lat.ny; j += 5)
+    for (long i = 0; i < f.lat.nx; i += 5) nodes.push_back(static_cast<std::uint32_t>(f.lat.index(i, j)));
+  std::vector<double> out(nodes.size());
+  mix.at_nodes(nodes, out.data(), s);
+  // Each term's log phi moves by at most the bound, numerator and denominator alike, and the square
+  // window adds the corner terms (phi < exp(-cutoff^2 / 2) each): |diff| <= 2 bound + log(1 + 1e-3).
+  const double bound = 2.0 * mix.rounding_bound() + 1e-3;
+  for (std::size_t k = 0; k < nodes.size(); ++k) {
+    const Point2 x = f.lat.node(static_cast<long>(nodes[k] % static_cast<std::uint32_t>(f.lat.nx)),
+                                static_cast<long>(nodes[k] / static_cast<std::uint32_t>(f.lat.nx)));
+    const double ref = mix.exact().log_density(x, z.data(), es);
+    EXPECT_LE(std::abs(out[k] - ref), bound) << "at " << x.x << ", " << x.y;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(SpacingsAndKernels, LatticeKernelMixtureTest,
+                         ::testing::Values(std::make_tuple(0.02, 0.001), std::make_tuple(0.03, 0.001),
+                                           std::make_tuple(0.02, 0.01), std::make_tuple(0.05, 0.0002)));
+
+TEST(LatticeKernelMixture, NodesWithoutPairsInTheirWindowUseTheExactFallback) {
+  const Fixture f = make(43, 0.02, 0.001);
+  // A lattice with a wide margin: nodes far outside the map have no pair in their window.
+  const StateLattice wide = *StateLattice::covering(f.map->bounds(), 0.02, 1.5, 1e7);
+  const LatticeKernelMixture mix(ExactKernelMixture(f.map, f.ch, {}, f.p), wide);
+  auto s = mix.make_scratch();
+  auto es = mix.exact().make_scratch();
+  const std::vector<double> z(f.ch.size(), 0.35);
+  mix.prepare(z.data(), s);
+  const std::vector<std::uint32_t> nodes{0, static_cast<std::uint32_t>(wide.nodes() - 1)};
+  std::vector<double> out(2);
+  mix.at_nodes(nodes, out.data(), s);
+  EXPECT_DOUBLE_EQ(out[0], mix.exact().log_density(wide.node(0, 0), z.data(), es));
+  EXPECT_DOUBLE_EQ(out[1], mix.exact().log_density(wide.node(wide.nx - 1, wide.ny - 1), z.data(), es));
+  EXPECT_TRUE(std::isfinite(out[0]));
+}
+
+TEST(LatticeKernelMixture, RejectsALatticeThatDoesNotCoverThePairs) {
+  const Fixture f = make(44, 0.02, 0.001);
+  const StateLattice small = *StateLattice::covering({0.0, 0.0, 0.5, 0.5}, 0.02, 0.0, 1e7);
+  EXPECT_THROW(LatticeKernelMixture(ExactKernelMixture(f.map, f.ch, {}, f.p), small), ConfigError);
+  EXPECT_THROW(LatticeKernelMixture(ExactKernelMixture(f.map, f.ch, {}, f.p), f.lat, 2), ConfigError);
+}
+
+}  // namespace
+}  // namespace hapticloc

@@ -1,0 +1,157 @@
+// The engine's lattice path (ModelConfig::state_grid != 0) against the exact path (state_grid = 0),
+// the tests' reference: (1) at a lattice node the local Gaussians equal the exact model there;
+// (2) at any state inside the lattice the value is the bilinear interpolation of the four node
+// values; (3) at arbitrary states the difference stays within the tolerances of docs/models.md;
+// (4) states off the lattice are evaluated exactly.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <cstdio>
+#include <vector>
+
+#include "hapticloc/core/error.hpp"
+#include "hapticloc/models/local_gaussian_model.hpp"
+#include "hapticloc/models/model_registry.hpp"
+#include "synthetic.hpp"
+
+namespace hapticloc {
+namespace {
+
+StateMatrix random_states(Rng& rng, int n, double lo = 0.0, double hi = 2.0) {
+  std::uniform_real_distribution<double> u(lo, hi);
+  StateMatrix s(n, 2);
+  for (int i = 0; i < n; ++i) s.row(i) << u(rng), u(rng);
+  return s;
+}
+
+class ModelLattice : public ::testing::TestWithParam<std::string> {
+ protected:
+  static std::shared_ptr<const HapticMap> map() {
+    static const auto m = HapticMap::build(testing::synthetic_corpus(31));
+    return m;
+  }
+};
+
+TEST_P(ModelLattice, DefaultModelHasOneSharedLattice) {
+  const auto m = make_model(GetParam(), map());
+  ASSERT_NE(m->lattice(), nullptr) << "the default (auto) spacing gives a lattice";
+  EXPECT_GT(m->lattice()->spacing, 0.0);
+  ModelConfig exact;
+  exact.state_grid = 0.0;
+  EXPECT_EQ(make_model(GetParam(), map(), exact)->lattice(), nullptr);
+}
+
+TEST_P(ModelLattice, StatesInsideACellAreTheBilinearBlendOfItsNodes) {
+  const auto m = make_model(GetParam(), map());
+  const StateLattice& lat = *m->lattice();
+  Rng rng(4);
+  const Measurement z = testing::synthetic_measurement(testing::true_state(), rng);
+  const StateMatrix s = random_states(rng, 200, 0.1, 1.9);
+  Eigen::VectorXd out(s.rows());
+  m->log_likelihood(s, z, out);
+  int checked = 0;
+  for (Eigen::Index r = 0; r < s.rows(); ++r) {
+    long i = 0, j = 0;
+    double fx = 0, fy = 0;
+    ASSERT_TRUE(lat.locate({s(r, 0), s(r, 1)}, i, j, fx, fy));
+    StateMatrix corners(4, 2);
+    const Point2 c00 = lat.node(i, j), c11 = lat.node(i + 1, j + 1);
+    corners << c00.x, c00.y, c11.x, c00.y, c00.x, c11.y, c11.x, c11.y;
+    Eigen::VectorXd v(4);
+    m->log_likelihood(corners, z, v);
+    if (!v.allFinite()) continue;
+    const double blend = (1 - fx) * (1 - fy) * v(0) + fx * (1 - fy) * v(1) + (1 - fx) * fy * v(2) + fx * fy * v(3);
+    EXPECT_NEAR(out(r), blend, 1e-9 * std::max(1.0, std::abs(blend)));
+    ++checked;
+  }
+  EXPECT_GT(checked, 150);
+}
+
+TEST_P(ModelLattice, AgreesWithTheExactModelAtArbitraryStates) {
+  ModelConfig exact;
+  exact.state_grid = 0.0;
+  const auto mf = make_model(GetParam(), map()), me = make_model(GetParam(), map(), exact);
+  Rng rng(6);
+  std::vector<double> diff;
+  for (int rep = 0; rep < 4; ++rep) {
+    const Measurement z = testing::synthetic_measurement(rep % 2 ? testing::true_state() : testing::flat_state(), rng);
+    const StateMatrix s = random_states(rng, 250);
+    Eigen::VectorXd of(s.rows()), oe(s.rows());
+    mf->log_likelihood(s, z, of);
+    me->log_likelihood(s, z, oe);
+    // Only states that could carry posterior weight: within 20 nats of the best state.
+    const double best = oe.maxCoeff();
+    for (Eigen::Index i = 0; i < s.rows(); ++i)
+      if (oe(i) > best - 20.0) diff.push_back(std::abs(of(i) - oe(i)));
+  }
+  ASSERT_GT(diff.size(), 50u);
+  std::sort(diff.begin(), diff.end());
+  const double median = diff[diff.size() / 2], p95 = diff[diff.size() * 95 / 100];
+  std::printf("%s: %zu states, |lattice - exact| median %.3g, 95th pct %.3g, max %.3g nats\n", GetParam().c_str(),
+              diff.size(), median, p95, diff.back());
+  EXPECT_LT(median, 0.5);
+  EXPECT_LT(p95, 2.0);
+}
+
+TEST_P(ModelLattice, StatesOffTheLatticeAreExact) {
+  ModelConfig exact;
+  exact.state_grid = 0.0;
+  const auto mf = make_model(GetParam(), map()), me = make_model(GetParam(), map(), exact);
+  Rng rng(8);
+  const Measurement z = testing::synthetic_measurement(testing::true_state(), rng);
+  StateMatrix s(3, 2);
+  s << 40.0, 1.0, -30.0, -30.0, 1.0, 55.0;  // far outside the map and its margin
+  Eigen::VectorXd of(3), oe(3);
+  mf->log_likelihood(s, z, of);
+  me->log_likelihood(s, z, oe);
+  for (int i = 0; i < 3; ++i) EXPECT_DOUBLE_EQ(of(i), oe(i));
+}
+
+std::string test_name(const ::testing::TestParamInfo<std::string>& info) {
+  std::string s = info.param;
+  std::replace_if(s.begin(), s.end(), [](char c) { return !std::isalnum(static_cast<unsigned char>(c)); }, '_');
+  return s;
+}
+INSTANTIATE_TEST_SUITE_P(AllModels, ModelLattice, ::testing::ValuesIn(model_names()), test_name);
+
+// The local Gaussians (Eq. 4-7) at a lattice node are the exact model at the node.
+TEST(LocalGaussianLattice, EqualsTheExactModelAtNodes) {
+  const auto m = HapticMap::build(testing::synthetic_corpus(31));
+  const auto lat = StateLattice::covering(m->bounds(), 0.03, 0.1, 1e6);
+  ASSERT_TRUE(lat);
+  const LocalGaussianModel fast(m, {0, 1, 2}, {12, 0.05}, lat), exact(m, {0, 1, 2}, {12, 0.05});
+  Rng rng(5);
+  const Measurement z = testing::synthetic_measurement(testing::true_state(), rng);
+  StateMatrix nodes(0, 2);
+  for (long j = 0; j < lat->ny; j += 7)
+    for (long i = 0; i < lat->nx; i += 5) {
+      nodes.conservativeResize(nodes.rows() + 1, 2);
+      nodes.row(nodes.rows() - 1) << lat->node(i, j).x, lat->node(i, j).y;
+    }
+  Eigen::VectorXd of(nodes.rows()), oe(nodes.rows());
+  fast.log_likelihood(nodes, z, of);
+  exact.log_likelihood(nodes, z, oe);
+  for (Eigen::Index r = 0; r < nodes.rows(); ++r) EXPECT_NEAR(of(r), oe(r), 1e-9 * std::max(1.0, std::abs(oe(r))));
+}
+
+TEST(ModelLatticeConfig, SpacingAndLimits) {
+  const auto map = HapticMap::build(testing::synthetic_corpus(31));
+  ModelConfig cfg;
+  cfg.state_grid = std::nan("");
+  EXPECT_THROW(make_model("tactile-gmm", map, cfg), ConfigError);
+  cfg.state_grid = 1e-6;  // explicit and too fine: refused, not coarsened silently
+  EXPECT_THROW(make_model("proprio", map, cfg), ConfigError);
+  cfg.state_grid = 0.05;
+  const auto m = make_model("proprio+tactile-gmm", map, cfg);
+  ASSERT_NE(m->lattice(), nullptr);
+  EXPECT_DOUBLE_EQ(m->lattice()->spacing, 0.05);
+  // Auto: the mixture's rule sqrt(sigma_x) / 4 bounds the spacing.
+  cfg.state_grid = -1.0;
+  const auto a = make_model("tactile-gmm", map, cfg);
+  EXPECT_LE(a->lattice()->spacing, 0.25 * std::sqrt(cfg.gmm_sigma_x) + 1e-12);
+}
+
+}  // namespace
+}  // namespace hapticloc
