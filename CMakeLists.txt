@@ -35,8 +35,11 @@ if(HAPTICLOC_FUZZ)
   target_link_options(hapticloc_options INTERFACE -fsanitize=address,undefined)
 endif()
 
-# One static library per layer (core -> io -> sim -> map -> models -> filter -> eval); each layer links
-# only the layers to its left. hapticloc::hapticloc is the umbrella.
+# One static library per layer; each links only layers to its left:
+#   core -> io -> map -> models -> filter   (the runtime: a robot process that localizes links filter only)
+#           io -> sim                        (the simulator)
+#   filter + sim -> eval                     (experiments, figures, reports)
+# hapticloc::hapticloc is the umbrella.
 set(_hl_layers)
 function(hapticloc_layer name)
   cmake_parse_arguments(L "" "" "DEPS" ${ARGN})

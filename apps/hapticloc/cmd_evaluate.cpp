@@ -8,6 +8,7 @@
 #include "commands.hpp"
 #include "hapticloc/core/error.hpp"
 #include "hapticloc/eval/evaluation.hpp"
+#include "hapticloc/eval/report.hpp"
 #include "hapticloc/io/atomic_file.hpp"
 #include "hapticloc/io/corpus.hpp"
 #include "hapticloc/map/map_file.hpp"
@@ -16,39 +17,6 @@
 namespace hapticloc::cli {
 
 namespace {
-
-nlohmann::json num(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
-
-nlohmann::json summary_json(const Evaluation& ev) {
-  nlohmann::json j;
-  j["feature"] = ev.feature;
-  j["test_swipes"] = ev.test_swipes;
-  j["wall_s"] = ev.wall_s;
-  j["seed"] = ev.seed;
-  j["feature_center"] = {ev.feature_center.x, ev.feature_center.y};
-  j["feature_radius"] = ev.feature_radius;
-  j["models"] = nlohmann::json::object();
-  for (const auto& m : ev.models) {
-    const auto& s = m.summary;
-    j["models"][m.model] = {
-        {"min_mean_error", num(s.min_mean_error)},
-        {"min_at", num(s.min_at)},
-        {"window_mean_error", num(s.window_mean_error)},
-        {"window_mean_variance", num(s.window_mean_variance)},
-        {"final_mean_error", num(s.final_mean_error)},
-        {"prior_mean_error", num(s.prior_mean_error)},
-        {"pre_contact_mean_error", num(s.pre_contact_mean_error)},
-        {"pre_contact_mean_variance", num(s.pre_contact_mean_variance)},
-        {"post_contact_mean_error", num(s.post_contact_mean_error)},
-        {"steps", m.steps},
-        {"skipped_rows", m.skipped_rows},
-        {"underflow_steps", m.underflow_steps},
-        {"filter_s", m.wall_s},
-        {"updates_per_s", m.wall_s > 0 ? static_cast<double>(m.steps) / m.wall_s : 0.0},
-    };
-  }
-  return j;
-}
 
 void print_table(const Evaluation& ev, std::ostream& os) {
   char buf[256];
@@ -129,20 +97,12 @@ void add_evaluate(CLI::App& app) {
     std::filesystem::create_directories(args->out);
     {
       AtomicFile f((std::filesystem::path(args->out) / "curve.csv").string());
-      auto& os = f.stream();
-      os << "model,position,mean_error,mean_variance,prior_error,steps,swipes\n";
-      char buf[256];
-      for (const auto& m : ev.models)
-        for (const auto& b : m.curve) {
-          std::snprintf(buf, sizeof buf, "%s,%.4f,%.6g,%.6g,%.6g,%zu,%zu\n", m.model.c_str(), b.position, b.mean_error,
-                        b.mean_variance, b.mean_prior_error, b.count, b.swipes);
-          os << buf;
-        }
+      f.stream() << evaluation_curve_csv(ev);
       f.commit();
     }
     {
       AtomicFile f((std::filesystem::path(args->out) / "summary.json").string());
-      f.stream() << summary_json(ev).dump(2) << "\n";
+      f.stream() << evaluation_summary_json(ev).dump(2) << "\n";
       f.commit();
     }
     if (!args->quiet) print_table(ev, std::cout);

@@ -14,7 +14,7 @@ void add_info(CLI::App& app) {
   sub->callback([path] {
     const auto map = load_map(*path);
     const Box2 b = map->bounds();
-    const Sidecar& m = map->meta();
+    const MaterialInfo& m = map->meta();
     std::cout << "map:        " << *path << "\n"
               << "format:     hapticloc map v" << kMapFormatVersion << "\n"
               << "source:     " << map->source() << "\n"

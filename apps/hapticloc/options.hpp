@@ -5,7 +5,7 @@
 #include <string>
 #include <vector>
 
-#include "hapticloc/eval/localizer.hpp"
+#include "hapticloc/filter/localizer.hpp"
 #include "hapticloc/models/model_registry.hpp"
 
 namespace hapticloc::cli {

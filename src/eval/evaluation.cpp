@@ -2,12 +2,55 @@
 
 #include <atomic>
 #include <chrono>
+#include <limits>
 #include <mutex>
 #include <thread>
 
 #include "hapticloc/core/error.hpp"
+#include "hapticloc/io/sidecar.hpp"
 
 namespace hapticloc {
+
+std::size_t min_swipes_for(std::size_t test_swipes) { return std::max<std::size_t>(1, test_swipes / 2); }
+
+namespace {
+// Mean of a field over the bins in [lo, hi] that enough swipes reached (as summarize() does).
+template <class F>
+double range_mean(const std::vector<CurveBin>& bins, double lo, double hi, std::size_t min_swipes, F field) {
+  double s = 0;
+  std::size_t n = 0;
+  for (const auto& b : bins)
+    if (b.swipes >= min_swipes && b.position >= lo && b.position <= hi) {
+      s += field(b);
+      ++n;
+    }
+  return n ? s / static_cast<double>(n) : std::numeric_limits<double>::quiet_NaN();
+}
+}  // namespace
+
+std::map<std::string, double> summary_figures(const Evaluation& ev, const ModelEvaluation& m) {
+  const auto& s = m.summary;
+  const double r = ev.feature_radius, eps = 1e-9;
+  const std::size_t ms = min_swipes_for(ev.test_swipes);
+  auto prior = [](const CurveBin& b) { return b.mean_prior_error; };
+  return {
+      {"min_mean_error", s.min_mean_error},
+      {"min_at", s.min_at},
+      {"window_mean_error", s.window_mean_error},
+      {"window_mean_variance", s.window_mean_variance},
+      {"final_mean_error", s.final_mean_error},
+      {"prior_mean_error", s.prior_mean_error},
+      {"pre_contact_mean_error", s.pre_contact_mean_error},
+      {"pre_contact_mean_variance", s.pre_contact_mean_variance},
+      {"post_contact_mean_error", s.post_contact_mean_error},
+      // Same bin sets as summarize(): pos < -r (strictly) and |pos| <= r.
+      {"pre_contact_prior_error", range_mean(m.curve, -1e300, -r - eps, ms, prior)},
+      {"window_prior_error", range_mean(m.curve, -r - eps, r + eps, ms, prior)},
+      {"filter_s", m.wall_s},
+      {"updates_per_s", m.wall_s > 0 ? static_cast<double>(m.steps) / m.wall_s
+                                     : std::numeric_limits<double>::quiet_NaN()},
+  };
+}
 
 std::vector<std::pair<std::size_t, std::size_t>> swipe_ranges(const Corpus& c) {
   std::vector<std::pair<std::size_t, std::size_t>> out;
@@ -58,8 +101,8 @@ Evaluation evaluate(const std::shared_ptr<const HapticMap>& map, const Corpus& t
                                              std::to_string(test.channels.size()) + " vs " +
                                              std::to_string(map->channels().size()) + ")");
   }
-  const Sidecar& ts = test.sidecar;
-  const Sidecar& ms = map->meta();
+  const MaterialInfo ts = material_info(test.sidecar);
+  const MaterialInfo& ms = map->meta();
   Evaluation ev;
   const auto center = ts.feature_center ? ts.feature_center : ms.feature_center;
   const auto radius = ts.feature_radius ? ts.feature_radius : ms.feature_radius;
@@ -108,7 +151,7 @@ Evaluation evaluate(const std::shared_ptr<const HapticMap>& map, const Corpus& t
   for (auto& t : pool) t.join();
   if (failure) std::rethrow_exception(failure);
 
-  const std::size_t min_swipes = std::max<std::size_t>(1, ranges.size() / 2);
+  const std::size_t min_swipes = min_swipes_for(ranges.size());
   for (std::size_t m = 0; m < models.size(); ++m) {
     ModelEvaluation me;
     me.model = cfg.models[m];

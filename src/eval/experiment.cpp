@@ -20,44 +20,13 @@ namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 long bin_key(double position, double width) { return std::lround(position / width); }
-
-// Mean of a field over the bins in [lo, hi] that enough swipes reached (as summarize() does).
-template <class F>
-double range_mean(const std::vector<CurveBin>& bins, double lo, double hi, std::size_t min_swipes, F field) {
-  double s = 0;
-  std::size_t n = 0;
-  for (const auto& b : bins)
-    if (b.swipes >= min_swipes && b.position >= lo && b.position <= hi) {
-      s += field(b);
-      ++n;
-    }
-  return n ? s / static_cast<double>(n) : kNaN;
-}
-
-std::size_t min_swipes_of(const Evaluation& ev) { return std::max<std::size_t>(1, ev.test_swipes / 2); }
 }  // namespace
 
-std::map<std::string, double> summary_figures(const Evaluation& ev, const ModelEvaluation& m) {
-  const auto& s = m.summary;
-  const double r = ev.feature_radius, eps = 1e-9;
-  const std::size_t ms = min_swipes_of(ev);
-  auto prior = [](const CurveBin& b) { return b.mean_prior_error; };
-  return {
-      {"min_mean_error", s.min_mean_error},
-      {"min_at", s.min_at},
-      {"window_mean_error", s.window_mean_error},
-      {"window_mean_variance", s.window_mean_variance},
-      {"final_mean_error", s.final_mean_error},
-      {"prior_mean_error", s.prior_mean_error},
-      {"pre_contact_mean_error", s.pre_contact_mean_error},
-      {"pre_contact_mean_variance", s.pre_contact_mean_variance},
-      {"post_contact_mean_error", s.post_contact_mean_error},
-      // Same bin sets as summarize(): pos < -r (strictly) and |pos| <= r.
-      {"pre_contact_prior_error", range_mean(m.curve, -1e300, -r - eps, ms, prior)},
-      {"window_prior_error", range_mean(m.curve, -r - eps, r + eps, ms, prior)},
-      {"filter_s", m.wall_s},
-      {"updates_per_s", m.wall_s > 0 ? static_cast<double>(m.steps) / m.wall_s : kNaN},
-  };
+std::vector<std::string> features_of(const std::vector<ExperimentRun>& runs) {
+  std::vector<std::string> features;
+  for (const auto& r : runs)
+    if (std::find(features.begin(), features.end(), r.feature) == features.end()) features.push_back(r.feature);
+  return features;
 }
 
 Stat stat_of(const std::vector<double>& values) {
@@ -87,10 +56,7 @@ const ModelAggregate* ExperimentResult::find(const std::string& feature, const s
 
 std::vector<ModelAggregate> aggregate_runs(const std::vector<ExperimentRun>& runs) {
   std::vector<ModelAggregate> out;
-  std::vector<std::string> features;
-  for (const auto& r : runs)
-    if (std::find(features.begin(), features.end(), r.feature) == features.end()) features.push_back(r.feature);
-  for (const auto& f : features) {
+  for (const auto& f : features_of(runs)) {
     std::vector<const ExperimentRun*> fr;
     for (const auto& r : runs)
       if (r.feature == f) fr.push_back(&r);
@@ -108,7 +74,7 @@ std::vector<ModelAggregate> aggregate_runs(const std::vector<ExperimentRun>& run
         if (!me) continue;
         if (me->curve.size() >= 2) width = me->curve[1].position - me->curve[0].position;
         for (const auto& b : me->curve) {
-          if (b.swipes < min_swipes_of(r->evaluation)) continue;
+          if (b.swipes < min_swipes_for(r->evaluation.test_swipes)) continue;
           auto& v = bins[bin_key(b.position, width)];
           v[0].push_back(b.mean_error);
           v[1].push_back(b.mean_variance);

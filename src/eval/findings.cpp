@@ -26,9 +26,7 @@ bool finite(std::initializer_list<double> v) {
 
 std::vector<Finding> paper_findings(const ExperimentResult& r, SvdFindingThresholds th) {
   std::vector<Finding> out;
-  std::vector<std::string> features;
-  for (const auto& run : r.runs)
-    if (std::find(features.begin(), features.end(), run.feature) == features.end()) features.push_back(run.feature);
+  const std::vector<std::string> features = features_of(r.runs);
   const std::string P = "proprio", T = "proprio+tactile", G = "proprio+tactile-gmm", O = "proprio+tactile-gmm-onoff";
   for (const auto& f : features) {
     const auto *p = r.find(f, P), *t = r.find(f, T), *g = r.find(f, G), *o = r.find(f, O);

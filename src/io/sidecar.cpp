@@ -10,9 +10,9 @@
 
 namespace hapticloc {
 
-namespace {
-
 using nlohmann::json;
+
+namespace {
 
 const char* const kValidUnits = "inch, in, mm, cm, m";
 
@@ -226,6 +226,35 @@ void write_sidecar(const std::string& path, const Sidecar& s) {
   AtomicFile f(path);
   f.stream() << sidecar_to_json(s).dump(2) << '\n';
   f.commit();
+}
+
+MaterialInfo material_info(const Sidecar& s) {
+  MaterialInfo m;
+  m.feature = s.feature;
+  m.feature_center = s.feature_center;
+  m.feature_radius = s.feature_radius;
+  m.swipe_direction = s.swipe_direction;
+  m.on_feature = s.on_feature;
+  m.hand = s.hand;
+  m.unit = s.unit;
+  if (!s.extra.empty()) m.provenance = s.extra.dump();
+  return m;
+}
+
+Sidecar sidecar_of(const MaterialInfo& m) {
+  Sidecar s;
+  s.feature = m.feature;
+  s.feature_center = m.feature_center;
+  s.feature_radius = m.feature_radius;
+  s.swipe_direction = m.swipe_direction;
+  s.on_feature = m.on_feature;
+  s.hand = m.hand;
+  s.unit = m.unit;
+  if (!m.provenance.empty()) {
+    s.extra = json::parse(m.provenance, nullptr, false);
+    if (!s.extra.is_object()) throw ConfigError("MaterialInfo::provenance is not a JSON object: " + m.provenance);
+  }
+  return s;
 }
 
 }  // namespace hapticloc

@@ -3,10 +3,11 @@
 #include <cmath>
 
 #include "hapticloc/core/error.hpp"
+#include "hapticloc/io/sidecar.hpp"
 
 namespace hapticloc {
 
-HapticMap::HapticMap(StateMatrix states, MeasurementMatrix z, ChannelLayout channels, Sidecar meta, MapConfig config,
+HapticMap::HapticMap(StateMatrix states, MeasurementMatrix z, ChannelLayout channels, MaterialInfo meta, MapConfig config,
                      std::string source, std::vector<long> swipe_ids)
     : states_(std::move(states)),
       z_(std::move(z)),
@@ -46,7 +47,7 @@ std::shared_ptr<const HapticMap> HapticMap::build(const Corpus& corpus, MapConfi
     throw InputError(src, 0, "x", "all training states are identical: the map cannot tell states apart");
   std::vector<long> ids(corpus.size());
   for (std::size_t i = 0; i < corpus.size(); ++i) ids[i] = corpus.scan[i] * 100000L + corpus.swipe[i];
-  return std::make_shared<const HapticMap>(corpus.state, corpus.z, corpus.channels, corpus.sidecar, config, src,
+  return std::make_shared<const HapticMap>(corpus.state, corpus.z, corpus.channels, material_info(corpus.sidecar), config, src,
                                            std::move(ids));
 }
 

@@ -9,6 +9,7 @@
 
 #include "hapticloc/core/error.hpp"
 #include "hapticloc/io/atomic_file.hpp"
+#include "hapticloc/io/sidecar.hpp"
 
 namespace hapticloc {
 
@@ -139,7 +140,7 @@ void save_map(const HapticMap& map, const std::string& path) {
   w.u64(map.config().k);
   w.u64(m);
   for (const auto& name : map.channels().names()) w.str(name);
-  w.str(sidecar_to_json(map.meta()).dump());
+  w.str(sidecar_to_json(sidecar_of(map.meta())).dump());
   w.str(map.source());
   w.u64(n);
   w.f64s(map.states().data(), n * 2);
@@ -247,9 +248,9 @@ std::shared_ptr<const HapticMap> load_map(const std::string& path) {
   } catch (const ConfigError& e) {
     r.corrupt(e.what());
   }
-  Sidecar meta;
+  MaterialInfo meta;
   try {
-    meta = sidecar_from_json(nlohmann::json::parse(sidecar_text), path + " (embedded sidecar)");
+    meta = material_info(sidecar_from_json(nlohmann::json::parse(sidecar_text), path + " (embedded sidecar)"));
   } catch (const nlohmann::json::exception& e) {
     r.corrupt(std::string("embedded sidecar: ") + e.what());
   }

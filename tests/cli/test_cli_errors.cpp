@@ -4,6 +4,7 @@
 
 #include <filesystem>
 
+#include "support/cli_support.hpp"
 #include "support/test_support.hpp"
 
 namespace hapticloc {

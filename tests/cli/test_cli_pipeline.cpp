@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "support/cli_support.hpp"
 #include "support/test_support.hpp"
 
 namespace hapticloc {

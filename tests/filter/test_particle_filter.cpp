@@ -10,21 +10,23 @@
 namespace hapticloc {
 namespace {
 
-// z = x + v, v ~ N(0, r I): the linear-Gaussian measurement of the Kalman reference.
+// z = x + v, v ~ N(0, R), R = r [[1, rho], [rho, 1]]: the linear-Gaussian measurement of the Kalman
+// reference. rho != 0 makes the posterior's cross-covariance non-zero.
 class LinearGaussianModel final : public MeasurementModel {
  public:
-  explicit LinearGaussianModel(double r) : r_(r) {}
+  explicit LinearGaussianModel(double r, double rho = 0.0) : r_(r), rho_(rho) {}
   std::string name() const override { return "linear-gaussian"; }
   std::vector<std::size_t> channels() const override { return {0, 1}; }
   void log_likelihood(const StateMatrix& s, const Measurement& z, Eigen::Ref<Eigen::VectorXd> out) const override {
+    const double det1 = 1.0 - rho_ * rho_;
     for (Eigen::Index i = 0; i < s.rows(); ++i) {
       const double dx = z[0] - s(i, 0), dy = z[1] - s(i, 1);
-      out[i] = -0.5 * (dx * dx + dy * dy) / r_ - std::log(2 * M_PI * r_);
+      out[i] = -0.5 * (dx * dx - 2 * rho_ * dx * dy + dy * dy) / (r_ * det1) - std::log(2 * M_PI * r_ * std::sqrt(det1));
     }
   }
 
  private:
-  double r_;
+  double r_, rho_;
 };
 
 class ConstantModel final : public MeasurementModel {
@@ -48,15 +50,18 @@ struct KalmanResult {
 // Runs the exact Kalman filter and the particle filter on the same simulated 2-D trajectory.
 // The KF prior matches the first moments of the PF's uniform prior; after 30 informative steps the
 // prior's shape no longer matters.
-void run_pair(std::size_t particles, std::uint64_t seed, KalmanResult& kf, Estimate& pf) {
+void run_pair(std::size_t particles, std::uint64_t seed, KalmanResult& kf, Estimate& pf, double rho = 0.0) {
   const double q = 0.0004, r = 0.01;
+  Eigen::Matrix2d R;
+  R << r, rho * r, rho * r, r;
+  const Eigen::Matrix2d L = R.llt().matrixL();
   const Box2 prior{0.0, 0.0, 2.0, 2.0};
   FilterConfig cfg;
   cfg.particles = particles;
   cfg.process_var = q;
   cfg.inject_fraction = 0.0;  // pure SIR: injection is not part of the linear-Gaussian model
   cfg.seed = seed;
-  ParticleFilter filter(std::make_shared<LinearGaussianModel>(r), prior, cfg);
+  ParticleFilter filter(std::make_shared<LinearGaussianModel>(r, rho), prior, cfg);
   Rng world(1234);  // the same trajectory for every particle count
   std::normal_distribution<double> n01(0.0, 1.0);
   Eigen::Vector2d x(0.7, 1.3);
@@ -65,11 +70,11 @@ void run_pair(std::size_t particles, std::uint64_t seed, KalmanResult& kf, Estim
   const Point2 u{0.011, 0.002};
   for (int t = 0; t < 30; ++t) {
     x += Eigen::Vector2d(u.x, u.y) + std::sqrt(q) * Eigen::Vector2d(n01(world), n01(world));
-    Measurement z = x + std::sqrt(r) * Eigen::Vector2d(n01(world), n01(world));
+    Measurement z = x + L * Eigen::Vector2d(n01(world), n01(world));
     // The PF's first step predicts from its prior as well, so the KF predicts every step.
     kf.mean += Eigen::Vector2d(u.x, u.y);
     kf.cov += q * Eigen::Matrix2d::Identity();
-    const Eigen::Matrix2d k = kf.cov * (kf.cov + r * Eigen::Matrix2d::Identity()).inverse();
+    const Eigen::Matrix2d k = kf.cov * (kf.cov + R).inverse();
     kf.mean += k * (z - kf.mean);
     kf.cov = (Eigen::Matrix2d::Identity() - k) * kf.cov;
     pf = filter.step(u, z);
@@ -94,6 +99,83 @@ TEST(ParticleFilter, ApproachesKalmanFilterAsParticlesGrow) {
   EXPECT_LT(err_large, 0.004);
   EXPECT_LT(err_large, 0.5 * err_small);
   EXPECT_LT(cov_err_large, 0.15);
+}
+
+// Correlated measurement noise (rho = 0.8): the posterior's cross-covariance is a large fraction of its
+// variances, so an estimate whose cov_xy is wrong or stuck at 0 fails here.
+TEST(ParticleFilter, CrossCovarianceMatchesTheKalmanFilterWhereItIsNonZero) {
+  const int seeds = 4;
+  double kf_xy = 0.0, pf_xy = 0.0, kf_xx = 0.0;
+  for (int s = 0; s < seeds; ++s) {
+    KalmanResult kf;
+    Estimate pf;
+    run_pair(20000, 300 + s, kf, pf, 0.8);
+    kf_xy += kf.cov(0, 1) / seeds;
+    kf_xx += kf.cov(0, 0) / seeds;
+    pf_xy += pf.cov_xy / seeds;
+    EXPECT_NEAR(pf.mean.x, kf.mean[0], 0.01);
+    EXPECT_NEAR(pf.mean.y, kf.mean[1], 0.01);
+  }
+  ASSERT_GT(kf_xy, 0.3 * kf_xx) << "the reference problem must have a clearly non-zero cross-covariance";
+  EXPECT_NEAR(pf_xy, kf_xy, 0.15 * kf_xy);
+}
+
+// log_evidence = log p(z_t | z_{1:t-1}) ~ log of the mean likelihood over the (equally weighted,
+// resampled and predicted) particles the step weighted: checked against that sum computed here.
+TEST(ParticleFilter, LogEvidenceIsTheLogMeanLikelihoodOfTheWeightedParticles) {
+  auto model = std::make_shared<LinearGaussianModel>(0.05);
+  FilterConfig cfg;
+  cfg.particles = 500;
+  cfg.seed = 4;
+  ParticleFilter filter(model, {0.0, 0.0, 2.0, 2.0}, cfg);
+  Eigen::VectorXd ll(500);
+  for (int t = 0; t < 5; ++t) {
+    const Measurement z = (Measurement(2) << 1.0 + 0.01 * t, 0.8).finished();
+    const Estimate e = filter.step({0.01, 0.0}, z);
+    model->log_likelihood(filter.particles(), z, ll);
+    const double m = ll.maxCoeff();
+    const double want = m + std::log((ll.array() - m).exp().mean());
+    EXPECT_NEAR(e.log_evidence, want, 1e-9) << "step " << t;
+    // The normalized weights are the likelihoods over their sum.
+    for (Eigen::Index i = 0; i < 500; i += 50) EXPECT_NEAR(filter.log_weights()[i], ll[i] - want - std::log(500.0), 1e-9);
+  }
+  // A constant likelihood c: the evidence is c whatever the particles.
+  ParticleFilter flat(std::make_shared<ConstantModel>(-3.25), {0.0, 0.0, 2.0, 2.0}, cfg);
+  EXPECT_NEAR(flat.step({0, 0}, Measurement::Zero(2)).log_evidence, -3.25, 1e-12);
+  EXPECT_NEAR(flat.step({0, 0}, Measurement::Zero(2)).log_evidence, -3.25, 1e-12);
+}
+
+// predict_only moves the particles with the hand (Q = 0: exactly by u), keeps their weights and
+// reports the estimate of the moved set.
+TEST(ParticleFilter, PredictOnlyShiftsTheParticlesAndKeepsTheWeights) {
+  FilterConfig cfg;
+  cfg.particles = 100;
+  cfg.process_var = 0.0;
+  ParticleFilter filter(std::make_shared<LinearGaussianModel>(0.05), {0.0, 0.0, 2.0, 2.0}, cfg);
+  filter.step({0, 0}, (Measurement(2) << 1.0, 1.0).finished());
+  const StateMatrix before = filter.particles();
+  const Eigen::VectorXd w = filter.log_weights();
+  const Estimate e = filter.predict_only({0.25, -0.5});
+  ASSERT_EQ(filter.particles().rows(), before.rows());
+  for (Eigen::Index i = 0; i < before.rows(); ++i) {
+    EXPECT_NEAR(filter.particles()(i, 0), before(i, 0) + 0.25, 1e-12);
+    EXPECT_NEAR(filter.particles()(i, 1), before(i, 1) - 0.5, 1e-12);
+  }
+  EXPECT_EQ(filter.log_weights(), w);
+  const Estimate want = estimate_from_particles(filter.particles(), w);
+  EXPECT_NEAR(e.mean.x, want.mean.x, 1e-12);
+  EXPECT_NEAR(e.mean.y, want.mean.y, 1e-12);
+  EXPECT_NEAR(e.ess, want.ess, 1e-9);
+  // With Q > 0 the cloud also spreads by Q per step (Eq. 1).
+  FilterConfig noisy = cfg;
+  noisy.process_var = 0.01;
+  noisy.particles = 4000;
+  ParticleFilter spread(std::make_shared<ConstantModel>(0.0), {1.0, 1.0, 1.0, 1.0}, noisy);  // a point prior
+  Estimate s;
+  for (int t = 0; t < 4; ++t) s = spread.predict_only({0.1, 0.0});
+  EXPECT_NEAR(s.mean.x, 1.4, 0.02);
+  EXPECT_NEAR(s.cov_xx, 0.04, 0.006);
+  EXPECT_NEAR(s.cov_yy, 0.04, 0.006);
 }
 
 TEST(ParticleFilter, IsReproducibleFromItsSeed) {

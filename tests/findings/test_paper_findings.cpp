@@ -1,13 +1,15 @@
 // The paper's findings on simulated data (issue 3), label "slow": per feature, 4 seeds (not the
 // seeds of docs/results.md) through run_experiment (simulate -> train -> evaluate -> SVD, the path
 // `hapticloc results` takes), figures averaged over the seeds. Margins are wide against the
-// seed-to-seed spread except for (2), a modest effect as in the paper. Each feature is one test so
-// ctest -j runs them in parallel.
+// seed-to-seed spread except for (2), a modest effect as in the paper. The findings are decided by
+// paper_findings() itself, the code behind docs/results.md. Each feature is one test so ctest -j runs
+// them in parallel.
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 
-#include "hapticloc/eval/experiment.hpp"
+#include "hapticloc/eval/findings.hpp"
 
 namespace hapticloc {
 namespace {
@@ -27,21 +29,22 @@ void check_feature(const std::string& feature) {
   const ExperimentResult r = run_experiment(cfg);
   auto F = [&](const std::string& m, const std::string& k) { return fig(r, feature, m, k); };
 
-  // (1) Tactile data helps over the window where the fingers cross the feature (Fig. 9).
+  // (1)-(5) by the library's criteria: the same paper_findings() that fills docs/results.md's "holds"
+  // column (tests/eval/test_findings.cpp checks those criteria on hand-made tables).
+  const auto findings = paper_findings(r);
+  ASSERT_EQ(findings.size(), 5u);
+  for (const auto& f : findings) {
+    EXPECT_TRUE(f.computable) << "finding " << f.id << " (" << feature << "): " << f.numbers;
+    EXPECT_TRUE(f.holds) << "finding " << f.id << " (" << feature << "): " << f.claim << "; " << f.criterion << "; "
+                         << f.numbers;
+  }
+  // Margins beyond the library's criteria. (1) Tactile data helps by at least 20 % over the window
+  // where the fingers cross the feature (Fig. 9). (2), the mixture ahead of the single Gaussian, is a
+  // modest effect per seed (bump, seeds 1-14: the mixture ahead on 12, mean 0.085 vs 0.091 in), hence
+  // 4 seeds and no margin.
   EXPECT_LT(F(T, "window_mean_error"), 0.8 * F(P, "window_mean_error"));
-  // (2) The mixture beats the single Gaussian over the same window (Fig. 11a). The effect is modest
-  // per seed (bump, seeds 1-14: the mixture ahead on 12, mean 0.085 vs 0.091 in), hence 4 seeds.
-  EXPECT_LE(F(G, "window_mean_error"), F(T, "window_mean_error"));
-  // (3) On/off-feature: no localization before contact (error near the prior's over the same bins),
-  // variance high before contact and sharply lower on the feature (Fig. 12b); the plain mixture
-  // localizes earlier.
-  EXPECT_GT(F(O, "pre_contact_mean_error"), 0.7 * F(O, "pre_contact_prior_error"));
-  EXPECT_LT(F(O, "window_mean_variance"), 0.5 * F(O, "pre_contact_mean_variance"));
-  EXPECT_LT(F(G, "pre_contact_mean_error"), F(O, "pre_contact_mean_error"));
-  // (4) The headline: < 0.2 in once the fingers have crossed the feature.
-  EXPECT_LT(F(O, "post_contact_mean_error"), 0.2);
-  // (5) A few dominant singular values and a long tail (measured on the bump: sigma_4/sigma_1 ~ 0.03,
-  // sigma_8/sigma_1 ~ 0.004; the paper's 0.38 and 0.034): sigma_4 well above the tail.
+  // (5) per seed, not only on the mean (measured on the bump: sigma_4/sigma_1 ~ 0.03, sigma_8/sigma_1
+  // ~ 0.004; the paper's 0.38 and 0.034): sigma_4 well above the tail, sigma_1 dominant.
   for (const auto& run : r.runs) {
     const auto& s = run.svd_uncentred.normalized;
     ASSERT_EQ(s.size(), 8);

@@ -1,7 +1,12 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <filesystem>
+#include <string>
 
 #include "hapticloc/core/error.hpp"
 #include "hapticloc/io/atomic_file.hpp"
@@ -55,6 +60,125 @@ TEST(AtomicFile, AbortKeepsThePreviousFile) {
   { AtomicFile f(path); f.stream() << "never committed"; }
   EXPECT_EQ(read_text(path), "previous");
   EXPECT_EQ(count_files(dir.path()), 1u);
+}
+
+TEST(AtomicFile, ContentLivesInTheTemporaryUntilCommitRenamesIt) {
+  TempDir dir;
+  const std::string path = dir.file("out.txt");
+  write_text(path, "old");
+  AtomicFile f(path);
+  EXPECT_EQ(f.temporary_path(), path + ".tmp." + std::to_string(::getpid()));
+  f.stream() << "new content";
+  f.stream().flush();
+  EXPECT_EQ(read_text(f.temporary_path()), "new content");
+  EXPECT_EQ(read_text(path), "old");
+  f.commit();
+  EXPECT_FALSE(std::filesystem::exists(f.temporary_path()));
+  EXPECT_EQ(read_text(path), "new content");
+  f.commit();  // idempotent
+  EXPECT_EQ(read_text(path), "new content");
+}
+
+TEST(AtomicFile, CommitInTheCurrentDirectorySyncsIt) {
+  // A bare file name: the directory to sync is ".".
+  TempDir dir;
+  const auto cwd = std::filesystem::current_path();
+  std::filesystem::current_path(dir.path());
+  {
+    AtomicFile f("bare.txt");
+    f.stream() << "x";
+    EXPECT_NO_THROW(f.commit());
+  }
+  std::filesystem::current_path(cwd);
+  EXPECT_EQ(read_text(dir.file("bare.txt")), "x");
+}
+
+TEST(AtomicFile, RenameOntoADirectoryFailsWithAnInputErrorAndNoTemporary) {
+  TempDir dir;
+  const std::string path = dir.file("taken");
+  std::filesystem::create_directories(std::filesystem::path(path) / "child");
+  AtomicFile f(path);
+  f.stream() << "data";
+  try {
+    f.commit();
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.file(), path);
+    EXPECT_THAT(e.reason(), ::testing::HasSubstr("cannot rename"));
+  }
+  EXPECT_FALSE(std::filesystem::exists(f.temporary_path()));
+}
+
+// A process killed at a known point of a write (the child blocks on a pipe after writing half its
+// content, before commit; the parent kills it there): the target keeps its old content.
+TEST(AtomicFile, ProcessKilledMidWriteLeavesTheOldContent) {
+  TempDir dir;
+  const std::string path = dir.file("map.bin");
+  write_text(path, "old complete content");
+  int ready[2], hold[2];
+  ASSERT_EQ(::pipe(ready), 0);
+  ASSERT_EQ(::pipe(hold), 0);
+  const pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    try {
+      AtomicFile f(path, true);
+      f.stream() << std::string(1 << 16, 'n');
+      f.stream().flush();
+      char c = 1;
+      if (::write(ready[1], &c, 1) != 1) ::_exit(3);
+      (void)!::read(hold[0], &c, 1);  // never returns: the parent kills this process here
+      f.stream() << std::string(1 << 16, 'n');
+      f.commit();
+    } catch (...) {
+      ::_exit(4);
+    }
+    ::_exit(0);
+  }
+  ::close(ready[1]);  // so a child that dies early ends the read below
+  char c = 0;
+  ASSERT_EQ(::read(ready[0], &c, 1), 1);
+  const std::string tmp = path + ".tmp." + std::to_string(pid);
+  EXPECT_EQ(read_text(tmp).size(), std::size_t{1} << 16);  // the half-written temporary exists
+  ASSERT_EQ(::kill(pid, SIGKILL), 0);
+  int status = 0;
+  ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+  EXPECT_TRUE(WIFSIGNALED(status));
+  EXPECT_EQ(read_text(path), "old complete content");
+  for (int fd : {ready[0], hold[0], hold[1]}) ::close(fd);
+}
+
+TEST(AtomicFile, ProcessKilledRightAfterCommitLeavesTheCompleteNewContent) {
+  TempDir dir;
+  const std::string path = dir.file("map.bin");
+  write_text(path, "old");
+  int ready[2], hold[2];
+  ASSERT_EQ(::pipe(ready), 0);
+  ASSERT_EQ(::pipe(hold), 0);
+  const pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    try {
+      AtomicFile f(path, true);
+      f.stream() << std::string(1 << 17, 'n');
+      f.commit();
+    } catch (...) {
+      ::_exit(4);
+    }
+    char c = 1;
+    if (::write(ready[1], &c, 1) != 1) ::_exit(3);
+    (void)!::read(hold[0], &c, 1);  // the parent kills this process here
+    ::_exit(0);
+  }
+  ::close(ready[1]);  // so a child that dies early ends the read below
+  char c = 0;
+  ASSERT_EQ(::read(ready[0], &c, 1), 1);
+  ASSERT_EQ(::kill(pid, SIGKILL), 0);
+  int status = 0;
+  ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+  EXPECT_EQ(read_text(path), std::string(1 << 17, 'n'));
+  EXPECT_FALSE(std::filesystem::exists(path + ".tmp." + std::to_string(pid)));
+  for (int fd : {ready[0], hold[0], hold[1]}) ::close(fd);
 }
 
 TEST(AtomicFile, UnwritableDirectoryIsAnInputErrorNamingThePath) {

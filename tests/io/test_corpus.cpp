@@ -1,7 +1,6 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <sstream>
@@ -223,8 +222,8 @@ TEST(CorpusErrors, ExpectedLayoutChecked) {
   EXPECT_EQ(e.field(), "tact.s.0");
 }
 
-TEST(Corpus, LargeCorpusIsFast) {
-  // 25k rows x 19 channels, the size of the paper's training scans: reading must stay well under a second.
+TEST(Corpus, LargeCorpusRoundTripsBitExactly) {
+  // 25k rows x 19 channels, the size of the paper's training scans (bench_io measures the read time).
   TempDir dir;
   const std::string path = dir.file("big.csv");
   Corpus c;
@@ -241,13 +240,9 @@ TEST(Corpus, LargeCorpusIsFast) {
   }
   c.append(rows);
   write_corpus(path, c);
-  const auto t0 = std::chrono::steady_clock::now();
   const Corpus back = read_corpus(path);
-  const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   EXPECT_EQ(back.size(), 25000u);
   EXPECT_TRUE(bit_equal(back.z, c.z));
-  EXPECT_LT(secs, 5.0);  // generous for sanitizer builds; ~0.1 s in release
-  RecordProperty("read_seconds", std::to_string(secs));
 }
 
 }  // namespace

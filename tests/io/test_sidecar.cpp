@@ -154,5 +154,29 @@ TEST(SidecarErrors, MalformedJsonNamesFileAndLine) {
   EXPECT_THROW(read_sidecar(dir.file("missing.json")), InputError);
 }
 
+// The map holds a MaterialInfo, not the file's struct: the known fields carry over, the rest of the
+// sidecar is kept verbatim as provenance, so a map written from it embeds the same sidecar.
+TEST(MaterialInfo, ConvertsFromAndBackToASidecarWithoutLoss) {
+  const Sidecar a = sidecar_from_json(json::parse(kMmSidecar), "s.json");
+  const MaterialInfo m = material_info(a);
+  EXPECT_EQ(m.feature, a.feature);
+  EXPECT_EQ(m.feature_center, a.feature_center);
+  EXPECT_EQ(m.feature_radius, a.feature_radius);
+  EXPECT_EQ(m.swipe_direction, a.swipe_direction);
+  EXPECT_EQ(m.unit, "mm");
+  ASSERT_TRUE(m.hand.has_value());
+  EXPECT_EQ(m.hand->sensor_offsets.size(), a.hand->sensor_offsets.size());
+  EXPECT_EQ(m.on_feature.discs.size(), a.on_feature.discs.size());
+  EXPECT_FALSE(m.provenance.empty());
+  EXPECT_EQ(sidecar_to_json(sidecar_of(m)), sidecar_to_json(a));
+  // Defaults: no provenance, and back to an empty extra.
+  const MaterialInfo d = material_info(Sidecar{});
+  EXPECT_TRUE(d.provenance.empty());
+  EXPECT_TRUE(sidecar_of(d).extra.empty());
+  MaterialInfo bad;
+  bad.provenance = "[1, 2]";
+  EXPECT_THROW(sidecar_of(bad), ConfigError);
+}
+
 }  // namespace
 }  // namespace hapticloc

@@ -1,11 +1,11 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include <chrono>
 #include <cstring>
 #include <filesystem>
 
 #include "hapticloc/core/error.hpp"
+#include "hapticloc/io/sidecar.hpp"
 #include "hapticloc/map/map_file.hpp"
 #include "support/test_support.hpp"
 
@@ -61,7 +61,7 @@ void expect_same(const HapticMap& a, const HapticMap& b) {
   EXPECT_EQ(a.swipe_ids(), b.swipe_ids());
   EXPECT_EQ(a.config().k, b.config().k);
   EXPECT_EQ(a.source(), b.source());
-  EXPECT_EQ(sidecar_to_json(a.meta()), sidecar_to_json(b.meta()));
+  EXPECT_EQ(sidecar_to_json(sidecar_of(a.meta())), sidecar_to_json(sidecar_of(b.meta())));
   EXPECT_EQ(a.channel_std(), b.channel_std());
   EXPECT_EQ(a.index().size(), b.index().size());
 }
@@ -85,7 +85,7 @@ TEST_F(MapFileTest, RoundTrip) {
   const auto back = load_map(path);
   expect_same(*map, *back);
   EXPECT_EQ(back->meta().feature, "bump");
-  EXPECT_EQ(back->meta().extra["seed"], 11);
+  EXPECT_EQ(sidecar_of(back->meta()).extra["seed"], 11);
   EXPECT_TRUE(back->meta().on_feature.contains({0.5, 0.0}));
   // The rebuilt index answers like the original.
   std::vector<std::uint32_t> ia, ib;
@@ -218,19 +218,16 @@ TEST_F(MapFileTest, ValidatesLikeBuild) {
   EXPECT_THAT(load_error(path).reason(), HasSubstr("sidecar"));
 }
 
-TEST(MapFile, LoadsTheFullSizeMapInMilliseconds) {
+// The paper's size (25k rows x 19 channels) round-trips; its load time is measured by bench_io.
+TEST(MapFile, FullSizeMapRoundTrips) {
   TempDir dir;
   const std::string path = dir.file("big.hmap");
   const auto map = HapticMap::build(make_corpus(25000, 19), MapConfig{30});
   save_map(*map, path);
-  const auto t0 = std::chrono::steady_clock::now();
   const auto back = load_map(path);
-  const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   EXPECT_EQ(back->size(), 25000u);
   EXPECT_EQ(back->measurements(), map->measurements());
-  EXPECT_LT(ms, 1000.0);  // generous for sanitizer builds; ~10 ms in release
-  RecordProperty("load_ms", std::to_string(ms));
-  std::printf("load 25000 x 19: %.1f ms\n", ms);
+  EXPECT_EQ(back->states(), map->states());
 }
 
 }  // namespace

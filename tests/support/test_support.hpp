@@ -1,5 +1,6 @@
 #pragma once
-// Shared helpers for the test binaries: temporary directories and running the CLI as a process.
+// Shared helpers for the test binaries: temporary directories and small file helpers. Running the
+// CLI as a process is in cli_support.hpp (CLI test binaries only).
 #include <filesystem>
 #include <string>
 
@@ -18,15 +19,6 @@ class TempDir {
  private:
   std::filesystem::path path_;
 };
-
-struct CliResult {
-  int exit_code = -1;
-  std::string out;
-  std::string err;
-};
-
-/// Runs the built `hapticloc` binary with `args` (a shell-quoted string), optional stdin file.
-CliResult run_cli(const std::string& args, const std::string& stdin_file = "");
 
 void write_text(const std::string& path, const std::string& text);
 std::string read_text(const std::string& path);

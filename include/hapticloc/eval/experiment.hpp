@@ -34,11 +34,6 @@ struct ExperimentConfig {
   std::function<void(const std::string&, std::uint64_t, const std::string&, std::size_t, std::size_t)> progress;
 };
 
-/// Summary figures of one model in one run: CurveSummary's fields under their summary.json names,
-/// plus "pre_contact_prior_error" and "window_prior_error" (the prior mean's error over the same bins
-/// as pre_contact_mean_error / window_mean_error), "filter_s" and "updates_per_s". NaN = not computable.
-std::map<std::string, double> summary_figures(const Evaluation& ev, const ModelEvaluation& m);
-
 struct ExperimentRun {
   std::string feature;
   std::uint64_t seed = 0;
@@ -47,6 +42,9 @@ struct ExperimentRun {
   SvdSpectrum svd_uncentred, svd_centred;  ///< empty unless config.svd
   double wall_s = 0;                       ///< simulate + train + evaluate + SVD
 };
+
+/// The features of `runs` in order of first appearance (the order of every per-feature table).
+std::vector<std::string> features_of(const std::vector<ExperimentRun>& runs);
 
 /// Mean, population standard deviation, min and max of the finite values (n of them; NaN if none).
 struct Stat {
@@ -76,7 +74,9 @@ struct ExperimentResult {
 /// Runs everything. ConfigError for an unknown feature or model, no feature, no seed.
 ExperimentResult run_experiment(const ExperimentConfig& config);
 
-/// Aggregates runs (as run_experiment does); exposed for tests.
+/// Aggregates runs (as run_experiment does): per feature (in order of first appearance) and model (in
+/// the first run's order), the curve bins that had min_swipes_for(test_swipes) swipes in a run, and
+/// summary_figures, each as a Stat over the runs.
 std::vector<ModelAggregate> aggregate_runs(const std::vector<ExperimentRun>& runs);
 
 }  // namespace hapticloc

@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "hapticloc/eval/localizer.hpp"
+#include "hapticloc/filter/localizer.hpp"
 #include "hapticloc/io/corpus.hpp"
 #include "hapticloc/map/haptic_map.hpp"
 #include "hapticloc/models/model_config.hpp"

@@ -1,6 +1,7 @@
 #pragma once
-// Atomic writes: content goes to `PATH.tmp.<pid>` and is renamed over PATH on commit(), so a killed
-// process never leaves a half-written file under the final name.
+// Atomic, durable writes: content goes to `PATH.tmp.<pid>`; commit() flushes it to the disk (fsync),
+// renames it over PATH and fsyncs PATH's directory, so PATH holds the old content or the complete
+// new one after a killed process and after a power cut.
 #include <fstream>
 #include <string>
 
@@ -14,7 +15,12 @@ class AtomicFile {
   ~AtomicFile();  // removes the temporary if commit() was not called
 
   std::ostream& stream() { return out_; }
-  void commit();  // flush, close, rename; throws InputError on failure
+  /// flush, close, fsync the temporary, rename it over the target, fsync the target's directory.
+  /// Throws InputError naming the target on any failure (the temporary is removed unless the rename
+  /// already happened).
+  void commit();
+  /// Name of the temporary the content goes to until commit().
+  const std::string& temporary_path() const { return tmp_; }
 
  private:
   std::string path_;

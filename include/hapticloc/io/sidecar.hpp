@@ -5,6 +5,7 @@
 #include <optional>
 #include <string>
 
+#include "hapticloc/core/material_info.hpp"
 #include "hapticloc/core/region.hpp"
 #include "hapticloc/core/types.hpp"
 
@@ -34,5 +35,10 @@ Sidecar sidecar_from_json(const nlohmann::json& j, const std::string& source);
 nlohmann::json sidecar_to_json(const Sidecar& s);
 /// Writes atomically (temporary file + rename).
 void write_sidecar(const std::string& path, const Sidecar& s);
+
+/// The domain value a map holds: the known fields, `extra` kept verbatim as MaterialInfo::provenance.
+MaterialInfo material_info(const Sidecar& s);
+/// Back to a sidecar (for writing); throws ConfigError if `m.provenance` is not a JSON object.
+Sidecar sidecar_of(const MaterialInfo& m);
 
 }  // namespace hapticloc

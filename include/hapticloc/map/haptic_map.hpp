@@ -5,9 +5,9 @@
 #include <string>
 
 #include "hapticloc/core/channels.hpp"
+#include "hapticloc/core/material_info.hpp"
 #include "hapticloc/core/types.hpp"
 #include "hapticloc/io/corpus.hpp"
-#include "hapticloc/io/sidecar.hpp"
 #include "hapticloc/map/neighbor_index.hpp"
 
 namespace hapticloc {
@@ -26,7 +26,8 @@ class HapticMap {
   const MeasurementMatrix& measurements() const { return z_; }
   const ChannelLayout& channels() const { return channels_; }
   const NeighborIndex& index() const { return index_; }
-  const Sidecar& meta() const { return meta_; }
+  /// The material and hand the corpus describes (from its sidecar).
+  const MaterialInfo& meta() const { return meta_; }
   const MapConfig& config() const { return config_; }
   const std::string& source() const { return source_; }
   std::size_t size() const { return static_cast<std::size_t>(states_.rows()); }
@@ -36,14 +37,14 @@ class HapticMap {
   /// Swipe id of each training row (scan * 100000 + swipe), for analyses per swipe.
   const std::vector<long>& swipe_ids() const { return swipe_ids_; }
 
-  HapticMap(StateMatrix states, MeasurementMatrix z, ChannelLayout channels, Sidecar meta, MapConfig config,
+  HapticMap(StateMatrix states, MeasurementMatrix z, ChannelLayout channels, MaterialInfo meta, MapConfig config,
             std::string source, std::vector<long> swipe_ids);
 
  private:
   StateMatrix states_;
   MeasurementMatrix z_;
   ChannelLayout channels_;
-  Sidecar meta_;
+  MaterialInfo meta_;
   MapConfig config_;
   std::string source_;
   std::vector<long> swipe_ids_;

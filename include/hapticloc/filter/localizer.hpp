@@ -2,6 +2,7 @@
 // Runs a particle filter over a log row by row, as on the robot: the action is the change of hand
 // position between rows, the filter restarts from the prior when `swipe` (or `scan`) changes (the
 // paper's test scans), and a row with a non-finite channel only predicts and is counted.
+// The runtime a robot process links: filter layer only (no simulator, no evaluation).
 #include <cstdint>
 #include <optional>
 

@@ -1,4 +1,4 @@
-#include "hapticloc/eval/localizer.hpp"
+#include "hapticloc/filter/localizer.hpp"
 
 #include <cmath>
 

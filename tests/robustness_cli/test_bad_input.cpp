@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <string>
 
+#include "support/cli_support.hpp"
 #include "support/test_support.hpp"
 
 namespace hapticloc {

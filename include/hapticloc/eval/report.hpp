@@ -1,0 +1,55 @@
+#pragma once
+// Reports: docs/results.md (`hapticloc results`) rendered from an ExperimentResult and the
+// configuration that produced it, the tactile SVD aggregated over seeds, and the summary.json of
+// `hapticloc evaluate`.
+// Pure functions of their inputs (the date and machine are passed in), so they are tested directly.
+#include <cstdint>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "hapticloc/eval/experiment.hpp"
+
+namespace hapticloc {
+
+/// The tactile SVD (Section III-D) of one feature over the seeds it ran with.
+struct SvdAggregate {
+  std::string feature;
+  bool centred = false;
+  std::uint64_t first_seed = 0;        ///< the seed of `first_values`
+  Eigen::VectorXd first_values;        ///< singular values of the first run of the feature
+  std::vector<Stat> normalized;        ///< sigma_i / sigma_1 over seeds, i = 0.. (longest spectrum)
+  Stat rank_tol, rank_energy;          ///< SvdSpectrum::rank_tol / rank_energy over seeds
+};
+
+/// Per feature in order of first appearance: the uncentred, then the centred spectrum. Runs without
+/// an SVD (empty spectra) contribute nothing; a feature with no SVD at all is left out.
+std::vector<SvdAggregate> aggregate_svd(const std::vector<ExperimentRun>& runs);
+
+/// `hapticloc evaluate`'s summary.json (docs/evaluation.md): the evaluation's feature, seed and test
+/// swipes, and per model its summary_figures (NaN as null) with its step counters.
+nlohmann::json evaluation_summary_json(const Evaluation& ev);
+
+/// `hapticloc evaluate`'s curve.csv (docs/evaluation.md): header
+/// "model,position,mean_error,mean_variance,prior_error,steps,swipes", one row per model and bin.
+std::string evaluation_curve_csv(const Evaluation& ev);
+
+/// What the report says about where and how it was made (not measured by the experiment itself).
+struct ReportContext {
+  std::string command;  ///< the command line that produced the result, e.g. "hapticloc results --seeds 1,2,3"
+  std::string date;     ///< e.g. "2026-12-14 04:00 UTC"
+  std::string machine;  ///< e.g. "Linux 6.1 x86_64, 2 hardware threads"
+};
+
+/// The current UTC time as "YYYY-MM-DD HH:MM UTC", and this machine as "<os> <release> <arch>, <n>
+/// hardware threads", for a ReportContext.
+std::string utc_now();
+std::string machine_description();
+
+/// docs/results.md: the findings table (paper_findings), the summary figures, the curves, the SVD
+/// table (if config.svd) and the runs. The preamble states the configuration actually used: training
+/// scans and test swipes from config.sim, particles, Q, injection and k from config.evaluation.
+std::string render_results_markdown(const ExperimentResult& result, const ExperimentConfig& config,
+                                    const ReportContext& context);
+
+}  // namespace hapticloc

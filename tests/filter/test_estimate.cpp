@@ -1,0 +1,87 @@
+// estimate_from_particles against hand computations: weighted mean and covariance, the
+// highest-weight particle, and the effective sample size 1 / sum(w_i^2) of the normalized weights.
+#include "hapticloc/filter/estimate.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <random>
+
+namespace hapticloc {
+namespace {
+
+// Three particles with weights 0.5, 0.25, 0.25 (given as normalized log weights).
+struct Three {
+  StateMatrix p{3, 2};
+  Eigen::VectorXd log_w{3};
+  Three() {
+    p << 0.0, 0.0,  //
+        2.0, 0.0,   //
+        0.0, 4.0;
+    log_w << std::log(0.25), std::log(0.5), std::log(0.25);
+  }
+};
+
+TEST(EstimateFromParticles, WeightedMeanAndCovarianceByHand) {
+  const Three t;
+  const Estimate e = estimate_from_particles(t.p, t.log_w);
+  // mean = 0.25 (0,0) + 0.5 (2,0) + 0.25 (0,4) = (1, 1)
+  EXPECT_NEAR(e.mean.x, 1.0, 1e-12);
+  EXPECT_NEAR(e.mean.y, 1.0, 1e-12);
+  // deviations (-1,-1), (1,-1), (-1,3): cov_xx = 0.25 + 0.5 + 0.25 = 1,
+  // cov_xy = 0.25*1 + 0.5*(-1) + 0.25*(-3) = -1, cov_yy = 0.25 + 0.5 + 0.25*9 = 3.
+  EXPECT_NEAR(e.cov_xx, 1.0, 1e-12);
+  EXPECT_NEAR(e.cov_xy, -1.0, 1e-12);
+  EXPECT_NEAR(e.cov_yy, 3.0, 1e-12);
+  EXPECT_NEAR(e.trace(), 4.0, 1e-12);
+}
+
+TEST(EstimateFromParticles, EffectiveSampleSizeByHand) {
+  const Three t;
+  // 1 / (0.25^2 + 0.5^2 + 0.25^2) = 1 / 0.375
+  EXPECT_NEAR(estimate_from_particles(t.p, t.log_w).ess, 1.0 / 0.375, 1e-12);
+  // Equal weights: ESS = N; all weight on one particle: ESS = 1.
+  StateMatrix p = StateMatrix::Random(10, 2);
+  Eigen::VectorXd equal = Eigen::VectorXd::Constant(10, -std::log(10.0));
+  EXPECT_NEAR(estimate_from_particles(p, equal).ess, 10.0, 1e-9);
+  Eigen::VectorXd one = Eigen::VectorXd::Constant(10, -std::numeric_limits<double>::infinity());
+  one[6] = 0.0;
+  const Estimate e = estimate_from_particles(p, one);
+  EXPECT_NEAR(e.ess, 1.0, 1e-12);
+  EXPECT_NEAR(e.mean.x, p(6, 0), 1e-12);
+  EXPECT_NEAR(e.trace(), 0.0, 1e-12);
+}
+
+TEST(EstimateFromParticles, MaxWeightIsTheHighestWeightParticleNotTheLowest) {
+  const Three t;
+  const Estimate e = estimate_from_particles(t.p, t.log_w);
+  EXPECT_EQ(e.max_weight, (Point2{2.0, 0.0}));  // weight 0.5
+  // The argmax moves with the weights.
+  Eigen::VectorXd w(3);
+  w << std::log(0.1), std::log(0.2), std::log(0.7);
+  EXPECT_EQ(estimate_from_particles(t.p, w).max_weight, (Point2{0.0, 4.0}));
+  w << std::log(0.6), std::log(0.3), std::log(0.1);
+  EXPECT_EQ(estimate_from_particles(t.p, w).max_weight, (Point2{0.0, 0.0}));
+}
+
+TEST(EstimateFromParticles, EqualWeightsGiveTheSampleMoments) {
+  Rng rng(5);
+  std::normal_distribution<double> n(0.0, 1.0);
+  StateMatrix p(200, 2);
+  for (Eigen::Index i = 0; i < p.rows(); ++i) p(i, 0) = 1.0 + n(rng), p(i, 1) = -2.0 + 0.5 * n(rng) + 0.3 * p(i, 0);
+  const Eigen::VectorXd w = Eigen::VectorXd::Constant(200, -std::log(200.0));
+  const Estimate e = estimate_from_particles(p, w);
+  const Eigen::RowVector2d mean = p.colwise().mean();
+  const StateMatrix d = p.rowwise() - mean;
+  const Eigen::Matrix2d cov = (d.transpose() * d) / 200.0;  // population (weighted) covariance
+  EXPECT_NEAR(e.mean.x, mean(0), 1e-12);
+  EXPECT_NEAR(e.mean.y, mean(1), 1e-12);
+  EXPECT_NEAR(e.cov_xx, cov(0, 0), 1e-12);
+  EXPECT_NEAR(e.cov_xy, cov(0, 1), 1e-12);
+  EXPECT_NEAR(e.cov_yy, cov(1, 1), 1e-12);
+  EXPECT_NEAR(e.ess, 200.0, 1e-9);
+}
+
+}  // namespace
+}  // namespace hapticloc
