@@ -9,9 +9,11 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <string>
+#include <thread>
 
 #include "support/cli_support.hpp"
 #include "support/test_support.hpp"
@@ -65,15 +67,30 @@ TEST(AtomicWrites, TrainKilledInsideItsMapWriteLeavesTheOldMap) {
   ASSERT_EQ(::mkfifo(tmp.c_str(), 0600), 0);
   ASSERT_EQ(::write(go[1], "x", 1), 1);
   ::close(go[1]);
-  const int fd = ::open(tmp.c_str(), O_RDONLY);  // returns once train has opened its temporary
+  // Non-blocking, so a `train` that never opens its temporary (writes elsewhere) ends the wait.
+  const int fd = ::open(tmp.c_str(), O_RDONLY | O_NONBLOCK);
   ASSERT_GE(fd, 0);
   char head[16];
-  ASSERT_EQ(::read(fd, head, sizeof head), static_cast<ssize_t>(sizeof head));  // train is writing the map
-  EXPECT_EQ(std::string(head, 7), "HAPTMAP");
-  ASSERT_EQ(::kill(pid, SIGKILL), 0);
+  std::size_t got = 0;
   int status = 0;
-  ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+  bool exited = false;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);  // a hang guard only
+  while (got < sizeof head && !exited && std::chrono::steady_clock::now() < deadline) {
+    const ssize_t n = ::read(fd, head + got, sizeof head - got);
+    if (n > 0) {
+      got += static_cast<std::size_t>(n);
+      continue;
+    }
+    exited = ::waitpid(pid, &status, WNOHANG) == pid;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  if (!exited) {
+    ASSERT_EQ(::kill(pid, SIGKILL), 0);
+    ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+  }
   ::close(fd);
+  ASSERT_EQ(got, sizeof head) << "train did not write its map through the temporary " << tmp;
+  EXPECT_EQ(std::string(head, 7), "HAPTMAP");  // killed while writing the map
   EXPECT_TRUE(WIFSIGNALED(status));
   EXPECT_EQ(read_text(map), old_map);
   const auto r = run_cli("info '" + map + "'");
