@@ -65,7 +65,8 @@ hapticloc_layer(map DEPS hapticloc_io)
 # Header-only and private to the neighbour index: not part of the installed interface.
 target_link_libraries(hapticloc_map PRIVATE $<BUILD_INTERFACE:nanoflann::nanoflann>)
 hapticloc_layer(models DEPS hapticloc_map)
-hapticloc_layer(filter DEPS hapticloc_models)
+# The Localizer steps over io's LogRow: io is named, not only reached through models -> map.
+hapticloc_layer(filter DEPS hapticloc_models hapticloc_io)
 hapticloc_layer(eval DEPS hapticloc_filter hapticloc_sim)
 
 add_library(hapticloc INTERFACE)
