@@ -1,5 +1,6 @@
 #include "hapticloc/models/measurement_model.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -102,7 +103,15 @@ void MeasurementModel::evaluate_prepared(const double* xy, std::size_t n, double
   for (std::size_t r = 0; r < n; ++r) {
     long i = 0, j = 0;
     double fx = 0.0, fy = 0.0;
-    if (!lat->locate({xy[2 * r], xy[2 * r + 1]}, i, j, fx, fy)) {
+    Point2 x{xy[2 * r], xy[2 * r + 1]};
+    if (std::isfinite(x.x) && std::isfinite(x.y)) {
+      // Beyond the lattice (a quarter of the map's extent past its training states, see
+      // choose_lattice) a state takes the value at the nearest point of the lattice: the model there
+      // is already the map edge's nearest neighbourhood. Keeps the per-step cost bounded by nodes.
+      const Point2 lo = lat->node(0, 0), hi = lat->node(lat->nx - 1, lat->ny - 1);
+      x = {std::clamp(x.x, lo.x, hi.x), std::clamp(x.y, lo.y, hi.y)};
+    }
+    if (!lat->locate(x, i, j, fx, fy)) {
       ws.cell[r] = -1;
       ws.off_rows.push_back(static_cast<std::uint32_t>(r));
       continue;

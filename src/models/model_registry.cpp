@@ -82,15 +82,22 @@ std::optional<StateLattice> choose_lattice(const HapticMap& map, const ModelConf
   const double mix_r = mixture ? c.gmm_cutoff_sigmas * std::sqrt(c.gmm_sigma_x) : 0.0;
   double h = c.state_grid;
   if (h < 0.0) {  // auto: fine enough for every part (docs/models.md)
+    // A model with a mixture part: the mixture's kernel sets the posterior's smoothness, and the
+    // lattice follows it (sqrt(sigma_x) / 4; measured: the local Gaussian parts then add < 0.6 nats
+    // at the 95th percentile, tests/models/test_model_lattice.cpp). Local Gaussians alone: r_k / 4.
     h = std::numeric_limits<double>::infinity();
-    if (gaussian && r_k > 0.0) h = std::min(h, 0.25 * r_k);
-    if (mixture) h = std::min(h, 0.25 * std::sqrt(c.gmm_sigma_x));
+    if (mixture)
+      h = 0.25 * std::sqrt(c.gmm_sigma_x);
+    else if (gaussian && r_k > 0.0)
+      h = 0.25 * r_k;
     if (!std::isfinite(h)) h = 0.01 * std::max(map.bounds().width(), map.bounds().height());
     if (!(h > 0.0)) return std::nullopt;  // degenerate map: exact
   }
-  // Beyond the training states: the mixtures' window radius (no pair reaches further), else a few
-  // neighbourhood radii (the local Gaussians are constant-ish past the map's edge).
-  const double margin = std::max({mix_r, 2.0 * r_k, 2.0 * h});
+  // Beyond the training states: particles injected over the map drift off it with the hand during a
+  // swipe, and every state off the lattice costs an exact evaluation (a kNN query per part), so the
+  // lattice extends a quarter of the map's extent past it, and at least the mixtures' window radius.
+  const Box2 bb = map.bounds();
+  const double margin = std::max({mix_r, 2.0 * r_k, 2.0 * h, 0.25 * std::max(bb.width(), bb.height())});
   const Box2 b = map.bounds();
   const double max_nodes = std::min(kMaxLatticeNodes, kMaxLatticeBytes / std::max(bytes_per_node, 8.0));
   for (int attempt = 0; attempt < 64; ++attempt) {

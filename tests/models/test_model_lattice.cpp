@@ -9,6 +9,7 @@
 #include <cctype>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <vector>
 
 #include "hapticloc/core/error.hpp"
@@ -95,18 +96,26 @@ TEST_P(ModelLattice, AgreesWithTheExactModelAtArbitraryStates) {
   EXPECT_LT(p95, 2.0);
 }
 
-TEST_P(ModelLattice, StatesOffTheLatticeAreExact) {
-  ModelConfig exact;
-  exact.state_grid = 0.0;
-  const auto mf = make_model(GetParam(), map()), me = make_model(GetParam(), map(), exact);
+TEST_P(ModelLattice, StatesBeyondTheLatticeTakeTheNearestLatticePointsValue) {
+  const auto m = make_model(GetParam(), map());
+  const StateLattice& lat = *m->lattice();
   Rng rng(8);
   const Measurement z = testing::synthetic_measurement(testing::true_state(), rng);
-  StateMatrix s(3, 2);
-  s << 40.0, 1.0, -30.0, -30.0, 1.0, 55.0;  // far outside the map and its margin
-  Eigen::VectorXd of(3), oe(3);
-  mf->log_likelihood(s, z, of);
-  me->log_likelihood(s, z, oe);
-  for (int i = 0; i < 3; ++i) EXPECT_DOUBLE_EQ(of(i), oe(i));
+  const Point2 lo = lat.node(0, 0), hi = lat.node(lat.nx - 1, lat.ny - 1);
+  StateMatrix s(6, 2);
+  s << 40.0, 1.0, hi.x, 1.0, -30.0, -30.0, lo.x, lo.y, 1.0, 55.0, 1.0, hi.y;  // (far, nearest lattice point) pairs
+  Eigen::VectorXd out(6);
+  m->log_likelihood(s, z, out);
+  for (int i = 0; i < 6; i += 2) {
+    EXPECT_TRUE(std::isfinite(out(i)));
+    EXPECT_DOUBLE_EQ(out(i), out(i + 1));
+  }
+  StateMatrix bad(2, 2);
+  bad << std::nan(""), 1.0, 1.0, std::numeric_limits<double>::infinity();
+  Eigen::VectorXd b(2);
+  m->log_likelihood(bad, z, b);
+  EXPECT_EQ(b(0), -std::numeric_limits<double>::infinity());
+  EXPECT_EQ(b(1), -std::numeric_limits<double>::infinity());
 }
 
 std::string test_name(const ::testing::TestParamInfo<std::string>& info) {

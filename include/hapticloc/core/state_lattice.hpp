@@ -32,8 +32,14 @@ struct StateLattice {
   /// fractions (fx, fy) in [0, 1] of x within that cell. False if x is not inside the lattice's
   /// hull (or not finite).
   bool locate(Point2 x, long& i, long& j, double& fx, double& fy) const {
-    const double gx = x.x / spacing - static_cast<double>(ix0);
-    const double gy = x.y / spacing - static_cast<double>(iy0);
+    double gx = x.x / spacing - static_cast<double>(ix0);
+    double gy = x.y / spacing - static_cast<double>(iy0);
+    // Points on the hull's edge may land a rounding error outside it.
+    constexpr double kEdge = 1e-9;
+    if (gx < 0.0 && gx > -kEdge) gx = 0.0;
+    if (gy < 0.0 && gy > -kEdge) gy = 0.0;
+    if (gx > static_cast<double>(nx - 1) && gx < static_cast<double>(nx - 1) + kEdge) gx = static_cast<double>(nx - 1);
+    if (gy > static_cast<double>(ny - 1) && gy < static_cast<double>(ny - 1) + kEdge) gy = static_cast<double>(ny - 1);
     if (!(gx >= 0.0) || !(gy >= 0.0) || !(gx <= static_cast<double>(nx - 1)) || !(gy <= static_cast<double>(ny - 1)))
       return false;
     const double cx = std::min(std::floor(gx), static_cast<double>(nx - 2));

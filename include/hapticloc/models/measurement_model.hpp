@@ -10,8 +10,10 @@
 // that has a lattice() is then evaluated once per lattice node that some particle's bilinear cell
 // touches (node_log_likelihood), and each particle's value is the bilinear interpolation of the log
 // likelihood of its cell's four nodes; so the per-step cost is bounded by the nodes the particles
-// occupy, not by their number. States outside the lattice are evaluated exactly
-// (exact_log_likelihood). A model without a lattice is evaluated exactly at every state.
+// occupy, not by their number. A finite state beyond the lattice takes the value at the nearest
+// lattice point (the lattice extends well past the map, where every model already is the map edge's
+// nearest neighbourhood); non-finite states get exact_log_likelihood (-inf). A model without a
+// lattice is evaluated exactly at every state.
 #include <cstdint>
 #include <memory>
 #include <span>

@@ -27,9 +27,9 @@ struct ModelConfig {
   /// query (phi below exp(-c^2/2) of its peak: 3.4e-4 for c = 4). No state within r: the k nearest.
   double gmm_cutoff_sigmas = 4.0;
   /// Speed: the spacing of the StateLattice every part of a model is evaluated on (map length
-  /// units). < 0 (default) = chosen from the data: min over the model's parts of r_k / 4 (local
-  /// Gaussians; r_k = median distance from a training state to its k-th neighbour) and
-  /// sqrt(gmm_sigma_x) / 4 (mixtures), coarsened only if the lattice would exceed the node or memory
+  /// units). < 0 (default) = chosen from the data: sqrt(gmm_sigma_x) / 4 for a model with a
+  /// mixture part (Eq. 9's kernel sets its smoothness), else r_k / 4 (r_k = median distance from a
+  /// training state to its k-th neighbour), coarsened only if the lattice would exceed the node or memory
   /// limits (model_registry.hpp). > 0 = this spacing. 0 = exact at every state (the tests'
   /// reference). docs/models.md gives the approximation's bound and the measured agreement.
   double state_grid = -1.0;
