@@ -1,20 +1,109 @@
 // hapticloc bench: filter updates per second over a log, per model and particle count, on the state
 // lattice against the exact path measured in the same run, and against the log's own sample rate.
+// --matrix: the same over the benchmark matrix of corpora (eval/bench_matrix.hpp), with the NumPy
+// baseline, map-build timings and the memory-bandwidth bound; JSON for docs/performance.md.
 #include <cstdio>
 #include <fstream>
 #include <iostream>
 
 #include "commands.hpp"
 #include "hapticloc/core/error.hpp"
+#include "hapticloc/eval/bench_matrix.hpp"
 #include "hapticloc/eval/filter_benchmark.hpp"
+#include "hapticloc/eval/python_baseline.hpp"
 #include "hapticloc/map/map_file.hpp"
 #include "options.hpp"
 
+#ifndef HAPTICLOC_BASELINE_SCRIPT
+#define HAPTICLOC_BASELINE_SCRIPT "bench/baseline.py"
+#endif
+
 namespace hapticloc::cli {
+
+namespace {
+
+std::vector<std::size_t> parse_counts(const std::string& option, const std::string& list, bool allow_zero = false) {
+  std::vector<std::size_t> out;
+  for (const auto& c : split_list(list)) {
+    std::size_t used = 0;
+    unsigned long long n = 0;
+    try {
+      n = std::stoull(c, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used != c.size() || c.front() == '-' || (n == 0 && !allow_zero))
+      throw ConfigError(option + ": '" + c + "' is not a positive integer");
+    if (n > 0) out.push_back(static_cast<std::size_t>(n));
+  }
+  return out;
+}
+
+// "1-10,12" -> 1..10, 12.
+std::vector<std::uint64_t> parse_seeds(const std::string& list) {
+  std::vector<std::uint64_t> out;
+  for (const auto& item : split_list(list)) {
+    const auto dash = item.find('-', 1);
+    const auto lo = parse_counts("--seeds", item.substr(0, dash), true);
+    const auto hi = dash == std::string::npos ? lo : parse_counts("--seeds", item.substr(dash + 1), true);
+    if (lo.size() != 1 || hi.size() != 1 || hi[0] < lo[0] || hi[0] - lo[0] > 100000)
+      throw ConfigError("--seeds: '" + item + "' is not a seed or a range A-B of positive seeds");
+    for (std::uint64_t s = lo[0]; s <= hi[0]; ++s) out.push_back(s);
+  }
+  if (out.empty()) throw ConfigError("--seeds: no seed given");
+  return out;
+}
+
+void write_json(const std::string& path, const nlohmann::json& j) {
+  if (path.empty()) return;
+  std::ofstream f(path);
+  f << j.dump(2) << "\n";
+  if (!f) throw ConfigError("cannot write " + path);
+}
+
+std::string fmt_rate(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, v >= 100 ? "%.0f" : "%.1f", v);
+  return buf;
+}
+
+void print_matrix(const nlohmann::json& j) {
+  std::printf("matrix: %zu corpora, %zu measurements, %zu baseline measurements, %.0f s\n", j["corpora"].size(),
+              j["rows"].size(), j["baseline_rows"].size(), j["seconds"].get<double>());
+  std::printf("worst case over corpora (whole filter step, updates/s, %d CPU(s) allowed):\n",
+              j["hardware"]["cpus_allowed"].get<int>());
+  std::printf("  %-26s %10s %8s %12s  %s\n", "model", "particles", "path", "upd/s", "corpus");
+  for (const auto& w : j["worst_case"])
+    std::printf("  %-26s %10zu %8s %12s  %s\n", w["model"].get<std::string>().c_str(), w["particles"].get<std::size_t>(),
+                w["path"].get<std::string>().c_str(), fmt_rate(w["updates_per_s"].get<double>()).c_str(),
+                w["corpus"].get<std::string>().c_str());
+  if (!j["worst_ratio"].empty()) {
+    std::printf("worst ours / numpy baseline:\n");
+    for (const auto& w : j["worst_ratio"])
+      std::printf("  %-26s %10zu %8s %11.1fx  %s\n", w["model"].get<std::string>().c_str(),
+                  w["particles"].get<std::size_t>(), w["path"].get<std::string>().c_str(), w["ratio"].get<double>(),
+                  w["corpus"].get<std::string>().c_str());
+  }
+  for (const auto& m : j["map_builds"])
+    std::printf("map build, %zu pairs: map %.3f s, with models %.3f s, peak RSS %.0f MiB\n", m["pairs"].get<std::size_t>(),
+                m["map_seconds"].get<double>(), m["total_seconds"].get<double>(),
+                static_cast<double>(m["peak_rss_bytes"].get<std::size_t>()) / 1048576.0);
+  for (const auto& a : j["agreement"])
+    if (!a.value("ok", false)) std::printf("baseline DISAGREES on %s: %s\n", a["corpus"].get<std::string>().c_str(), a.dump().c_str());
+  for (const auto& e : j["baseline_errors"])
+    std::printf("baseline failed on %s: %s\n", e["corpus"].get<std::string>().c_str(), e["error"].get<std::string>().c_str());
+}
+
+}  // namespace
 
 void add_bench(CLI::App& app) {
   struct Args {
     std::string map, log, json;
+    // --matrix
+    bool matrix = false, quick = false, no_synthetic = false, no_python = false;
+    std::string features = "bump,snap,grommet", seeds = "1-10", corpora, build_pairs = "25000,2500000";
+    std::string python = "/usr/bin/python3", script = HAPTICLOC_BASELINE_SCRIPT, work_dir;
+    double baseline_max_seconds = 2.0, tolerance = 1e-6, state_grid = 0.01;
     std::string models = "proprio,proprio+tactile,proprio+tactile-gmm,proprio+tactile-gmm-onoff";
     std::string counts = "75,1000,100000";
     std::size_t steps = 300;
@@ -24,10 +113,32 @@ void add_bench(CLI::App& app) {
   };
   auto args = std::make_shared<Args>();
   auto* sub = app.add_subcommand("bench", "Filter updates per second per model and particle count (lattice vs exact, same run)");
-  sub->add_option("--map", args->map, "Map file from 'hapticloc train'")->required();
-  sub->add_option("--log", args->log, "Log whose rows are replayed (cycled) as measurements")->required();
-  sub->add_option("--models", args->models, "Comma-separated models")->capture_default_str();
-  sub->add_option("--particle-counts", args->counts, "Comma-separated particle counts")->capture_default_str();
+  sub->add_option("--map", args->map, "Map file from 'hapticloc train' (not with --matrix)");
+  sub->add_option("--log", args->log, "Log whose rows are replayed (cycled) as measurements (not with --matrix)");
+  sub->add_option("--models", args->models, "Comma-separated models (--matrix: all registered models)")->capture_default_str();
+  sub->add_option("--particle-counts", args->counts, "Comma-separated particle counts (--matrix: 75,100000)")
+      ->capture_default_str();
+  sub->add_option("--state-grid", args->state_grid, "Lattice spacing of the fast path, inches (0: exact only)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  sub->add_flag("--matrix", args->matrix, "Run the benchmark matrix of corpora (docs/performance.md)");
+  sub->add_flag("--quick", args->quick, "--matrix: shrink every corpus and the map-build sizes (tests, smoke runs)");
+  sub->add_option("--features", args->features, "--matrix: simulated features")->capture_default_str();
+  sub->add_option("--seeds", args->seeds, "--matrix: simulator seeds, e.g. 1-10 or 1,4")->capture_default_str();
+  sub->add_flag("--no-synthetic", args->no_synthetic, "--matrix: leave out the synthetic corpora");
+  sub->add_option("--corpora", args->corpora, "--matrix: only these corpora (e.g. bump-s1,syn-6in)");
+  sub->add_option("--build-pairs", args->build_pairs, "--matrix: map-build timings at these pair counts (0: none)")
+      ->capture_default_str();
+  sub->add_option("--python", args->python, "--matrix: Python with numpy + scipy for bench/baseline.py")->capture_default_str();
+  sub->add_flag("--no-python", args->no_python, "--matrix: skip the NumPy/SciPy baseline");
+  sub->add_option("--baseline-script", args->script, "--matrix: path of bench/baseline.py")->capture_default_str();
+  sub->add_option("--baseline-max-seconds", args->baseline_max_seconds, "--matrix: time budget per baseline measurement")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  sub->add_option("--tolerance", args->tolerance, "--matrix: baseline agreement, |a - b| <= tol * max(1, |a|)")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  sub->add_option("--work-dir", args->work_dir, "--matrix: keep the corpora's files here (default: a removed temp dir)");
   sub->add_option("--steps", args->steps, "Filter updates per measurement")->capture_default_str()->check(CLI::PositiveNumber);
   sub->add_option("--max-seconds", args->max_seconds, "Stop a measurement early (after >= 3 updates) past this")
       ->capture_default_str()
@@ -35,25 +146,50 @@ void add_bench(CLI::App& app) {
   sub->add_flag("--no-baseline", args->no_baseline, "Skip the exact-path baseline");
   sub->add_option("--json", args->json, "Also write the table as JSON to this file");
   add_filter_options(sub, args->filter);
-  sub->callback([args] {
+  sub->callback([args, sub] {
+    args->filter.model.state_grid = args->state_grid;
+    if (args->matrix) {
+      if (!args->map.empty() || !args->log.empty()) throw ConfigError("bench: --matrix builds its own corpora; drop --map/--log");
+      BenchMatrixConfig mc;
+      mc.features = split_list(args->features);
+      mc.seeds = parse_seeds(args->seeds);
+      mc.synthetic = !args->no_synthetic;
+      mc.only = split_list(args->corpora);
+      mc.quick = args->quick;
+      mc.bench.models = sub->count("--models") ? split_list(args->models) : model_names();
+      mc.bench.particles = parse_counts("--particle-counts", sub->count("--particle-counts") ? args->counts : "75,100000");
+      mc.bench.steps = sub->count("--steps") ? args->steps : 100;
+      mc.bench.max_seconds = sub->count("--max-seconds") ? args->max_seconds : 2.0;
+      mc.bench.exact_baseline = !args->no_baseline;
+      mc.bench.localizer = args->filter.localizer;
+      mc.bench.model = args->filter.model;
+      mc.build_pairs = parse_counts("--build-pairs", sub->count("--build-pairs") || !args->quick ? args->build_pairs : "2000,20000", true);
+      mc.work_dir = args->work_dir;
+      mc.baseline_max_seconds = args->baseline_max_seconds;
+      mc.baseline_tolerance = args->tolerance;
+      if (!args->no_python) {
+        if (!python_has_numpy_scipy(args->python))
+          throw ConfigError("bench --matrix: '" + args->python + "' cannot import numpy and scipy (scripts/setup.sh installs "
+                            "python3-numpy and python3-scipy), or pass --no-python");
+        mc.python = args->python;
+        mc.baseline_script = args->script;
+      }
+      Progress progress("bench --matrix");
+      const nlohmann::json j = bench_matrix(mc, [&](const MatrixProgress& p) { progress.update(p.done, p.total); });
+      write_json(args->json, j);
+      print_matrix(j);
+      if (!j["baseline_agrees"].get<bool>() && !mc.python.empty())
+        throw ConfigError("bench --matrix: the NumPy baseline disagreed with hapticloc or failed (see above)");
+      return;
+    }
+    if (args->map.empty() || args->log.empty()) throw ConfigError("bench: --map and --log are required (or --matrix)");
     const auto map = load_map(args->map);
     CorpusReadOptions ro;
     ro.expected = map->channels();
     const Corpus log = read_corpus(args->log, ro);
     FilterBenchConfig cfg;
     cfg.models = split_list(args->models);
-    cfg.particles.clear();
-    for (const auto& c : split_list(args->counts)) {
-      std::size_t used = 0;
-      unsigned long long n = 0;
-      try {
-        n = std::stoull(c, &used);
-      } catch (const std::exception&) {
-        used = 0;
-      }
-      if (used != c.size() || n == 0) throw ConfigError("--particle-counts: '" + c + "' is not a positive integer");
-      cfg.particles.push_back(static_cast<std::size_t>(n));
-    }
+    cfg.particles = parse_counts("--particle-counts", args->counts);
     cfg.steps = args->steps;
     cfg.max_seconds = args->max_seconds;
     cfg.exact_baseline = !args->no_baseline;
@@ -85,14 +221,12 @@ void add_bench(CLI::App& app) {
       j["rows"].push_back({{"model", a.model},
                            {"particles", a.particles},
                            {"path", a.lattice ? "lattice" : "exact"},
+                           {"threads", a.threads},
                            {"steps", a.steps},
                            {"seconds", a.seconds},
+                           {"model_seconds", a.model_seconds},
                            {"updates_per_s", a.updates_per_s}});
-    if (!args->json.empty()) {
-      std::ofstream f(args->json);
-      f << j.dump(2) << "\n";
-      if (!f) throw ConfigError("cannot write " + args->json);
-    }
+    write_json(args->json, j);
   });
 }
 

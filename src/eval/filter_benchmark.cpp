@@ -22,11 +22,29 @@ double sample_rate(const Corpus& log) {
   return span > 0.0 ? static_cast<double>(intervals) / span : 0.0;
 }
 
+// Forwards to the model and adds the wall time of each call to `seconds` (two clock reads per step).
+class TimedModel final : public MeasurementModel {
+ public:
+  TimedModel(MeasurementModelPtr inner, double& seconds) : inner_(std::move(inner)), seconds_(&seconds) {}
+  std::string name() const override { return inner_->name(); }
+  std::vector<std::size_t> channels() const override { return inner_->channels(); }
+  void log_likelihood(const StateMatrix& states, const Measurement& z, Eigen::Ref<Eigen::VectorXd> out) const override {
+    const auto t0 = std::chrono::steady_clock::now();
+    inner_->log_likelihood(states, z, out);
+    *seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  }
+
+ private:
+  MeasurementModelPtr inner_;
+  double* seconds_;
+};
+
 FilterBenchRow time_filter(const MeasurementModelPtr& model, const HapticMap& map, const Corpus& log,
                            LocalizerOptions options, std::size_t particles, const FilterBenchConfig& cfg) {
   options.filter.particles = particles;
-  Localizer loc(model, map.bounds(), options);
   FilterBenchRow row;
+  Localizer loc(std::make_shared<TimedModel>(model, row.model_seconds), map.bounds(), options);
+  row.model_seconds = 0.0;  // the construction's reset() does not call the model; be explicit
   row.model = model->name();
   row.particles = particles;
   const auto t0 = std::chrono::steady_clock::now();

@@ -81,7 +81,13 @@ TEST_F(BumpPipeline, BenchReportsEveryMeasurementWithItsBaseline) {
   ASSERT_EQ(j["rows"].size(), 8u);  // 2 models x 2 counts x (lattice, exact)
   int exact = 0;
   for (const auto& row : j["rows"]) {
-    EXPECT_EQ(row["steps"], 20);
+    // --max-seconds (default 5) may cut a measurement short on a loaded machine, after >= 3 steps;
+    // either it ran every step or it stopped because its budget was spent: true at any speed.
+    const int steps = row["steps"];
+    EXPECT_GE(steps, 3);
+    EXPECT_LE(steps, 20);
+    if (steps < 20) EXPECT_GT(static_cast<double>(row["seconds"]), 5.0);
+    EXPECT_LE(static_cast<double>(row["model_seconds"]), static_cast<double>(row["seconds"]));
     EXPECT_GT(static_cast<double>(row["updates_per_s"]), 0.0);
     exact += row["path"] == "exact";
   }
