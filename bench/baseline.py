@@ -43,7 +43,7 @@ from scipy.special import logsumexp
 INCHES_PER_UNIT = {"inch": 1.0, "in": 1.0, "mm": 1.0 / 25.4, "cm": 1.0 / 2.54, "m": 1.0 / 0.0254}
 LOG2PI = math.log(2.0 * math.pi)
 MODELS = ["proprio", "proprio+tactile", "proprio+tactile-gmm", "proprio+tactile-gmm-onoff", "tactile", "tactile-gmm"]
-CHUNK_VALUES = 4_000_000  # doubles per temporary array: bounds memory at 100,000 particles
+CHUNK_VALUES = 2_000_000  # entries per temporary array: bounds memory at 100,000 particles
 
 
 def fail(msg):
@@ -188,23 +188,23 @@ class LazyMixture:  # Eq. 9 over the pairs (X, Zc)
         # log N(zs; z_i, st I) without its constant, once per measurement for every pair.
         ln = -((self.Zc - zs) ** 2).sum(axis=1) / (2.0 * self.st)
         out = np.empty(len(x))
-        lists = self.tree.query_ball_point(x, self.r)
-        lengths = np.fromiter((len(l) for l in lists), dtype=np.int64, count=len(lists))
-        empty = np.flatnonzero(lengths == 0)
-        if len(empty):  # off the map: the k nearest pairs
-            _, nn = self.tree.query(x[empty], k=self.fk)
-            nn = nn.reshape(len(empty), self.fk)
-            for j, e in enumerate(empty):
-                lists[e] = nn[j].tolist()
-            lengths[empty] = self.fk
-        # Segments of the flattened neighbour lists, in chunks of at most CHUNK_VALUES terms.
+        # Neighbour counts first (cheap), so the index lists are fetched in chunks of at most
+        # CHUNK_VALUES entries: 100,000 particles x thousands of neighbours would not fit as lists.
+        lengths = np.asarray(self.tree.query_ball_point(x, self.r, return_length=True), dtype=np.int64)
+        lengths = np.where(lengths == 0, self.fk, lengths)  # off the map: the k nearest pairs
         a = 0
         while a < len(x):
-            b, total = a, 0
-            while b < len(x) and (b == a or total + lengths[b] <= CHUNK_VALUES):
+            b = a + 1
+            total = lengths[a]
+            while b < len(x) and total + lengths[b] <= CHUNK_VALUES:
                 total += lengths[b]
                 b += 1
-            idx = np.concatenate([np.asarray(l, dtype=np.int64) for l in lists[a:b]])
+            lists = self.tree.query_ball_point(x[a:b], self.r)
+            for j, l in enumerate(lists):
+                if not l:
+                    _, nn = self.tree.query(x[a + j], k=self.fk)
+                    lists[j] = np.atleast_1d(nn).tolist()
+            idx = np.concatenate([np.asarray(l, dtype=np.int64) for l in lists])
             seg = np.repeat(np.arange(b - a), lengths[a:b])
             d2 = ((self.X[idx] - x[a:b][seg]) ** 2).sum(axis=1)
             lp = -d2 / (2.0 * self.sx)
@@ -419,7 +419,7 @@ def main():
     ap.add_argument("--particle-counts", default="75,100000")
     ap.add_argument("--steps", type=int, default=100)
     ap.add_argument("--max-seconds", type=float, default=2.0)
-    ap.add_argument("--tolerance", type=float, default=1e-6)
+    ap.add_argument("--tolerance", type=float, default=1e-8)
     ap.add_argument("--k", type=int, default=30)
     ap.add_argument("--floor-fraction", type=float, default=0.05)
     ap.add_argument("--sigma-x", type=float, default=0.0075)

@@ -42,6 +42,8 @@ def main():
       f"{cfg['max_seconds']} s are spent; the baseline: the same steps, ≥ 2, budget {cfg['baseline_max_seconds']} s. "
       f"Lattice spacing (state_grid) {cfg['state_grid']} in; `exact` is state_grid = 0, the reference path.")
     w("- A whole step is resample, inject 13 %, predict, weight (the model), estimate: `Localizer::process` on one row.")
+    if cfg.get("only"):
+        w(f"- **Partial matrix: only {', '.join(cfg['only'])}.** The worst cases below are over these corpora only.")
     if cfg.get("quick"):
         w("- **`--quick` run: corpora shrunk; the figures are not the matrix's.**")
     w("")
@@ -174,6 +176,16 @@ def main():
 
     # ---- corpora
     w("## The matrix")
+    w("")
+    w("The full matrix (`matrix_corpora()` in src/eval/bench_matrix.cpp): the simulator's bump, snap and grommet at")
+    w("seeds 1–10 (25,116 pairs each, 3 prop + 2 × 8 tactile channels, 2.25 in, inch), and 13 corpora of the")
+    w("synthetic generator (sim/synthetic_corpus.hpp: plane-wave fields, a disc feature seen by each sensor at its")
+    w("offset, noise; 25,000 pairs unless said): `syn-base` (2.25 in, 3 prop + 2 × 8), `syn-0.5in` and `syn-6in`")
+    w("(extent), `syn-issue8` (2.25 × 2.28 in, 25,116 pairs), `syn-tact1` (1 tactile channel), `syn-tact64`")
+    w("(4 × 16 tactile + 6 prop), `syn-1x64` (one 64-channel sensor), `syn-prop0` and `syn-prop6` (proprioceptive")
+    w("channels), `syn-mm` and `syn-m` (files in mm and m, trained back to inches), `syn-scale1e3` (values ×1000 + 250)")
+    w("and `syn-scale1e-3` (values ×0.001 − 0.5). Each is written to CSV + sidecar in its unit and trained from the")
+    w("files as a user would. Models: every registered model that the corpus has channels for. This run:")
     w("")
     w("| corpus | what | unit | pairs | log rows | channels | extent (in) | train s |")
     w("|---|---|---|---|---|---|---|---|")

@@ -103,7 +103,7 @@ void add_bench(CLI::App& app) {
     bool matrix = false, quick = false, no_synthetic = false, no_python = false;
     std::string features = "bump,snap,grommet", seeds = "1-10", corpora, build_pairs = "25000,2500000";
     std::string python = "/usr/bin/python3", script = HAPTICLOC_BASELINE_SCRIPT, work_dir;
-    double baseline_max_seconds = 2.0, tolerance = 1e-6, state_grid = 0.01;
+    double baseline_max_seconds = 2.0, tolerance = 1e-8, state_grid = 0.01;
     std::string models = "proprio,proprio+tactile,proprio+tactile-gmm,proprio+tactile-gmm-onoff";
     std::string counts = "75,1000,100000";
     std::size_t steps = 300;

@@ -98,7 +98,8 @@ nlohmann::json run_python_baseline(const PythonBaselineRequest& r) {
     for (const auto& x : v) {
       std::ostringstream o;
       o << x;
-      s += (s.empty() ? "" : ",") + o.str();
+      if (!s.empty()) s += ',';
+      s += o.str();
     }
     return s;
   };

@@ -17,15 +17,21 @@ BandwidthProbe measure_memory_bandwidth(std::size_t array_bytes, int repeats) {
   BandwidthProbe p;
   p.array_bytes = n * sizeof(double);
   p.repeats = std::max(1, repeats);
+  // Small arrays (cache-resident) are swept several times per timed pass so a pass lasts long
+  // enough for the clock; large ones once.
+  const std::size_t sweeps = std::clamp<std::size_t>((std::size_t{32} << 20) / p.array_bytes, 1, 100000);
   double best = 0.0;
   volatile double sink = 0.0;  // keeps the passes observable
   for (int r = 0; r <= p.repeats; ++r) {
-    const double s = 1.0 + 1e-9 * r;
     const auto t0 = std::chrono::steady_clock::now();
-    for (std::size_t i = 0; i < n; ++i) a[i] = b[i] + s * c[i];
+    for (std::size_t k = 0; k < sweeps; ++k) {
+      const double s = 1.0 + 1e-9 * static_cast<double>(k + 1);
+      for (std::size_t i = 0; i < n; ++i) a[i] = b[i] + s * c[i];
+      sink = sink + a[k % n];
+    }
     const double dt = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    sink = sink + a[n / 2 + static_cast<std::size_t>(r)];
-    if (r > 0 && dt > 0.0) best = std::max(best, 3.0 * static_cast<double>(p.array_bytes) / dt);  // r = 0: warm-up
+    if (r > 0 && dt > 0.0)  // r = 0: warm-up
+      best = std::max(best, 3.0 * static_cast<double>(p.array_bytes) * static_cast<double>(sweeps) / dt);
   }
   p.bytes_per_s = best;
   return p;

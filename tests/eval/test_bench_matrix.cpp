@@ -35,6 +35,7 @@ BenchMatrixConfig tiny() {
   c.bench.models = {"proprio", "tactile-gmm", "proprio+tactile-gmm-onoff"};
   c.bench.particles = {8, 30};
   c.bench.steps = 4;
+  c.bench.model.state_grid = 0.05;  // a coarse lattice: cheap model construction (also under ASan)
   c.build_pairs = {400};
   c.bandwidth_bytes = 1 << 16;
   return c;
@@ -161,7 +162,7 @@ TEST(BenchMatrix, NumpyBaselineAgreesWithTheExactPathAndIsTimedBesideOurs) {
   for (const auto& a : j["agreement"]) {
     EXPECT_TRUE(a["ok"].get<bool>()) << a.dump(2);
     EXPECT_GT(a["checked"].get<int>(), 100);
-    EXPECT_LE(a["max_rel_err"].get<double>(), 1e-6);
+    EXPECT_LE(a["max_rel_err"].get<double>(), 1e-8);
   }
   EXPECT_TRUE(j["baseline_agrees"].get<bool>());
   // One baseline row per (corpus, applicable model, count): 6 + 6 + 2 tactile-only models on syn-prop0.

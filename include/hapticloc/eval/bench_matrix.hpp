@@ -48,7 +48,7 @@ struct BenchMatrixConfig {
   std::string python;
   std::string baseline_script;
   double baseline_max_seconds = 2.0;     ///< per (model, particles) of the baseline, >= 2 steps
-  double baseline_tolerance = 1e-6;      ///< |ours - baseline| <= tol * max(1, |ours|) at every checked state
+  double baseline_tolerance = 1e-8;      ///< |ours - baseline| <= tol * max(1, |ours|) per checked state (seen: <= 1.1e-10)
   std::string work_dir;                  ///< files of the corpora; empty: a temporary directory, removed
 };
 

@@ -33,7 +33,7 @@ struct PythonBaselineRequest {
   std::vector<std::size_t> particles;
   std::size_t steps = 100;
   double max_seconds = 2.0;              ///< per (model, particles): stop after >= 2 steps past this
-  double tolerance = 1e-6;
+  double tolerance = 1e-8;
   ModelConfig model;                     ///< k, floor, Sigma_x, Sigma_t, cutoff (selectors: prop.*, tact.*)
   FilterConfig filter;                   ///< process_var, inject_fraction, seed
 };

@@ -12,7 +12,8 @@ struct BandwidthProbe {
   int repeats = 0;
 };
 
-/// STREAM-style triad a[i] = b[i] + s * c[i] over three arrays of `array_bytes` each (one thread),
+/// STREAM-style triad a[i] = b[i] + s * c[i] over three arrays of `array_bytes` each (one thread; small
+/// arrays are swept repeatedly per pass so the cache level they fit in is what is measured),
 /// best of `repeats` passes after one warm-up pass. Bytes counted: 24 per element (write-allocate
 /// traffic not counted, as in STREAM), so the figure is a lower bound of what the core moves.
 BandwidthProbe measure_memory_bandwidth(std::size_t array_bytes = std::size_t{64} << 20, int repeats = 5);
