@@ -42,6 +42,8 @@ def main():
       f"{cfg['max_seconds']} s are spent; the baseline: the same steps, ≥ 2, budget {cfg['baseline_max_seconds']} s. "
       f"Lattice spacing (state_grid) {cfg['state_grid']} in; `exact` is state_grid = 0, the reference path.")
     w("- A whole step is resample, inject 13 %, predict, weight (the model), estimate: `Localizer::process` on one row.")
+    if not j.get("complete", True):
+        w(f"- **Interrupted run: {len(j['corpora'])} corpora done; the figures are over those only.**")
     if cfg.get("only"):
         w(f"- **Partial matrix: only {', '.join(cfg['only'])}.** The worst cases below are over these corpora only.")
     if cfg.get("quick"):

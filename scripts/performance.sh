@@ -26,11 +26,19 @@ fi
 pin=()
 if command -v taskset >/dev/null 2>&1; then pin=(taskset -c 0); else echo "performance.sh: no taskset; not pinned" >&2; fi
 start=$(date +%s)
-"${pin[@]}" "$cli" bench --matrix --json "$json" "${args[@]}"
-rm -f "$json2"
+rm -f "$json" "$json2"
+# The JSON is rewritten after every corpus: if the run stops (Ctrl-C, a baseline disagreement), the doc is
+# still rendered from what was measured, says so, and this script exits non-zero.
+rc=0
+"${pin[@]}" "$cli" bench --matrix --json "$json" "${args[@]}" || rc=$?
 # The 2-core figure only means something once the filter step can use threads.
-if "$cli" bench --help 2>/dev/null | grep -q -- '--threads'; then
-  "$cli" bench --matrix --threads 2 --no-python --build-pairs 0 --json "$json2" "${args[@]}"
+if [ "$rc" = 0 ] && "$cli" bench --help 2>/dev/null | grep -q -- '--threads'; then
+  "$cli" bench --matrix --threads 2 --no-python --build-pairs 0 --json "$json2" "${args[@]}" || rc=$?
+fi
+if [ ! -s "$json" ]; then
+  echo "performance.sh: no JSON written (bench exited $rc)" >&2
+  [ "$rc" = 0 ] && rc=1
+  exit "$rc"
 fi
 export PERF_DATE="$(date -u +%Y-%m-%dT%H:%MZ)"
 export PERF_COMMIT="$(git -C "$here" rev-parse --short HEAD 2>/dev/null || echo unknown)$(git -C "$here" diff --quiet 2>/dev/null || echo +dirty)"
@@ -39,3 +47,4 @@ tmp="$(mktemp)"
 "$py" "$here/bench/performance_report.py" "$json" "$json2" >"$tmp"
 mv "$tmp" "$out"
 echo "performance.sh: wrote $out in $(( $(date +%s) - start )) s (JSON: $json)" >&2
+exit "$rc"

@@ -102,7 +102,7 @@ void add_bench(CLI::App& app) {
     // --matrix
     bool matrix = false, quick = false, no_synthetic = false, no_python = false;
     std::string features = "bump,snap,grommet", seeds = "1-10", corpora, build_pairs = "25000,2500000";
-    std::string python = "/usr/bin/python3", script = HAPTICLOC_BASELINE_SCRIPT, work_dir;
+    std::string python = "/usr/bin/python3", script = HAPTICLOC_BASELINE_SCRIPT, work_dir, baseline_corpora;
     double baseline_max_seconds = 2.0, tolerance = 1e-8, state_grid = 0.01;
     std::string models = "proprio,proprio+tactile,proprio+tactile-gmm,proprio+tactile-gmm-onoff";
     std::string counts = "75,1000,100000";
@@ -131,6 +131,7 @@ void add_bench(CLI::App& app) {
       ->capture_default_str();
   sub->add_option("--python", args->python, "--matrix: Python with numpy + scipy for bench/baseline.py")->capture_default_str();
   sub->add_flag("--no-python", args->no_python, "--matrix: skip the NumPy/SciPy baseline");
+  sub->add_option("--baseline-corpora", args->baseline_corpora, "--matrix: run the baseline on these corpora only");
   sub->add_option("--baseline-script", args->script, "--matrix: path of bench/baseline.py")->capture_default_str();
   sub->add_option("--baseline-max-seconds", args->baseline_max_seconds, "--matrix: time budget per baseline measurement")
       ->capture_default_str()
@@ -166,6 +167,7 @@ void add_bench(CLI::App& app) {
       mc.build_pairs = parse_counts("--build-pairs", sub->count("--build-pairs") || !args->quick ? args->build_pairs : "2000,20000", true);
       mc.work_dir = args->work_dir;
       mc.baseline_max_seconds = args->baseline_max_seconds;
+      mc.baseline_only = split_list(args->baseline_corpora);
       mc.baseline_tolerance = args->tolerance;
       if (!args->no_python) {
         if (!python_has_numpy_scipy(args->python))
@@ -175,7 +177,10 @@ void add_bench(CLI::App& app) {
         mc.baseline_script = args->script;
       }
       Progress progress("bench --matrix");
-      const nlohmann::json j = bench_matrix(mc, [&](const MatrixProgress& p) { progress.update(p.done, p.total); });
+      // The JSON is rewritten after every corpus, so an interrupted run still leaves its figures.
+      const nlohmann::json j = bench_matrix(
+          mc, [&](const MatrixProgress& p) { progress.update(p.done, p.total, p.what); },
+          [&](const nlohmann::json& partial) { write_json(args->json, partial); });
       write_json(args->json, j);
       print_matrix(j);
       if (!j["baseline_agrees"].get<bool>() && !mc.python.empty())

@@ -46,4 +46,14 @@ void Progress::update(std::size_t done, std::size_t total) {
   std::fflush(stderr);
 }
 
+void Progress::update(std::size_t done, std::size_t total, const std::string& detail) {
+  if (!enabled_ || total == 0) return;
+  const int p = static_cast<int>(100 * done / total);
+  if (p == last_percent_ && detail == last_detail_) return;
+  last_percent_ = p;
+  last_detail_ = detail;
+  std::fprintf(stderr, "\r%s: %3d%% (%zu/%zu) %s\033[K", label_.c_str(), p, done, total, detail.c_str());
+  std::fflush(stderr);
+}
+
 }  // namespace hapticloc::cli

@@ -28,12 +28,15 @@ class Progress {
   explicit Progress(std::string label);
   ~Progress();
   void update(std::size_t done, std::size_t total);
+  /// The same with what is running now after the count (the line is cleared to its end).
+  void update(std::size_t done, std::size_t total, const std::string& detail);
   bool enabled() const { return enabled_; }
 
  private:
   std::string label_;
   bool enabled_;
   int last_percent_ = -1;
+  std::string last_detail_;
 };
 
 }  // namespace hapticloc::cli

@@ -210,7 +210,42 @@ json worst_cases(const json& rows) {
   return out;
 }
 
-json bench_matrix(const BenchMatrixConfig& cfg, const std::function<void(const MatrixProgress&)>& progress) {
+namespace {
+// Worst cases, ratios and the agreement verdict of the rows in `out` so far.
+void summarize(json& out) {
+  out["worst_case"] = worst_cases(out["rows"]);
+  out["baseline_worst_case"] = worst_cases(out["baseline_rows"]);
+  // Ours over the baseline per (corpus, model, particles), and the worst ratio per model and count.
+  std::map<std::string, double> base;
+  for (const auto& b : out["baseline_rows"])
+    base[b["corpus"].get<std::string>() + "|" + b["model"].get<std::string>() + "|" +
+         std::to_string(b["particles"].get<std::size_t>())] = b["updates_per_s"].get<double>();
+  json ratios = json::array();
+  std::map<std::string, json> worst_ratio;
+  for (const auto& r : out["rows"]) {
+    const auto it = base.find(r["corpus"].get<std::string>() + "|" + r["model"].get<std::string>() + "|" +
+                              std::to_string(r["particles"].get<std::size_t>()));
+    if (it == base.end() || !(it->second > 0)) continue;
+    const double ratio = r["updates_per_s"].get<double>() / it->second;
+    ratios.push_back({{"corpus", r["corpus"]}, {"model", r["model"]}, {"particles", r["particles"]},
+                      {"path", r["path"]}, {"ours_updates_per_s", r["updates_per_s"]},
+                      {"baseline_updates_per_s", it->second}, {"ratio", ratio}});
+    const std::string k = key(r);
+    if (!worst_ratio.count(k) || ratio < worst_ratio[k]["ratio"].get<double>())
+      worst_ratio[k] = {{"model", r["model"]}, {"particles", r["particles"]}, {"path", r["path"]},
+                        {"ratio", ratio}, {"corpus", r["corpus"]}};
+  }
+  out["ratios"] = ratios;
+  out["worst_ratio"] = json::array();
+  for (auto& [k, w] : worst_ratio) out["worst_ratio"].push_back(w);
+  bool agree = true;
+  for (const auto& a : out["agreement"]) agree = agree && a.value("ok", false);
+  out["baseline_agrees"] = agree && out["baseline_errors"].empty();
+}
+}  // namespace
+
+json bench_matrix(const BenchMatrixConfig& cfg, const std::function<void(const MatrixProgress&)>& progress,
+                  const std::function<void(const json&)>& checkpoint) {
   if (cfg.bench.models.empty()) throw ConfigError("bench matrix: no model named");
   const auto names = model_names();
   for (const auto& m : cfg.bench.models)
@@ -247,7 +282,8 @@ json bench_matrix(const BenchMatrixConfig& cfg, const std::function<void(const M
                    {"state_grid", cfg.bench.model.state_grid},
                    {"python", cfg.python},
                    {"baseline_tolerance", cfg.baseline_tolerance},
-                   {"baseline_max_seconds", cfg.baseline_max_seconds}};
+                   {"baseline_max_seconds", cfg.baseline_max_seconds},
+                   {"baseline_only", cfg.baseline_only}};
 
   // The hardware bound first, on a quiet process: streaming bandwidth at the DRAM size and at each
   // particle count's working set (kBytesPerParticleStep per particle, over the triad's 3 arrays).
@@ -332,17 +368,31 @@ json bench_matrix(const BenchMatrixConfig& cfg, const std::function<void(const M
         p.done += cfg.bench.particles.size() * (paths + (python ? 1 : 0));
       }
     }
-    if (models.empty()) continue;
+    if (models.empty()) {
+      p.done = done_before + per_corpus;
+      continue;
+    }
     FilterBenchConfig bc = cfg.bench;
     bc.models = models;
     const std::size_t done_ours = p.done;
+    // Names the measurement that runs next (bench_filter's order: model, count, lattice then exact).
+    auto next = [&](std::size_t i) {
+      const std::size_t per_model = bc.particles.size() * paths;
+      if (i >= models.size() * per_model) return c.name + ": filter done";
+      return c.name + ": " + models[i / per_model] + " x " + std::to_string(bc.particles[(i % per_model) / paths]) +
+             (paths == 2 && i % 2 == 1 ? " (exact)" : " (lattice)");
+    };
+    report(next(0));
     const FilterBenchResult r = bench_filter(map, log, bc, [&](std::size_t done, std::size_t) {
       p.done = done_ours + done;
-      report(c.name + ": filter");
+      report(next(done));
     });
     for (const auto& row : r.rows) out["rows"].push_back(row_json(c.name, row, bandwidth));
 
-    if (python) {
+    const bool run_baseline = python && (cfg.baseline_only.empty() || std::find(cfg.baseline_only.begin(),
+                                                                                 cfg.baseline_only.end(), c.name) !=
+                                                                           cfg.baseline_only.end());
+    if (run_baseline) {
       report(c.name + ": python baseline");
       PythonBaselineRequest req;
       req.python = cfg.python;
@@ -374,36 +424,16 @@ json bench_matrix(const BenchMatrixConfig& cfg, const std::function<void(const M
     }
     p.done = done_before + per_corpus;
     report(c.name + ": done");
+    if (checkpoint) {
+      summarize(out);
+      out["complete"] = false;
+      out["seconds"] = seconds_since(t_start);
+      checkpoint(out);
+    }
   }
 
-  out["worst_case"] = worst_cases(out["rows"]);
-  out["baseline_worst_case"] = worst_cases(out["baseline_rows"]);
-  // Ours over the baseline per (corpus, model, particles), and the worst ratio per model and count.
-  std::map<std::string, double> base;
-  for (const auto& b : out["baseline_rows"])
-    base[b["corpus"].get<std::string>() + "|" + b["model"].get<std::string>() + "|" +
-         std::to_string(b["particles"].get<std::size_t>())] = b["updates_per_s"].get<double>();
-  json ratios = json::array();
-  std::map<std::string, json> worst_ratio;
-  for (const auto& r : out["rows"]) {
-    const auto it = base.find(r["corpus"].get<std::string>() + "|" + r["model"].get<std::string>() + "|" +
-                              std::to_string(r["particles"].get<std::size_t>()));
-    if (it == base.end() || !(it->second > 0)) continue;
-    const double ratio = r["updates_per_s"].get<double>() / it->second;
-    ratios.push_back({{"corpus", r["corpus"]}, {"model", r["model"]}, {"particles", r["particles"]},
-                      {"path", r["path"]}, {"ours_updates_per_s", r["updates_per_s"]},
-                      {"baseline_updates_per_s", it->second}, {"ratio", ratio}});
-    const std::string k = key(r);
-    if (!worst_ratio.count(k) || ratio < worst_ratio[k]["ratio"].get<double>())
-      worst_ratio[k] = {{"model", r["model"]}, {"particles", r["particles"]}, {"path", r["path"]},
-                        {"ratio", ratio}, {"corpus", r["corpus"]}};
-  }
-  out["ratios"] = ratios;
-  out["worst_ratio"] = json::array();
-  for (auto& [k, w] : worst_ratio) out["worst_ratio"].push_back(w);
-  bool agree = true;
-  for (const auto& a : out["agreement"]) agree = agree && a.value("ok", false);
-  out["baseline_agrees"] = agree && out["baseline_errors"].empty();
+  summarize(out);
+  out["complete"] = true;
   out["seconds"] = seconds_since(t_start);
   return out;
 }

@@ -86,7 +86,9 @@ TEST_F(BumpPipeline, BenchReportsEveryMeasurementWithItsBaseline) {
     const int steps = row["steps"];
     EXPECT_GE(steps, 3);
     EXPECT_LE(steps, 20);
-    if (steps < 20) EXPECT_GT(static_cast<double>(row["seconds"]), 5.0);
+    if (steps < 20) {
+      EXPECT_GT(static_cast<double>(row["seconds"]), 5.0);
+    }
     EXPECT_LE(static_cast<double>(row["model_seconds"]), static_cast<double>(row["seconds"]));
     EXPECT_GT(static_cast<double>(row["updates_per_s"]), 0.0);
     exact += row["path"] == "exact";

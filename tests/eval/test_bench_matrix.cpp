@@ -93,12 +93,23 @@ TEST(BenchMatrix, WorstCaseIsTheMinimumOverCorpora) {
 TEST(BenchMatrix, TinyMatrixHasEveryRowAndItsWorstCase) {
   BenchMatrixConfig c = tiny();
   std::size_t last_done = 0, total = 0;
-  const auto j = bench_matrix(c, [&](const MatrixProgress& p) {
-    EXPECT_GE(p.done, last_done);  // progress only moves forward
-    last_done = p.done;
-    total = p.total;
-  });
+  std::vector<nlohmann::json> checkpoints;
+  const auto j = bench_matrix(
+      c,
+      [&](const MatrixProgress& p) {
+        EXPECT_GE(p.done, last_done);  // progress only moves forward
+        last_done = p.done;
+        total = p.total;
+      },
+      [&](const nlohmann::json& partial) { checkpoints.push_back(partial); });
   EXPECT_EQ(last_done, total);
+  // A checkpoint after every corpus, each with the corpora done so far, marked incomplete.
+  ASSERT_EQ(checkpoints.size(), 3u);
+  for (std::size_t i = 0; i < checkpoints.size(); ++i) {
+    EXPECT_EQ(checkpoints[i]["corpora"].size(), i + 1);
+    EXPECT_FALSE(checkpoints[i]["complete"].get<bool>());
+  }
+  EXPECT_TRUE(j["complete"].get<bool>());
   ASSERT_EQ(j["corpora"].size(), 3u);
   // syn-prop0 has no proprioceptive channel: the two proprio models are skipped there, with the reason.
   ASSERT_EQ(j["skipped"].size(), 2u);
@@ -184,8 +195,8 @@ TEST(BenchMatrix, BaselineCheckFailsOnAWrongReference) {
   const auto d = sim::synthetic_corpus(sc, 9);
   sim::write_synthetic(dir.file("train.csv"), d.train, "inch");
   sim::write_synthetic(dir.file("test.csv"), d.test, "inch");
-  const auto map = HapticMap::build(read_corpus(dir.file("train.csv"), {.require_state = true}));
-  const Corpus log = read_corpus(dir.file("test.csv"), {.expected = map->channels()});
+  const auto map = HapticMap::build(read_corpus(dir.file("train.csv"), {.require_state = true, .expected = std::nullopt}));
+  const Corpus log = read_corpus(dir.file("test.csv"), {.require_state = false, .expected = map->channels()});
   write_reference_loglik(dir.file("ref.csv"), map, log, {"proprio+tactile-gmm"}, ModelConfig{});
   PythonBaselineRequest r;
   r.python = kPython;

@@ -91,7 +91,7 @@ TEST(SyntheticCorpus, UnitsScaleTheWrittenLengthsAndReadBackAsInches) {
   for (std::string cell; std::getline(ss, cell, ',');) f.push_back(std::stod(cell));
   EXPECT_NEAR(f[5], 25.4 * d.train.state(0, 0), 1e-9);  // x in mm
   EXPECT_NEAR(f[6], 25.4 * d.train.state(0, 1), 1e-9);
-  const Corpus back = read_corpus(dir.file("train.csv"), {.require_state = true});
+  const Corpus back = read_corpus(dir.file("train.csv"), {.require_state = true, .expected = std::nullopt});
   EXPECT_EQ(back.sidecar.unit, "mm");
   EXPECT_TRUE(back.state.isApprox(d.train.state, 1e-12));
   EXPECT_TRUE(back.hand.isApprox(d.train.hand, 1e-12));

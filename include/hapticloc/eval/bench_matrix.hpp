@@ -47,6 +47,7 @@ struct BenchMatrixConfig {
   /// Python reference: run `python` on `baseline_script` per corpus (empty python: skip).
   std::string python;
   std::string baseline_script;
+  std::vector<std::string> baseline_only;  ///< non-empty: run the baseline on these corpora only
   double baseline_max_seconds = 2.0;     ///< per (model, particles) of the baseline, >= 2 steps
   double baseline_tolerance = 1e-8;      ///< |ours - baseline| <= tol * max(1, |ours|) per checked state (seen: <= 1.1e-10)
   std::string work_dir;                  ///< files of the corpora; empty: a temporary directory, removed
@@ -75,10 +76,13 @@ struct MatrixProgress {
 };
 
 /// Runs the matrix; the result is the JSON documented in docs/performance.md (rows, baseline rows,
-/// agreement, worst cases, ratios, map builds, hardware). Throws ConfigError on a bad config;
-/// a baseline that cannot run or disagrees is reported in the JSON ("baseline_errors"), not thrown.
+/// agreement, worst cases, ratios, map builds, hardware; "complete": true). Throws ConfigError on a
+/// bad config; a baseline that cannot run or disagrees is reported in the JSON ("baseline_errors"),
+/// not thrown. `checkpoint`, if given, receives the JSON so far ("complete": false, worst cases over
+/// the corpora done) after each corpus, so an interrupted long run still leaves its figures.
 nlohmann::json bench_matrix(const BenchMatrixConfig& config,
-                            const std::function<void(const MatrixProgress&)>& progress = {});
+                            const std::function<void(const MatrixProgress&)>& progress = {},
+                            const std::function<void(const nlohmann::json&)>& checkpoint = {});
 
 /// The worst case per (model, particles, path) of the rows in `rows_json`: the minimum updates_per_s
 /// over corpora, and which corpus it was. Exposed for tests.
