@@ -189,11 +189,15 @@ def main():
     w("and `syn-scale1e-3` (values ×0.001 − 0.5). Each is written to CSV + sidecar in its unit and trained from the")
     w("files as a user would. Models: every registered model that the corpus has channels for. This run:")
     w("")
-    w("| corpus | what | unit | pairs | log rows | channels | extent (in) | train s |")
-    w("|---|---|---|---|---|---|---|---|")
+    w("| corpus | what | unit | pairs | log rows | channels | extent (in) | train s | run s |")
+    w("|---|---|---|---|---|---|---|---|---|")
     for c in j["corpora"]:
+        run = f"{c['seconds']:.0f}" if "seconds" in c else "–"
         w(f"| {c['name']} | {c['description']} | {c['unit']} | {c['pairs']:,} | {c['log_rows']:,} | {c['channels']} | "
-          f"{c['extent'][0]:.2f} × {c['extent'][1]:.2f} | {c['train_seconds']:.3f} |")
+          f"{c['extent'][0]:.2f} × {c['extent'][1]:.2f} | {c['train_seconds']:.3f} | {run} |")
+    w("")
+    w("`train s`: reading the CSV + sidecar and `HapticMap::build`; `run s`: everything for the corpus (generation,")
+    w("training, model construction, every measurement, the baseline and its check).")
     w("")
     if j.get("skipped"):
         w("Not applicable (the model needs channels the corpus does not have): " +

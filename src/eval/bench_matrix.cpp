@@ -329,6 +329,7 @@ json bench_matrix(const BenchMatrixConfig& cfg, const std::function<void(const M
   for (const auto& c : corpora) {
     report(c.name + ": generating and training");
     const std::size_t done_before = p.done;
+    const auto t_corpus = std::chrono::steady_clock::now();
     const auto data = make_matrix_corpus(c, cfg.quick);
     const std::string unit = c.simulated ? std::string("inch") : c.synthetic.unit;
     const fs::path cdir = dir.path / c.name;
@@ -423,6 +424,7 @@ json bench_matrix(const BenchMatrixConfig& cfg, const std::function<void(const M
       }
     }
     p.done = done_before + per_corpus;
+    out["corpora"].back()["seconds"] = seconds_since(t_corpus);  // everything for this corpus, baseline included
     report(c.name + ": done");
     if (checkpoint) {
       summarize(out);

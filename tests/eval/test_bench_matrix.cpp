@@ -148,6 +148,7 @@ TEST(BenchMatrix, TinyMatrixHasEveryRowAndItsWorstCase) {
   EXPECT_GT(j["map_builds"][0]["peak_rss_bytes"].get<double>(), 0.0);
   EXPECT_GT(j["hardware"]["dram_bytes_per_s"].get<double>(), 0.0);
   EXPECT_TRUE(j["baseline_rows"].empty());  // no python configured
+  for (const auto& k : j["corpora"]) EXPECT_GE(k["seconds"].get<double>(), k["train_seconds"].get<double>());
   // The mm corpus was written in mm and trained back to inches.
   for (const auto& k : j["corpora"])
     if (k["name"] == "syn-mm") {
