@@ -17,7 +17,9 @@ Models (paper equations; hapticloc source they mirror):
   lazy mixture    Eq. 9: eta * sum_i phi_i(x) N(z; z_i, sigma_t I), phi_i = N(x_i; x, sigma_x I),
                   eta = 1 / sum phi, over training states within cutoff * sqrt(sigma_x) of x, else
                   the k nearest (kernel_mixture.cpp's exact path); sigma_t <= 0: 0.01 * mean channel
-                  variance of the group (lazy_mixture_model.cpp);
+                  variance of the group (lazy_mixture_model.cpp). The pairs within the radius come from
+                  cKDTree.sparse_distance_matrix (a tree over a chunk of particles against the map's
+                  tree, as CSR), the sums are segment reductions (logsumexp per particle);
   on/off          Eq. 10-12: per sensor s at A(x) = x + o_s: on-feature -> Eq. 9 over the pairs whose
                   own sensor position is on-feature; off -> N(z_s; z_off, Sigma_off + floor)
                   (on_off_mixture_model.cpp).
@@ -183,35 +185,38 @@ class LazyMixture:  # Eq. 9 over the pairs (X, Zc)
         self.r = cutoff * math.sqrt(sigma_x)
         self.fk = fallback_k
         self.log_norm_t = -0.5 * Zc.shape[1] * math.log(2.0 * math.pi * sigma_t)
+        ext = X.max(axis=0) - X.min(axis=0)
+        self.area = max(float(ext[0] * ext[1]), math.pi * self.r**2 / len(X), 1e-12)
 
     def loglik_group(self, x, zs):
         # log N(zs; z_i, st I) without its constant, once per measurement for every pair.
         ln = -((self.Zc - zs) ** 2).sum(axis=1) / (2.0 * self.st)
         out = np.empty(len(x))
-        # Neighbour counts first (cheap), so the index lists are fetched in chunks of at most
-        # CHUNK_VALUES entries: 100,000 particles x thousands of neighbours would not fit as lists.
-        lengths = np.asarray(self.tree.query_ball_point(x, self.r, return_length=True), dtype=np.int64)
-        lengths = np.where(lengths == 0, self.fk, lengths)  # off the map: the k nearest pairs
-        a = 0
-        while a < len(x):
-            b = a + 1
-            total = lengths[a]
-            while b < len(x) and total + lengths[b] <= CHUNK_VALUES:
-                total += lengths[b]
-                b += 1
-            lists = self.tree.query_ball_point(x[a:b], self.r)
-            for j, l in enumerate(lists):
-                if not l:
-                    _, nn = self.tree.query(x[a + j], k=self.fk)
-                    lists[j] = np.atleast_1d(nn).tolist()
-            idx = np.concatenate([np.asarray(l, dtype=np.int64) for l in lists])
-            seg = np.repeat(np.arange(b - a), lengths[a:b])
-            d2 = ((self.X[idx] - x[a:b][seg]) ** 2).sum(axis=1)
+        # Pairs within r come as sparse arrays (no Python lists), for chunks of particles sized so a
+        # chunk has about CHUNK_VALUES pairs at the map's mean density (bounded memory at 100,000).
+        per_particle = len(self.X) * min(1.0, math.pi * self.r**2 / self.area)
+        step = int(max(1, CHUNK_VALUES // max(per_particle, 1.0)))
+        for a in range(0, len(x), step):
+            xa = x[a : a + step]
+            m = len(xa)
+            # CSR by particle: row i's training pairs are indices[indptr[i]:indptr[i + 1]].
+            csr = cKDTree(xa).sparse_distance_matrix(self.tree, self.r, output_type="coo_matrix").tocsr()
+            counts = np.diff(csr.indptr)
+            idx = csr.indices.astype(np.int64)
+            seg = np.repeat(np.arange(m), counts)
+            empty = np.flatnonzero(counts == 0)
+            if len(empty):  # off the map: the k nearest pairs
+                _, nn = self.tree.query(xa[empty], k=self.fk)
+                seg = np.concatenate((seg, np.repeat(empty, self.fk)))
+                idx = np.concatenate((idx, nn.reshape(-1)))
+                order = np.argsort(seg, kind="stable")
+                seg, idx = seg[order], idx[order]
+                counts[empty] = self.fk
+            d2 = ((self.X[idx] - xa[seg]) ** 2).sum(axis=1)
             lp = -d2 / (2.0 * self.sx)
             lt = lp + ln[idx]
-            starts = np.concatenate(([0], np.cumsum(lengths[a:b])[:-1]))
-            out[a:b] = self.log_norm_t + seg_lse(lt, starts, seg) - seg_lse(lp, starts, seg)
-            a = b
+            starts = np.concatenate(([0], np.cumsum(counts)[:-1]))
+            out[a : a + m] = self.log_norm_t + seg_lse(lt, starts, seg) - seg_lse(lp, starts, seg)
         return out
 
 

@@ -85,7 +85,9 @@ def main():
         worst_rel = max(a.get("max_rel_err", 0.0) for a in ag)
         checked = sum(a.get("checked", 0) for a in ag)
         ok = all(a.get("ok") for a in ag)
-        w(f"`bench/baseline.py` implements the same equations in NumPy/SciPy (cKDTree, vectorized over particles).")
+        v = j.get("baseline_versions", {})
+        w(f"`bench/baseline.py` implements the same equations in NumPy/SciPy (cKDTree, vectorized over particles; "
+          f"numpy {v.get('numpy', '?')}, scipy {v.get('scipy', '?')}), run by the same command under the same core pin.")
         w(f"Before timing, on every corpus it recomputes hapticloc's exact-path log-likelihoods at {checked:,} (model, "
           f"measurement, state) triples in all: {'all agree' if ok else '**NOT all agree**'} within "
           f"|a − b| ≤ {cfg['baseline_tolerance']:g} · max(1, |a|); largest relative difference {worst_rel:.2e}.")

@@ -1,10 +1,15 @@
 #!/usr/bin/env bash
 # Regenerates docs/performance.md: builds the CLI (Release), runs `hapticloc bench --matrix` on one core
 # (taskset -c 0; and on two cores too once the filter has a thread count), then renders the JSON.
-# A full run takes about 1.5-2 hours on the 2-core development machine (docs/performance.md states the
-# measured time of the run it shows); `scripts/performance.sh --quick` is a 2-minute smoke run that writes
-# build/performance-quick.md instead of the doc. Extra arguments are passed to `hapticloc bench --matrix`
-# (e.g. --corpora bump-s1,syn-6in). Run it on a quiet machine: the figures are wall-clock times.
+# Duration: per corpus ~2 min for hapticloc's 24 measurements (at today's engine; most of it the exact path at
+# 100,000 particles) plus ~5-10 min for the NumPy baseline (its 2 steps of the mixture models at 100,000
+# particles), measured on the shared 2-core machine under load; the 42 corpora take ~4-6 hours there, roughly
+# half on a quiet machine. `--baseline-corpora bump-s1,snap-s1,grommet-s1,syn-base,...` limits the baseline
+# to some corpora; `--corpora ...` limits the matrix. docs/performance.md states the measured time of the run
+# it shows and per-corpus times. `scripts/performance.sh --quick` is a few-minute smoke run that writes
+# build/performance-quick.md instead of the doc. Extra arguments are passed to `hapticloc bench --matrix`.
+# Run it on a quiet machine: the figures are wall-clock times. The JSON is rewritten after every corpus, so an
+# interrupted run still renders (marked as such).
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build="${HAPTICLOC_BUILD_DIR:-$here/build}"
@@ -30,7 +35,9 @@ rm -f "$json" "$json2"
 # The JSON is rewritten after every corpus: if the run stops (Ctrl-C, a baseline disagreement), the doc is
 # still rendered from what was measured, says so, and this script exits non-zero.
 rc=0
-"${pin[@]}" "$cli" bench --matrix --json "$json" "${args[@]}" || rc=$?
+# OPENBLAS_CORETYPE / OPENBLAS_L2_SIZE (set on some machines for old OpenBLAS builds) slow the baseline's
+# numpy; they are unset for this command only. Its agreement check guards against wrong results.
+"${pin[@]}" env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE "$cli" bench --matrix --json "$json" "${args[@]}" || rc=$?
 # The 2-core figure only means something once the filter step can use threads.
 if [ "$rc" = 0 ] && "$cli" bench --help 2>/dev/null | grep -q -- '--threads'; then
   "$cli" bench --matrix --threads 2 --no-python --build-pairs 0 --json "$json2" "${args[@]}" || rc=$?
@@ -41,7 +48,7 @@ if [ ! -s "$json" ]; then
   exit "$rc"
 fi
 export PERF_DATE="$(date -u +%Y-%m-%dT%H:%MZ)"
-export PERF_COMMIT="$(git -C "$here" rev-parse --short HEAD 2>/dev/null || echo unknown)$(git -C "$here" diff --quiet 2>/dev/null || echo +dirty)"
+export PERF_COMMIT="$(git -C "$here" rev-parse --short HEAD 2>/dev/null || echo unknown)$(git -C "$here" diff HEAD --quiet 2>/dev/null || echo +dirty)"
 export PERF_CPU="$(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2- | sed 's/^ *//') ($(nproc) cores)"
 tmp="$(mktemp)"
 "$py" "$here/bench/performance_report.py" "$json" "$json2" >"$tmp"

@@ -161,7 +161,7 @@ void add_bench(CLI::App& app) {
       mc.bench.particles = parse_counts("--particle-counts", sub->count("--particle-counts") ? args->counts : "75,100000");
       mc.bench.steps = sub->count("--steps") ? args->steps : 100;
       mc.bench.max_seconds = sub->count("--max-seconds") ? args->max_seconds : 2.0;
-      mc.bench.exact_baseline = !args->no_baseline;
+      mc.bench.exact_baseline = !args->no_baseline && args->state_grid > 0.0;  // grid 0: the lattice rows are exact
       mc.bench.localizer = args->filter.localizer;
       mc.bench.model = args->filter.model;
       mc.build_pairs = parse_counts("--build-pairs", sub->count("--build-pairs") || !args->quick ? args->build_pairs : "2000,20000", true);

@@ -414,6 +414,7 @@ json bench_matrix(const BenchMatrixConfig& cfg, const std::function<void(const M
         const json b = run_python_baseline(req);
         json a = b["agreement"];
         a["corpus"] = c.name;
+        out["baseline_versions"] = {{"numpy", b.value("numpy", "")}, {"scipy", b.value("scipy", "")}};
         out["agreement"].push_back(a);
         for (json row : b.value("rows", json::array())) {
           row["corpus"] = c.name;
