@@ -73,8 +73,8 @@ def main():
         w("| " + " | ".join(cells) + " |")
     w("")
     if not j2:
-        w("The filter is single-threaded today, so there is no 2-core column; when `FilterConfig` gets a thread count,")
-        w("`scripts/performance.sh` runs the matrix a second time on 2 cores and this table gets the column.")
+        w("No 2-core column: this JSON comes from a run without the 2-core pass (`scripts/performance.sh` adds it,")
+        w("running the matrix again with `--filter-threads 2` and without the core pin, when the CLI has that option).")
         w("")
 
     # ---- baseline

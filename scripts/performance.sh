@@ -38,9 +38,9 @@ rc=0
 # OPENBLAS_CORETYPE / OPENBLAS_L2_SIZE (set on some machines for old OpenBLAS builds) slow the baseline's
 # numpy; they are unset for this command only. Its agreement check guards against wrong results.
 "${pin[@]}" env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE "$cli" bench --matrix --json "$json" "${args[@]}" || rc=$?
-# The 2-core figure only means something once the filter step can use threads.
-if [ "$rc" = 0 ] && "$cli" bench --help 2>/dev/null | grep -q -- '--threads'; then
-  "$cli" bench --matrix --threads 2 --no-python --build-pairs 0 --json "$json2" "${args[@]}" || rc=$?
+# The 2-core figure: the same matrix with the filter's per-particle loops on 2 threads (no baseline).
+if [ "$rc" = 0 ] && "$cli" bench --help 2>/dev/null | grep -q -- '--filter-threads'; then
+  "$cli" bench --matrix --filter-threads 2 --no-python --build-pairs 0 --json "$json2" "${args[@]}" || rc=$?
 fi
 if [ ! -s "$json" ]; then
   echo "performance.sh: no JSON written (bench exited $rc)" >&2

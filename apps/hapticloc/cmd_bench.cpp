@@ -103,7 +103,7 @@ void add_bench(CLI::App& app) {
     bool matrix = false, quick = false, no_synthetic = false, no_python = false;
     std::string features = "bump,snap,grommet", seeds = "1-10", corpora, build_pairs = "25000,2500000";
     std::string python = "/usr/bin/python3", script = HAPTICLOC_BASELINE_SCRIPT, work_dir, baseline_corpora;
-    double baseline_max_seconds = 2.0, tolerance = 1e-8, state_grid = 0.01;
+    double baseline_max_seconds = 2.0, tolerance = 1e-8;
     std::string models = "proprio,proprio+tactile,proprio+tactile-gmm,proprio+tactile-gmm-onoff";
     std::string counts = "75,1000,100000";
     std::size_t steps = 300;
@@ -118,9 +118,6 @@ void add_bench(CLI::App& app) {
   sub->add_option("--models", args->models, "Comma-separated models (--matrix: all registered models)")->capture_default_str();
   sub->add_option("--particle-counts", args->counts, "Comma-separated particle counts (--matrix: 75,100000)")
       ->capture_default_str();
-  sub->add_option("--state-grid", args->state_grid, "Lattice spacing of the fast path, inches (0: exact only)")
-      ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
   sub->add_flag("--matrix", args->matrix, "Run the benchmark matrix of corpora (docs/performance.md)");
   sub->add_flag("--quick", args->quick, "--matrix: shrink every corpus and the map-build sizes (tests, smoke runs)");
   sub->add_option("--features", args->features, "--matrix: simulated features")->capture_default_str();
@@ -148,7 +145,6 @@ void add_bench(CLI::App& app) {
   sub->add_option("--json", args->json, "Also write the table as JSON to this file");
   add_filter_options(sub, args->filter);
   sub->callback([args, sub] {
-    args->filter.model.state_grid = args->state_grid;
     if (args->matrix) {
       if (!args->map.empty() || !args->log.empty()) throw ConfigError("bench: --matrix builds its own corpora; drop --map/--log");
       BenchMatrixConfig mc;
@@ -161,7 +157,8 @@ void add_bench(CLI::App& app) {
       mc.bench.particles = parse_counts("--particle-counts", sub->count("--particle-counts") ? args->counts : "75,100000");
       mc.bench.steps = sub->count("--steps") ? args->steps : 100;
       mc.bench.max_seconds = sub->count("--max-seconds") ? args->max_seconds : 2.0;
-      mc.bench.exact_baseline = !args->no_baseline && args->state_grid > 0.0;  // grid 0: the lattice rows are exact
+      // --state-grid 0: the lattice rows are the exact path already.
+      mc.bench.exact_baseline = !args->no_baseline && args->filter.model.state_grid != 0.0;
       mc.bench.localizer = args->filter.localizer;
       mc.bench.model = args->filter.model;
       mc.build_pairs = parse_counts("--build-pairs", sub->count("--build-pairs") || !args->quick ? args->build_pairs : "2000,20000", true);

@@ -22,40 +22,40 @@ double sample_rate(const Corpus& log) {
   return span > 0.0 ? static_cast<double>(intervals) / span : 0.0;
 }
 
-// Forwards to the model and adds the wall time of each call to `seconds` (two clock reads per step).
-class TimedModel final : public MeasurementModel {
- public:
-  TimedModel(MeasurementModelPtr inner, double& seconds) : inner_(std::move(inner)), seconds_(&seconds) {}
-  std::string name() const override { return inner_->name(); }
-  std::vector<std::size_t> channels() const override { return inner_->channels(); }
-  void log_likelihood(const StateMatrix& states, const Measurement& z, Eigen::Ref<Eigen::VectorXd> out) const override {
-    const auto t0 = std::chrono::steady_clock::now();
-    inner_->log_likelihood(states, z, out);
-    *seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  }
-
- private:
-  MeasurementModelPtr inner_;
-  double* seconds_;
-};
-
 FilterBenchRow time_filter(const MeasurementModelPtr& model, const HapticMap& map, const Corpus& log,
                            LocalizerOptions options, std::size_t particles, const FilterBenchConfig& cfg) {
   options.filter.particles = particles;
   FilterBenchRow row;
-  Localizer loc(std::make_shared<TimedModel>(model, row.model_seconds), map.bounds(), options);
-  row.model_seconds = 0.0;  // the construction's reset() does not call the model; be explicit
   row.model = model->name();
   row.particles = particles;
-  const auto t0 = std::chrono::steady_clock::now();
-  double elapsed = 0.0;
-  for (std::size_t k = 0; k < cfg.steps; ++k) {
-    loc.process(log.row(k % log.size()));
-    ++row.steps;
-    elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    if (row.steps >= 3 && elapsed > cfg.max_seconds) break;
+  row.threads = static_cast<std::size_t>(std::max(1, options.filter.threads));
+  {
+    Localizer loc(model, map.bounds(), options);
+    const auto t0 = std::chrono::steady_clock::now();
+    double elapsed = 0.0;
+    for (std::size_t k = 0; k < cfg.steps; ++k) {
+      loc.process(log.row(k % log.size()));
+      ++row.steps;
+      elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      if (row.steps >= 3 && elapsed > cfg.max_seconds) break;
+    }
+    row.seconds = elapsed;
   }
-  row.seconds = elapsed;
+  // Where the time goes: replay the same steps (same seed, so the same particle sets) and time the
+  // model's log_likelihood alone on the set each step weighted (after a step the particles are the
+  // predicted ones the model scored). Untimed otherwise; it doubles the measurement's run time.
+  Localizer replay(model, map.bounds(), options);
+  const auto ws = model->make_workspace();
+  Eigen::VectorXd ll(static_cast<Eigen::Index>(particles));
+  for (std::size_t k = 0; k < row.steps; ++k) {
+    const LogRow r = log.row(k % log.size());
+    if (replay.process(r).skipped) continue;
+    const auto t1 = std::chrono::steady_clock::now();
+    model->log_likelihood(replay.filter().particles(), r.z, ll, *ws);
+    row.model_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
+  }
+  row.model_seconds = std::min(row.model_seconds, row.seconds);
+  const double elapsed = row.seconds;
   row.updates_per_s = elapsed > 0.0 ? static_cast<double>(row.steps) / elapsed : 0.0;
   return row;
 }

@@ -2,8 +2,8 @@
 // Throughput of the whole filter update (resample, inject, predict, Eq. 2 weighting, estimate) over a
 // real or simulated log, per model and particle count, on the state lattice and on the exact path
 // (the baseline, measured in the same run), plus the log's own sample rate: updates/s over rows/s is
-// the real-time factor. The model is wrapped in a timer, so each row also says how much of the step
-// was the measurement model's log_likelihood (the rest is the filter's own work). The library side of
+// the real-time factor. Each row also says how much of the step was the measurement model's
+// log_likelihood (timed alone on the same particle sets in a replay; the rest is the filter's own work). The library side of
 // `hapticloc bench`; eval/bench_matrix.hpp runs it over a matrix of corpora; Google Benchmark
 // (bench/) covers single model calls.
 #include <functional>
@@ -32,12 +32,10 @@ struct FilterBenchRow {
   std::string model;
   std::size_t particles = 0;
   bool lattice = true;             ///< false: the exact baseline (state_grid = 0)
-  /// Threads the filter step may use. The filter is single-threaded today (1); when FilterConfig gains
-  /// a thread count, bench_filter sets it from FilterBenchConfig and reports it here.
-  std::size_t threads = 1;
+  std::size_t threads = 1;         ///< FilterConfig::threads of the run (localizer.filter.threads)
   std::size_t steps = 0;
   double seconds = 0.0;            ///< wall time of the steps
-  double model_seconds = 0.0;      ///< part of `seconds` spent in the model's log_likelihood
+  double model_seconds = 0.0;      ///< the model's log_likelihood alone on the same particle sets (<= seconds)
   double updates_per_s = 0.0;
 };
 
