@@ -4,6 +4,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "support/cli_support.hpp"
 #include "support/test_support.hpp"
 
 namespace hapticloc {
