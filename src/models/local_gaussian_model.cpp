@@ -90,9 +90,9 @@ LocalGaussianModel::LocalGaussianModel(std::shared_ptr<const HapticMap> map, std
 
   const std::size_t d = channels_.size(), packed = d * (d + 1) / 2;
   const std::size_t nodes = lattice_->nodes();
-  log_c_.assign(nodes, kNegInf);
-  mean_.assign(nodes * d, 0.0);
-  lower_.assign(nodes * packed, 0.0);
+  stride_ = 1 + d + packed;
+  nodes_.assign(nodes * stride_, 0.0);
+  for (std::size_t c = 0; c < nodes; ++c) nodes_[c * stride_] = kNegInf;
   const double log2pi = std::log(2.0 * std::numbers::pi);
   const auto total = static_cast<long>(nodes);
 #pragma omp parallel
@@ -104,12 +104,12 @@ LocalGaussianModel::LocalGaussianModel(std::shared_ptr<const HapticMap> map, std
       const long i = c % lattice_->nx, j = c / lattice_->nx;
       knn_moments(*map_, zc_, floor_, params_.k, lattice_->node(i, j), w);
       if (!w.gauss.compute(w.cov)) continue;  // log_c stays -inf
-      const auto u = static_cast<std::size_t>(c);
-      log_c_[u] = -0.5 * (w.gauss.log_det() + static_cast<double>(d) * log2pi);
+      double* rec = nodes_.data() + static_cast<std::size_t>(c) * stride_;
+      rec[0] = -0.5 * (w.gauss.log_det() + static_cast<double>(d) * log2pi);
       const Eigen::MatrixXd& L = w.gauss.factor();
-      double* dst = lower_.data() + u * packed;
+      double* dst = rec + 1 + d;
       for (std::size_t r = 0; r < d; ++r) {
-        mean_[u * d + r] = w.mean(static_cast<Eigen::Index>(r));
+        rec[1 + r] = w.mean(static_cast<Eigen::Index>(r));
         for (std::size_t q = 0; q <= r; ++q) *dst++ = L(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(q));
       }
     }
@@ -151,12 +151,10 @@ void LocalGaussianModel::exact_log_likelihood(const double* xy, std::size_t n, d
 void LocalGaussianModel::node_log_likelihood(std::span<const std::uint32_t> nodes, double* out,
                                              ModelWorkspace& base) const {
   auto& ws = static_cast<Workspace&>(base);
-  const std::size_t d = channels_.size(), packed = d * (d + 1) / 2;
+  const std::size_t d = channels_.size();
   for (std::size_t k = 0; k < nodes.size(); ++k) {
-    const std::size_t c = nodes[k];
-    out[k] = log_c_[c] > kNegInf ? packed_log_density(ws.zs.data(), mean_.data() + c * d, lower_.data() + c * packed, d,
-                                                      log_c_[c], ws.y.data())
-                                 : kNegInf;
+    const double* rec = nodes_.data() + static_cast<std::size_t>(nodes[k]) * stride_;
+    out[k] = rec[0] > kNegInf ? packed_log_density(ws.zs.data(), rec + 1, rec + 1 + d, d, rec[0], ws.y.data()) : kNegInf;
   }
 }
 

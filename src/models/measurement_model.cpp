@@ -60,9 +60,8 @@ void MeasurementModel::reserve(std::size_t n, ModelWorkspace& ws) const {
   ws.off_out.reserve(n);
   ws.new_nodes.reserve(nodes);
   ws.new_values.reserve(nodes);
-  if (lattice() && ws.node_stamp.size() != lattice()->nodes()) {
-    ws.node_stamp.assign(lattice()->nodes(), 0);
-    ws.node_value.assign(lattice()->nodes(), 0.0);
+  if (lattice() && ws.node.size() != lattice()->nodes()) {
+    ws.node.assign(lattice()->nodes(), {});
     ws.epoch = 0;
   }
 }
@@ -78,13 +77,12 @@ void MeasurementModel::evaluate_prepared(const double* xy, std::size_t n, double
     return;
   }
   const std::size_t nodes = lat->nodes();
-  if (ws.node_stamp.size() != nodes) {
-    ws.node_stamp.assign(nodes, 0);
-    ws.node_value.assign(nodes, 0.0);
+  if (ws.node.size() != nodes) {
+    ws.node.assign(nodes, {});
     ws.epoch = 0;
   }
   if (++ws.epoch == 0) {  // wrapped: stamps of 2^32 calls ago would look current
-    std::fill(ws.node_stamp.begin(), ws.node_stamp.end(), 0u);
+    for (auto& slot : ws.node) slot.stamp = 0;
     ws.epoch = 1;
   }
   const std::uint32_t epoch = ws.epoch;
@@ -94,8 +92,8 @@ void MeasurementModel::evaluate_prepared(const double* xy, std::size_t n, double
   ws.off_rows.clear();
   const auto nx = static_cast<std::uint32_t>(lat->nx);
   auto touch = [&](std::uint32_t node) {
-    if (ws.node_stamp[node] != epoch) {
-      ws.node_stamp[node] = epoch;
+    if (ws.node[node].stamp != epoch) {
+      ws.node[node].stamp = epoch;
       ws.new_nodes.push_back(node);
     }
   };
@@ -131,16 +129,17 @@ void MeasurementModel::evaluate_prepared(const double* xy, std::size_t n, double
     node_log_likelihood(ws.new_nodes, ws.new_values.data(), ws);
     for (std::size_t k = 0; k < ws.new_nodes.size(); ++k) {
       const double v = ws.new_values[k];
-      ws.node_value[ws.new_nodes[k]] = std::isnan(v) ? kNegInf : v;
+      ws.node[ws.new_nodes[k]].value = std::isnan(v) ? kNegInf : v;
     }
   }
   // 3. Each state: bilinear interpolation of its cell's log values.
-  const double* nv = ws.node_value.data();
+  const ModelWorkspace::NodeSlot* nv = ws.node.data();
   for (std::size_t r = 0; r < n; ++r) {
     const std::int64_t c = ws.cell[r];
     if (c < 0) continue;
     const auto u = static_cast<std::size_t>(c);
-    out[r] = bilinear(nv[u], nv[u + 1], nv[u + nx], nv[u + nx + 1], ws.frac[2 * r], ws.frac[2 * r + 1]);
+    out[r] = bilinear(nv[u].value, nv[u + 1].value, nv[u + nx].value, nv[u + nx + 1].value, ws.frac[2 * r],
+                      ws.frac[2 * r + 1]);
   }
   // 4. States off the lattice: exactly.
   if (!ws.off_rows.empty()) {

@@ -67,9 +67,11 @@ class LocalGaussianModel final : public MeasurementModel {
   MeasurementMatrix zc_;     // training measurements of channels_, contiguous (n x d)
   Eigen::VectorXd floor_;
   std::optional<StateLattice> lattice_;
-  std::vector<double> log_c_;  // per node: -(log|Sigma| + d log 2 pi) / 2, or -inf (factorization failed)
-  std::vector<double> mean_;   // d per node
-  std::vector<double> lower_;  // d(d+1)/2 per node: packed lower Cholesky factor, row by row
+  // Per node, one contiguous record (one or two cache lines for small d: nodes are visited in
+  // random order, so memory latency, not arithmetic, is the cost): log_c = -(log|Sigma| + d log 2 pi)
+  // / 2 (or -inf if the factorization failed), the mean (d), the packed lower Cholesky factor.
+  std::vector<double> nodes_;
+  std::size_t stride_ = 0;
 };
 
 }  // namespace hapticloc

@@ -32,8 +32,11 @@ class ModelWorkspace {
   virtual ~ModelWorkspace() = default;
 
   // Engine scratch (see MeasurementModel::log_likelihood).
-  std::vector<std::uint32_t> node_stamp;  ///< lattice-sized; == epoch: node value known this call
-  std::vector<double> node_value;         ///< lattice-sized
+  struct NodeSlot {
+    double value = 0.0;
+    std::uint32_t stamp = 0;  ///< == epoch: value known this call
+  };
+  std::vector<NodeSlot> node;             ///< lattice-sized (stamp beside value: one cache miss per node)
   std::vector<std::uint32_t> new_nodes;   ///< nodes first touched this call
   std::vector<double> new_values;
   std::vector<std::int64_t> cell;         ///< per state: lower-left node, or -1 (off the lattice)
