@@ -5,7 +5,8 @@
 #      report; tests labelled "slow" are left out there
 #   3. clang libFuzzer targets of every parser (build-fuzz/), each run briefly from its committed seeds
 #      in fuzz/corpus/<target>; new inputs go to a temporary directory, never into the repository
-# Knobs: HAPTICLOC_SKIP_ASAN=1, HAPTICLOC_SKIP_FUZZ=1, HAPTICLOC_FUZZ_SECONDS (default 60 per target),
+# Knobs: HAPTICLOC_SKIP_ASAN=1, HAPTICLOC_SKIP_FUZZ=1, HAPTICLOC_FUZZ_SECONDS (default 48 per target: 5 targets,
+# 240 s in all),
 # HAPTICLOC_FUZZ_SEED (default 1: CI's fuzzing is reproducible; the long run in docs/errors.md varies it).
 # The long fuzz run is documented in docs/errors.md.
 set -Eeuo pipefail
@@ -48,16 +49,18 @@ if [ "${HAPTICLOC_SKIP_FUZZ:-0}" != "1" ]; then
   cmake -S "$here" -B "$fuzz" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++ \
         -DHAPTICLOC_FUZZ=ON -DHAPTICLOC_BUILD_TESTS=OFF -DHAPTICLOC_BUILD_BENCH=OFF >/dev/null
   cmake --build "$fuzz" -j "$jobs" --target hapticloc_fuzz
-  secs="${HAPTICLOC_FUZZ_SECONDS:-60}"
+  secs="${HAPTICLOC_FUZZ_SECONDS:-48}"
   work="$(mktemp -d)"
   trap 'rm -rf "$work"' EXIT
   artifacts="${HAPTICLOC_FUZZ_ARTIFACTS:-${TMPDIR:-/tmp}/hapticloc-fuzz-artifacts}"  # crash reproducers, kept
   mkdir -p "$artifacts"
-  for target in fuzz_log_reader fuzz_sidecar fuzz_map_file; do
+  for target in fuzz_log_reader fuzz_sidecar fuzz_map_file fuzz_sim_config fuzz_option_values; do
     case "$target" in
       fuzz_log_reader) seeds=csv ;;
       fuzz_sidecar) seeds=sidecar ;;
       fuzz_map_file) seeds=map ;;
+      fuzz_sim_config) seeds=sim_config ;;
+      fuzz_option_values) seeds=options ;;
     esac
     mkdir -p "$work/$target"
     echo "== fuzz $target: ${secs}s from fuzz/corpus/$seeds"

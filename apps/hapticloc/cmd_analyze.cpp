@@ -6,9 +6,12 @@
 #include <iostream>
 
 #include "commands.hpp"
+#include "hapticloc/core/limits.hpp"
 #include "hapticloc/eval/tactile_svd.hpp"
 #include "hapticloc/io/atomic_file.hpp"
+#include "hapticloc/io/paths.hpp"
 #include "hapticloc/map/map_file.hpp"
+#include "options.hpp"
 
 namespace hapticloc::cli {
 
@@ -34,16 +37,19 @@ void add_analyze(CLI::App& app) {
   sub->add_option("--map", args->map, "Map file from 'hapticloc train'")->required();
   sub->add_option("--out", args->out, "Directory for analysis.json and singular_vectors.csv")->required();
   sub->add_option("--sensor", args->svd.sensor, "Tactile sensor (channels tact.<sensor>.*)")->capture_default_str();
-  sub->add_option("--grid", args->svd.grid_step, "Grid cell size, inches")->capture_default_str()->check(CLI::PositiveNumber);
-  sub->add_option("--k", args->svd.k, "Neighbours of the Eq. 6 mean")->capture_default_str()->check(CLI::PositiveNumber);
-  sub->add_option("--rank-tol", args->svd.rank_rel_tol, "Numerical rank: sigma_i > tol * sigma_1")
-      ->capture_default_str()->check(CLI::Range(1e-15, 0.999999));
-  sub->add_option("--rank-energy", args->svd.rank_energy, "Energy rank: share of sum sigma^2")
-      ->capture_default_str()->check(CLI::Range(1e-6, 1.0));
-  sub->callback([args] {
+  add_real(sub, "--grid", args->svd.grid_step, 0.0, 1e6, true, "Grid cell size, inches");
+  auto* k = add_count(sub, "--k", args->svd.k, 1, limits::kMaxK, "Neighbours of the Eq. 6 mean (default: the map's k)");
+  add_real(sub, "--rank-tol", args->svd.rank_rel_tol, 1e-15, 0.999999, false, "Numerical rank: sigma_i > tol * sigma_1");
+  add_real(sub, "--rank-energy", args->svd.rank_energy, 1e-6, 1.0, false, "Energy rank: share of sum sigma^2");
+  sub->callback([args, k] {
+    require_input_file(args->map);
+    const std::string json_path = (std::filesystem::path(args->out) / "analysis.json").string();
+    const std::string csv_path = (std::filesystem::path(args->out) / "singular_vectors.csv").string();
+    refuse_outputs_over_inputs({{"--out", json_path}, {"--out", csv_path}}, {{"--map", args->map}});
     const auto map = load_map(args->map);
+    if (k->count() == 0) args->svd.k = map->config().k;  // the map's parameters are the defaults
     const TactileSvd r = tactile_svd(*map, args->svd);
-    std::filesystem::create_directories(args->out);
+    make_output_directory(args->out);
     nlohmann::json j;
     j["map"] = args->map;
     j["sensor"] = r.sensor;
@@ -60,14 +66,12 @@ void add_analyze(CLI::App& app) {
     j["paper_bump_middle_tip"] = {1.9361, 1.2055, 1.0716, 0.7418, 0.2446, 0.1883, 0.0664};
     j["note"] = "uncentred = Gamma as in the paper; centred = each channel's grid mean removed. "
                 "singular_vectors.csv holds the leading left singular vectors of the uncentred Gamma.";
+    // Both files are complete before either is renamed into place.
+    AtomicFile json_file(json_path);
+    json_file.stream() << j.dump(2) << "\n";
+    AtomicFile csv_file(csv_path);
     {
-      AtomicFile f((std::filesystem::path(args->out) / "analysis.json").string());
-      f.stream() << j.dump(2) << "\n";
-      f.commit();
-    }
-    {
-      AtomicFile f((std::filesystem::path(args->out) / "singular_vectors.csv").string());
-      auto& os = f.stream();
+      auto& os = csv_file.stream();
       os << "x,y";
       for (Eigen::Index q = 0; q < r.left.cols(); ++q) os << ",v" << q + 1;
       os << "\n";
@@ -81,8 +85,11 @@ void add_analyze(CLI::App& app) {
         }
         os << "\n";
       }
-      f.commit();
     }
+    json_file.close();
+    csv_file.close();
+    json_file.commit();
+    csv_file.commit();
     std::printf("tactile SVD of %s (%zu channels) on a %zu x %zu grid of %.3g in cells, k = %zu\n", r.sensor.c_str(),
                 r.channels.size(), r.nx, r.ny, r.grid_step, args->svd.k);
     for (const auto* which : {&r.uncentred, &r.centred}) {

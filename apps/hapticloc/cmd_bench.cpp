@@ -1,12 +1,14 @@
 // hapticloc bench: filter updates per second over a log, per model and particle count, on the state
 // lattice against the exact path measured in the same run, and against the log's own sample rate.
 #include <cstdio>
-#include <fstream>
 #include <iostream>
 
 #include "commands.hpp"
 #include "hapticloc/core/error.hpp"
+#include "hapticloc/core/limits.hpp"
 #include "hapticloc/eval/filter_benchmark.hpp"
+#include "hapticloc/io/atomic_file.hpp"
+#include "hapticloc/io/paths.hpp"
 #include "hapticloc/map/map_file.hpp"
 #include "options.hpp"
 
@@ -28,31 +30,27 @@ void add_bench(CLI::App& app) {
   sub->add_option("--log", args->log, "Log whose rows are replayed (cycled) as measurements")->required();
   sub->add_option("--models", args->models, "Comma-separated models")->capture_default_str();
   sub->add_option("--particle-counts", args->counts, "Comma-separated particle counts")->capture_default_str();
-  sub->add_option("--steps", args->steps, "Filter updates per measurement")->capture_default_str()->check(CLI::PositiveNumber);
-  sub->add_option("--max-seconds", args->max_seconds, "Stop a measurement early (after >= 3 updates) past this")
-      ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+  add_count(sub, "--steps", args->steps, 1, 1'000'000, "Filter updates per measurement");
+  add_real(sub, "--max-seconds", args->max_seconds, 0.0, 86400.0, true, "Stop a measurement early (after >= 3 updates) past this");
   sub->add_flag("--no-baseline", args->no_baseline, "Skip the exact-path baseline");
   sub->add_option("--json", args->json, "Also write the table as JSON to this file");
-  add_filter_options(sub, args->filter);
+  add_filter_options(sub, args->filter, false);  // --particle-counts replaces --particles
   sub->callback([args] {
+    const auto counts = parse_counts("--particle-counts", args->counts, 1, limits::kMaxParticles);  // before any work
+    require_input_file(args->map);
+    require_input_file(args->log);
+    refuse_outputs_over_inputs({{"--json", args->json}}, {{"--map", args->map}, {"--log", args->log}});
     const auto map = load_map(args->map);
+    apply_map_defaults(args->filter, *map);
     CorpusReadOptions ro;
     ro.expected = map->channels();
     const Corpus log = read_corpus(args->log, ro);
     FilterBenchConfig cfg;
     cfg.models = split_list(args->models);
-    cfg.particles.clear();
-    for (const auto& c : split_list(args->counts)) {
-      std::size_t used = 0;
-      unsigned long long n = 0;
-      try {
-        n = std::stoull(c, &used);
-      } catch (const std::exception&) {
-        used = 0;
-      }
-      if (used != c.size() || n == 0) throw ConfigError("--particle-counts: '" + c + "' is not a positive integer");
-      cfg.particles.push_back(static_cast<std::size_t>(n));
+    cfg.particles = counts;
+    for (const auto& name : cfg.models) {
+      const std::string note = check_model_limits(name, *map, args->filter.model);
+      if (!note.empty()) std::cerr << "hapticloc bench: note: " << note << "\n";
     }
     cfg.steps = args->steps;
     cfg.max_seconds = args->max_seconds;
@@ -89,9 +87,9 @@ void add_bench(CLI::App& app) {
                            {"seconds", a.seconds},
                            {"updates_per_s", a.updates_per_s}});
     if (!args->json.empty()) {
-      std::ofstream f(args->json);
-      f << j.dump(2) << "\n";
-      if (!f) throw ConfigError("cannot write " + args->json);
+      AtomicFile f(args->json);  // checked: a full disk is an error, not an empty file
+      f.stream() << j.dump(2) << "\n";
+      f.commit();
     }
   });
 }

@@ -1,4 +1,5 @@
 // hapticloc evaluate: error and variance curves over a test scan, per model (Figs. 6d, 7, 9, 11, 12).
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -10,12 +11,18 @@
 #include "hapticloc/eval/evaluation.hpp"
 #include "hapticloc/io/atomic_file.hpp"
 #include "hapticloc/io/corpus.hpp"
+#include "hapticloc/io/paths.hpp"
 #include "hapticloc/map/map_file.hpp"
 #include "options.hpp"
 
 namespace hapticloc::cli {
 
 namespace {
+
+// Before any file is read: --models must name at least one model.
+void cfg_check_models(const std::string& models) {
+  if (split_list(models).empty()) throw ConfigError("--models names no model");
+}
 
 nlohmann::json num(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
 
@@ -60,15 +67,20 @@ void print_table(const Evaluation& ev, std::ostream& os) {
     os << buf;
   }
   os << "\n";
-  // Rows: every other bin keeps the table readable; curve.csv has all of them.
-  const auto& first = ev.models.front().curve;
-  for (std::size_t b = 0; b < first.size(); b += 2) {
-    std::snprintf(buf, sizeof buf, "  %+7.2f", first[b].position);
+  // Rows: every bin that has data in some model (curve.csv has the same bins, with counts).
+  std::vector<double> positions;
+  for (const auto& m : ev.models)
+    for (const auto& c : m.curve) positions.push_back(c.position);
+  std::sort(positions.begin(), positions.end());
+  positions.erase(std::unique(positions.begin(), positions.end(), [](double a, double b) { return std::abs(a - b) < 1e-9; }),
+                  positions.end());
+  for (const double pos : positions) {
+    std::snprintf(buf, sizeof buf, "  %+7.2f", pos);
     os << buf;
     for (const auto& m : ev.models) {
       const CurveBin* bin = nullptr;
       for (const auto& c : m.curve)
-        if (std::abs(c.position - first[b].position) < 1e-9) bin = &c;
+        if (std::abs(c.position - pos) < 1e-9) bin = &c;
       if (bin)
         std::snprintf(buf, sizeof buf, " | %12.3f %11.4f", bin->mean_error, bin->mean_variance);
       else
@@ -105,31 +117,60 @@ void add_evaluate(CLI::App& app) {
   std::string names;
   for (const auto& n : model_names()) names += (names.empty() ? "" : ", ") + n;
   sub->add_option("--models", args->models, "Comma-separated models: " + names)->capture_default_str();
-  sub->add_option("--bin-width", args->bin_width, "Curve bin width, inches")->capture_default_str()->check(CLI::PositiveNumber);
-  sub->add_option("--threads", args->threads, "Worker threads (0: all cores); results do not depend on it")->capture_default_str();
+  add_real(sub, "--bin-width", args->bin_width, 0.0, 1e6, true, "Curve bin width, inches");
+  add_count(sub, "--threads", args->threads, 0, 1024, "Worker threads (0: all cores); results do not depend on it");
   sub->add_flag("--quiet", args->quiet, "Do not print the table");
   add_filter_options(sub, args->filter);
   sub->callback([args] {
+    cfg_check_models(args->models);
+    require_input_file(args->map);
+    require_input_file(args->log);
+    const std::string curve_path = (std::filesystem::path(args->out) / "curve.csv").string();
+    const std::string summary_path = (std::filesystem::path(args->out) / "summary.json").string();
+    refuse_outputs_over_inputs({{"--out", curve_path}, {"--out", summary_path}},
+                               {{"--map", args->map}, {"--log", args->log}, {"the log's sidecar", sidecar_path(args->log)}});
     const auto map = load_map(args->map);
-    CorpusReadOptions ro;
-    ro.require_state = true;
-    ro.expected = map->channels();
-    const Corpus test = read_corpus(args->log, ro);
+    apply_map_defaults(args->filter, *map);
     EvaluationConfig cfg;
     cfg.models = split_list(args->models);
-    if (cfg.models.empty()) throw ConfigError("--models names no model");
+    for (const auto& name : cfg.models) {
+      const std::string note = check_model_limits(name, *map, args->filter.model);
+      if (!note.empty()) std::cerr << "hapticloc evaluate: note: " << note << "\n";
+    }
+    CorpusReadOptions ro;
+    ro.require_state = true;
+    ro.state_needed_by = "an evaluation log (the ground truth)";
+    ro.expected = map->channels();
+    ro.default_unit = map->meta().unit;
+    ro.default_unit_origin = "the unit of the map's training corpus (the log has no sidecar)";
+    const Corpus test = read_corpus(args->log, ro);
+    print_warnings("evaluate", test.warnings);
+    {
+      // Ground truth far outside the map: most often a unit mismatch.
+      const Box2 b = map->bounds(), t = bounding_box(test.state);
+      const double far = std::max({b.width(), b.height(), 1e-9});
+      if (t.x_max > b.x_max + far || t.x_min < b.x_min - far || t.y_max > b.y_max + far || t.y_min < b.y_min - far)
+        std::cerr << "hapticloc evaluate: warning: " << args->log << ": the log's states (x in [" << t.x_min << ", "
+                  << t.x_max << "], y in [" << t.y_min << ", " << t.y_max << "] in) are far outside the map's (x in ["
+                  << b.x_min << ", " << b.x_max << "], y in [" << b.y_min << ", " << b.y_max << "] in): the log is read in "
+                  << test.sidecar.unit << " (" << test.unit_origin << "), the map's corpus was in " << map->meta().unit
+                  << "\n";
+    }
     cfg.model = args->filter.model;
     cfg.localizer = args->filter.localizer;
     cfg.bin_width = args->bin_width;
     cfg.threads = args->threads;
     Progress progress("evaluate " + (test.sidecar.feature.empty() ? args->log : test.sidecar.feature));
+    progress.status("building " + std::to_string(cfg.models.size()) + " model(s)");
     cfg.progress = [&progress](std::size_t d, std::size_t t) { progress.update(d, t); };
     const Evaluation ev = evaluate(map, test, cfg);
+    progress.finish();
 
-    std::filesystem::create_directories(args->out);
+    // Both files are complete before either is renamed into place: a full disk leaves neither.
+    make_output_directory(args->out);
+    AtomicFile curve(curve_path);
     {
-      AtomicFile f((std::filesystem::path(args->out) / "curve.csv").string());
-      auto& os = f.stream();
+      auto& os = curve.stream();
       os << "model,position,mean_error,mean_variance,prior_error,steps,swipes\n";
       char buf[256];
       for (const auto& m : ev.models)
@@ -138,13 +179,13 @@ void add_evaluate(CLI::App& app) {
                         b.mean_variance, b.mean_prior_error, b.count, b.swipes);
           os << buf;
         }
-      f.commit();
     }
-    {
-      AtomicFile f((std::filesystem::path(args->out) / "summary.json").string());
-      f.stream() << summary_json(ev).dump(2) << "\n";
-      f.commit();
-    }
+    AtomicFile summary(summary_path);
+    summary.stream() << summary_json(ev).dump(2) << "\n";
+    curve.close();
+    summary.close();
+    curve.commit();
+    summary.commit();
     if (!args->quiet) print_table(ev, std::cout);
   });
 }

@@ -19,7 +19,8 @@ void add_info(CLI::App& app) {
               << "format:     hapticloc map v" << kMapFormatVersion << "\n"
               << "source:     " << map->source() << "\n"
               << "pairs:      " << map->size() << "\n"
-              << "k:          " << map->config().k << "\n"
+              << "k:          " << map->config().k << " (the default --k of the commands that read the map)\n"
+              << "data unit:  " << m.unit << " (the training corpus's; the default unit of logs without a sidecar)\n"
               << std::setprecision(4) << "states:     x in [" << b.x_min << ", " << b.x_max << "], y in [" << b.y_min
               << ", " << b.y_max << "] in\n"
               << "channels:   " << map->channels().size() << " (";

@@ -1,21 +1,43 @@
 // hapticloc localize: run the filter over a log, one output row per input row, streaming.
+#include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <iostream>
 #include <memory>
+#include <optional>
 
 #include "commands.hpp"
 #include "hapticloc/core/error.hpp"
+#include "hapticloc/io/atomic_file.hpp"
 #include "hapticloc/io/corpus.hpp"
-#include "hapticloc/io/log_reader.hpp"
+#include "hapticloc/io/estimate_writer.hpp"
+#include "hapticloc/io/paths.hpp"
 #include "hapticloc/map/map_file.hpp"
 #include "options.hpp"
 
 namespace hapticloc::cli {
 
 namespace {
-constexpr const char* kHeader = "scan,swipe,t,mean_x,mean_y,cov_xx,cov_xy,cov_yy,trace,max_x,max_y,ess,skipped\n";
+
+EstimateRecord record(const LogRow& row, const Localizer::Output& r) {
+  const Estimate& e = r.estimate;
+  return {row.scan, row.swipe, row.t, e.mean.x, e.mean.y, e.cov_xx, e.cov_xy, e.cov_yy, e.trace(),
+          e.max_weight.x, e.max_weight.y, e.ess, r.skipped};
 }
+
+// Distance of p outside box b (0 inside).
+double outside(Point2 p, const Box2& b) {
+  const double dx = std::max({b.x_min - p.x, 0.0, p.x - b.x_max});
+  const double dy = std::max({b.y_min - p.y, 0.0, p.y - b.y_max});
+  return std::hypot(dx, dy);
+}
+
+std::string box_text(const Box2& b) {
+  char buf[160];
+  std::snprintf(buf, sizeof buf, "x in [%.4g, %.4g], y in [%.4g, %.4g] in", b.x_min, b.x_max, b.y_min, b.y_max);
+  return buf;
+}
+
+}  // namespace
 
 void add_localize(CLI::App& app) {
   struct Args {
@@ -23,72 +45,94 @@ void add_localize(CLI::App& app) {
     FilterOptions filter;
   };
   auto args = std::make_shared<Args>();
+  std::string names;
+  for (const auto& n : model_names()) names += (names.empty() ? "" : ", ") + n;
   auto* sub = app.add_subcommand("localize", "Localize the thumb on the material along a log (Eq. 1-3)");
   sub->add_option("--map", args->map, "Map file from 'hapticloc train'")->required();
   sub->add_option("--log", args->log, "Log CSV, or - for standard input (read row by row)")->required();
-  sub->add_option("--out", args->out, "Output CSV, or - for standard output")->capture_default_str();
-  sub->add_option("--model", args->model, "Measurement model (see 'hapticloc evaluate --help')")->capture_default_str();
-  sub->add_option("--unit", args->unit, "Length unit of the log (default: its sidecar's, else inch)");
+  sub->add_option("--out", args->out,
+                  "Output CSV (written to a temporary and renamed when complete), or - for standard output "
+                  "(streamed, one flushed line per input row)")
+      ->capture_default_str();
+  sub->add_option("--model", args->model, "Measurement model: " + names)->capture_default_str();
+  sub->add_option("--unit", args->unit,
+                  "Length unit of the log: inch, in, mm, cm, m (default: its sidecar's, else the unit of the map's "
+                  "training corpus)");
   add_filter_options(sub, args->filter);
   sub->callback([args] {
+    // Every check that can fail happens before the output is touched.
+    if (!args->unit.empty()) {
+      try {
+        (void)inches_per_unit(args->unit);
+      } catch (const ConfigError& e) {
+        throw ConfigError(std::string("--unit: ") + e.what());
+      }
+    }
+    require_input_file(args->map);
+    require_input_file(args->log);
+    refuse_outputs_over_inputs({{"--out", args->out}},
+                               {{"--map", args->map}, {"--log", args->log}, {"the log's sidecar", sidecar_path(args->log)}});
     const auto map = load_map(args->map);
+    apply_map_defaults(args->filter, *map);
+    const std::string note = check_model_limits(args->model, *map, args->filter.model);
+    if (!note.empty()) std::cerr << "hapticloc localize: note: " << note << "\n";
     const auto model = make_model(args->model, map, args->filter.model);
-    LogReaderOptions ro;
-    ro.expected = map->channels();
-    ro.allow_nonfinite_measurements = true;
-    std::string unit = args->unit;
-    if (unit.empty() && args->log != "-") {
-      std::ifstream probe(sidecar_path(args->log));
-      if (probe) unit = read_sidecar(sidecar_path(args->log)).unit;
-    }
-    ro.inches_per_unit = inches_per_unit(unit.empty() ? "inch" : unit);
-    std::ifstream file;
-    if (args->log != "-") {
-      file.open(args->log, std::ios::binary);
-      if (!file) throw InputError(args->log, 0, "", "cannot open the log");
-    }
-    if (args->log == "-") std::ios::sync_with_stdio(false);  // 2x faster std::cin; output goes through stdio alone
-    std::istream& in = args->log == "-" ? std::cin : file;
-    LogReader reader(in, args->log, ro);
 
-    // Output row i is complete and flushed before row i+1 is read, so a consumer behind a pipe
-    // never waits on a buffer, and a killed run leaves complete lines only.
-    std::FILE* out = args->out == "-" ? stdout : std::fopen(args->out.c_str(), "wb");
-    if (!out) throw InputError(args->out, 0, "", "cannot open the output for writing");
-    std::unique_ptr<std::FILE, int (*)(std::FILE*)> guard(out == stdout ? nullptr : out, &std::fclose);
-    std::fputs(kHeader, out);
-    std::fflush(out);
+    CorpusReadOptions ro;
+    ro.expected = map->channels();
+    ro.required = model->channels();  // only what the model reads must be in the log
+    ro.allow_nonfinite_measurements = true;
+    ro.unit = args->unit;
+    ro.default_unit = map->meta().unit;
+    ro.default_unit_origin = "the unit of the map's training corpus (the log has no sidecar)";
+    if (args->log == "-") std::ios::sync_with_stdio(false);  // 2x faster std::cin
+    OpenLog log = open_log(args->log, ro);
+    print_warnings("localize", log.warnings);
     Localizer loc(model, map->bounds(), args->filter.localizer);
+
+    std::optional<AtomicFile> file;
+    if (args->out != "-") file.emplace(args->out);
+    const bool stream = !file || file->direct();
+    EstimateWriter writer(file ? file->stream() : std::cout, args->out == "-" ? "standard output" : args->out, stream);
+
+    Progress progress("localize " + args->log);
+    const Box2 box = map->bounds();
+    const double far = std::max({box.width(), box.height(), 1e-9});
+    bool warned_far = false;
     LogRow row;
     std::size_t rows = 0;
-    char line[512];
     try {
-      while (reader.next(row)) {
+      while (log.reader->next(row)) {
         const auto r = loc.process(row);
-        const Estimate& e = r.estimate;
-        const int n = std::snprintf(line, sizeof line, "%ld,%ld,%.17g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.6g,%d\n",
-                                    row.scan, row.swipe, row.t, e.mean.x, e.mean.y, e.cov_xx, e.cov_xy, e.cov_yy,
-                                    e.trace(), e.max_weight.x, e.max_weight.y, e.ess, r.skipped ? 1 : 0);
-        std::fwrite(line, 1, static_cast<std::size_t>(n), out);
-        std::fflush(out);
+        writer.write(record(row, r));
         ++rows;
         if (r.skipped)
           std::cerr << "hapticloc localize: warning: " << args->log << ":" << row.line
                     << ": non-finite measurement, row skipped (prediction only)\n";
-      }
-    } catch (const InputError& e) {
-      if (e.reason().rfind("truncated line", 0) != 0) {
-        // A bad input before any row: no output file is left behind (after a row, a stream's consumer
-        // has already seen the complete lines before the error, so they stay).
-        if (rows == 0 && out != stdout) {
-          guard.reset();
-          std::remove(args->out.c_str());
+        if (!warned_far && outside(r.estimate.mean, box) > far) {
+          // Most often a unit mismatch: say which unit each side was read in.
+          warned_far = true;
+          char at[96];
+          std::snprintf(at, sizeof at, "(%.4g, %.4g) in", r.estimate.mean.x, r.estimate.mean.y);
+          std::cerr << "hapticloc localize: warning: " << args->log << ":" << row.line << ": the estimate " << at
+                    << " is far outside the map's states (" << box_text(box) << "): the log is read in " << log.unit
+                    << " (" << log.unit_origin << "), the map's corpus was in " << map->meta().unit
+                    << "; if they differ, give --unit or a sidecar\n";
         }
-        throw;
+        if (log.size > 0 && (rows & 255) == 0) {
+          const auto at = log.file->tellg();
+          if (at >= 0) progress.update(static_cast<std::size_t>(at), static_cast<std::size_t>(log.size));
+        }
       }
+    } catch (const TruncatedLineError& e) {
       // A log cut off mid-line (a robot process killed): everything before it is processed.
       std::cerr << "hapticloc localize: warning: " << e.what() << "; stopped there\n";
     }
+    if (file) file->commit();
+    else std::cout.flush();
+    if (!std::cout) throw OutputError("standard output", "write failed");
+    if (log.size > 0) progress.update(static_cast<std::size_t>(log.size), static_cast<std::size_t>(log.size));
+    progress.finish();
     std::cerr << "hapticloc localize: " << rows << " rows, " << loc.skipped_rows() << " skipped\n";
   });
 }

@@ -10,37 +10,13 @@
 #include "hapticloc/core/error.hpp"
 #include "hapticloc/eval/map_query.hpp"
 #include "hapticloc/io/atomic_file.hpp"
+#include "hapticloc/io/paths.hpp"
 #include "hapticloc/map/map_file.hpp"
 #include "options.hpp"
 
 namespace hapticloc::cli {
 
 namespace {
-
-Point2 parse_state(const std::string& s) {
-  const auto comma = s.find(',');
-  try {
-    if (comma == std::string::npos) throw std::invalid_argument("");
-    std::size_t a = 0, b = 0;
-    const double x = std::stod(s.substr(0, comma), &a), y = std::stod(s.substr(comma + 1), &b);
-    if (a != comma || b != s.size() - comma - 1 || !std::isfinite(x) || !std::isfinite(y))
-      throw std::invalid_argument("");
-    return {x, y};
-  } catch (const std::exception&) {
-    throw ConfigError("--state '" + s + "': expected X,Y in inches, e.g. 1.1,0.5");
-  }
-}
-
-// LOG:ROW, split at the last ':' so paths may contain colons.
-std::pair<std::string, std::size_t> parse_row_ref(const std::string& s) {
-  const auto colon = s.rfind(':');
-  if (colon == std::string::npos || colon == 0 || colon + 1 == s.size())
-    throw ConfigError("--measurement-row '" + s + "': expected LOG:ROW (ROW 0-based, header not counted)");
-  const std::string r = s.substr(colon + 1);
-  if (r.find_first_not_of("0123456789") != std::string::npos || r.size() > 18)
-    throw ConfigError("--measurement-row '" + s + "': ROW must be a non-negative integer");
-  return {s.substr(0, colon), static_cast<std::size_t>(std::stoull(r))};
-}
 
 std::string fmt(double v) {
   if (!std::isfinite(v)) return v < 0 ? "-inf" : "nan";
@@ -64,23 +40,56 @@ void add_query(CLI::App& app) {
   std::string names;
   for (const auto& n : model_names()) names += (names.empty() ? "" : ", ") + n;
   sub->add_option("--model", args->model, "Model: " + names)->capture_default_str();
-  sub->add_option("--measurement-row", args->row, "LOG:ROW: the measurement of data row ROW (0-based) of LOG")->required();
-  sub->add_option("--state", args->states, "X,Y in inches (repeatable)");
-  sub->add_option("--grid", args->grid, "Evaluate on a grid of this spacing (inches) over the map's bounds")
-      ->check(CLI::PositiveNumber);
+  sub->add_option("--measurement-row", args->row, "LOG:ROW: the measurement of data row ROW (0-based) of LOG")
+      ->required()
+      ->check(CLI::Validator(
+          [](std::string& s) -> std::string {
+            try {
+              parse_row_ref("--measurement-row", s);
+            } catch (const CLI::ValidationError& e) {
+              const std::string w = e.what();
+              return w.substr(w.find(": ") + 2);
+            }
+            return {};
+          },
+          ""));
+  sub->add_option("--state", args->states, "X,Y in inches (repeatable)")
+      ->check(CLI::Validator(
+          [](std::string& s) -> std::string {
+            try {
+              parse_state("--state", s);
+            } catch (const CLI::ValidationError& e) {
+              const std::string w = e.what();
+              return w.substr(w.find(": ") + 2);
+            }
+            return {};
+          },
+          ""));
+  add_real(sub, "--grid", args->grid, 0.0, 1e6, true, "Evaluate on a grid of this spacing (inches) over the map's bounds");
   sub->add_option("--out", args->out, "CSV for --grid (x,y,loglik); '-' for stdout")->default_val("-");
-  add_filter_options(sub, args->filter);
+  add_model_options(sub, args->filter);  // no filter runs here: only the model's options apply
   sub->callback([args] {
     if (args->states.empty() && args->grid <= 0) throw ConfigError("query: give --state X,Y and/or --grid STEP");
+    const auto [log_path, row] = parse_row_ref("--measurement-row", args->row);
+    require_input_file(args->map);
+    require_input_file(log_path);
+    refuse_outputs_over_inputs({{"--out", args->out}},
+                               {{"--map", args->map}, {"--measurement-row", log_path}, {"the log's sidecar", sidecar_path(log_path)}});
     const auto map = load_map(args->map);
-    const auto [log_path, row] = parse_row_ref(args->row);
+    apply_map_defaults(args->filter, *map);
+    const std::string note = check_model_limits(args->model, *map, args->filter.model);
+    if (!note.empty()) std::cerr << "hapticloc query: note: " << note << "\n";
+    const auto model = make_model(args->model, map, args->filter.model);
     CorpusReadOptions ro;
     ro.expected = map->channels();
+    ro.required = model->channels();
+    ro.default_unit = map->meta().unit;
+    ro.default_unit_origin = "the unit of the map's training corpus (the log has no sidecar)";
     const Corpus log = read_corpus(log_path, ro);
+    print_warnings("query", log.warnings);
     const Measurement z = measurement_row(log, row);
-    const auto model = make_model(args->model, map, args->filter.model);
     for (const auto& s : args->states) {
-      const StateQuery q = query_state(*model, map->channels(), parse_state(s), z);
+      const StateQuery q = query_state(*model, map->channels(), parse_state("--state", s), z);
       std::cout << "state " << fmt(q.state.x) << "," << fmt(q.state.y) << ": log-likelihood " << fmt(q.log_likelihood)
                 << " (" << model->name() << ")\n";
       for (const auto& p : q.parts) {
@@ -114,7 +123,7 @@ void add_query(CLI::App& app) {
         write(std::cout);
       } else {
         const auto parent = std::filesystem::path(args->out).parent_path();
-        if (!parent.empty()) std::filesystem::create_directories(parent);
+        if (!parent.empty()) make_output_directory(parent.string());
         AtomicFile f(args->out);
         write(f.stream());
         f.commit();

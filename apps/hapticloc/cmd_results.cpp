@@ -182,7 +182,7 @@ void add_results(CLI::App& app) {
   for (const auto& n : paper_models()) models += (models.empty() ? "" : ",") + n;
   args->models = models;
   sub->add_option("--models", args->models, "Comma-separated models")->capture_default_str();
-  sub->add_option("--threads", args->threads, "Worker threads per evaluation (0: all cores)")->capture_default_str();
+  add_count(sub, "--threads", args->threads, 0, 1024, "Worker threads per evaluation (0: all cores)");
   sub->callback([args] {
     ExperimentConfig cfg;
     cfg.seeds = parse_seeds(args->seeds);
@@ -203,7 +203,7 @@ void add_results(CLI::App& app) {
     std::string command = "hapticloc results --seeds " + args->seeds;
     if (args->features != "bump,snap,grommet") command += " --features " + args->features;
     const auto parent = std::filesystem::path(args->out).parent_path();
-    if (!parent.empty()) std::filesystem::create_directories(parent);
+    if (!parent.empty()) make_output_directory(parent.string());
     AtomicFile f(args->out);
     f.stream() << render(r, cfg, command);
     f.commit();

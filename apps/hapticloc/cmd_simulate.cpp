@@ -8,7 +8,10 @@
 #include "commands.hpp"
 #include "hapticloc/core/error.hpp"
 #include "hapticloc/io/corpus.hpp"
+#include "hapticloc/io/paths.hpp"
+#include "hapticloc/sim/sim_config.hpp"
 #include "hapticloc/sim/swipe_simulator.hpp"
+#include "options.hpp"
 
 namespace hapticloc::cli {
 
@@ -18,45 +21,34 @@ void add_simulate(CLI::App& app) {
     std::uint64_t seed = 1;
     std::string out;
     std::string config;
-    int train_scans = 0;
+    std::size_t train_scans = 0;
   };
   auto args = std::make_shared<Args>();
   auto* sub = app.add_subcommand("simulate", "Simulate training and test scans over a feature (Section III-A)");
   auto* feature_opt = sub->add_option("--feature", args->feature, "bump, snap or grommet")->capture_default_str();
-  sub->add_option("--seed", args->seed, "Run seed: every random draw of the run derives from it")->capture_default_str();
+  add_seed(sub, "--seed", args->seed, "Run seed: every random draw of the run derives from it");
   sub->add_option("--out", args->out, "Directory for train.csv, test.csv and their .json sidecars (created)")->required();
   sub->add_option("--config", args->config,
                   "JSON file of simulator parameters (docs/simulator.md; same shape as the sidecar's extra.simulator)");
-  sub->add_option("--train-scans", args->train_scans, "Override the number of training scans (default 6)")
-      ->check(CLI::PositiveNumber);
+  add_count(sub, "--train-scans", args->train_scans, 1, 100000, "Override the number of training scans (default 6)");
   sub->callback([args, feature_opt] {
     const auto t0 = std::chrono::steady_clock::now();
     sim::SimConfig config;
+    const std::string train = (std::filesystem::path(args->out) / "train.csv").string();
+    const std::string test = (std::filesystem::path(args->out) / "test.csv").string();
     if (!args->config.empty()) {
-      std::ifstream in(args->config);
-      if (!in) throw InputError(args->config, 0, "", "cannot open simulator config");
-      nlohmann::json j;
-      try {
-        j = nlohmann::json::parse(in);
-      } catch (const nlohmann::json::exception& e) {  // syntax errors and numbers out of range alike
-        throw InputError(args->config, 0, "", std::string("invalid JSON: ") + e.what());
-      }
-      try {
-        config = sim::sim_config_from_json(j);
-      } catch (const ConfigError& e) {
-        throw InputError(args->config, 0, "", e.what());
-      }
+      require_input_file(args->config);
+      refuse_outputs_over_inputs({{"--out", train}, {"--out", sidecar_path(train)}, {"--out", test}, {"--out", sidecar_path(test)}},
+                                 {{"--config", args->config}});
+      config = sim::read_sim_config(args->config);
     }
     // --feature on the command line wins over the config file.
     if (feature_opt->count() > 0 || args->config.empty()) config.feature = args->feature;
-    if (args->train_scans > 0) config.protocol.train_scans = args->train_scans;
+    if (args->train_scans > 0) config.protocol.train_scans = static_cast<int>(args->train_scans);
+    sim::validate(config);  // the limits too, before anything is simulated or written
 
     const sim::SimulatedData data = sim::simulate(config, args->seed);
-    std::error_code ec;
-    std::filesystem::create_directories(args->out, ec);
-    if (ec) throw InputError(args->out, 0, "", "cannot create output directory: " + ec.message());
-    const std::string train = (std::filesystem::path(args->out) / "train.csv").string();
-    const std::string test = (std::filesystem::path(args->out) / "test.csv").string();
+    make_output_directory(args->out);
     write_corpus(train, data.train);
     write_corpus(test, data.test);
     const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -2,9 +2,101 @@
 
 #include <unistd.h>
 
+#include <charconv>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <iostream>
 #include <sstream>
 
+#include "hapticloc/core/error.hpp"
+#include "hapticloc/core/limits.hpp"
+#include "hapticloc/models/channel_groups.hpp"
+
 namespace hapticloc::cli {
+
+namespace {
+
+std::string shown(const std::string& text) {
+  return text.size() <= 40 ? "'" + text + "'" : "'" + text.substr(0, 40) + "...'";
+}
+
+std::string number_text(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
+// Validators report through CLI11, which prefixes the option's name.
+CLI::Validator validator(std::function<void(const std::string&)> check, const std::string& desc) {
+  return CLI::Validator(
+      [check](std::string& s) -> std::string {
+        try {
+          check(s);
+        } catch (const CLI::ValidationError& e) {
+          // parse_* name the option themselves; CLI11 adds it again: keep the reason only.
+          const std::string w = e.what();
+          const auto colon = w.find(": ");
+          return colon == std::string::npos ? w : w.substr(colon + 2);
+        }
+        return {};
+      },
+      desc);
+}
+
+}  // namespace
+
+std::uint64_t parse_uint(const std::string& option, const std::string& text, std::uint64_t lo, std::uint64_t hi) {
+  std::uint64_t v = 0;
+  const char* b = text.data();
+  const char* e = b + text.size();
+  const auto [p, ec] = std::from_chars(b, e, v, 10);
+  const bool digits = !text.empty() && text.find_first_not_of("0123456789") == std::string::npos;
+  if (!digits || ec == std::errc::invalid_argument || p != e)
+    throw CLI::ValidationError(option, "expected a whole number in [" + std::to_string(lo) + ", " + std::to_string(hi) +
+                                           "], got " + shown(text));
+  if (ec == std::errc::result_out_of_range || v < lo || v > hi)
+    throw CLI::ValidationError(option, shown(text) + " is out of range: the limit is [" + std::to_string(lo) + ", " +
+                                           std::to_string(hi) + "]");
+  return v;
+}
+
+double parse_real(const std::string& option, const std::string& text, double lo, double hi, bool lo_open) {
+  double v = 0;
+  const char* b = text.data();
+  const char* e = b + text.size();
+  if (b != e && *b == '+') ++b;
+  const auto [p, ec] = std::from_chars(b, e, v, std::chars_format::general);
+  const std::string range = std::string(lo_open ? "(" : "[") + number_text(lo) + ", " + number_text(hi) + "]";
+  if (text.empty() || ec == std::errc::invalid_argument || p != e || (b != text.data() && (*b == '-' || *b == '+')))
+    throw CLI::ValidationError(option, "expected a number in " + range + ", got " + shown(text));
+  if (ec == std::errc::result_out_of_range || !std::isfinite(v) || v < lo || v > hi || (lo_open && v == lo))
+    throw CLI::ValidationError(option, shown(text) + " is out of range: expected a finite number in " + range);
+  return v;
+}
+
+Point2 parse_state(const std::string& option, const std::string& text) {
+  const auto comma = text.find(',');
+  if (comma == std::string::npos)
+    throw CLI::ValidationError(option, "expected X,Y in inches, e.g. 1.1,0.5, got " + shown(text));
+  const double m = limits::kMaxCoordinate;
+  return {parse_real(option + " X", text.substr(0, comma), -m, m), parse_real(option + " Y", text.substr(comma + 1), -m, m)};
+}
+
+std::pair<std::string, std::size_t> parse_row_ref(const std::string& option, const std::string& text) {
+  const auto colon = text.rfind(':');
+  if (colon == std::string::npos || colon == 0 || colon + 1 == text.size())
+    throw CLI::ValidationError(option, shown(text) + ": expected LOG:ROW (ROW 0-based, header not counted)");
+  const auto row = parse_uint(option + " ROW", text.substr(colon + 1), 0, 1'000'000'000'000ULL);
+  return {text.substr(0, colon), static_cast<std::size_t>(row)};
+}
+
+std::vector<std::size_t> parse_counts(const std::string& option, const std::string& text, std::size_t lo, std::size_t hi) {
+  std::vector<std::size_t> out;
+  for (const auto& item : split_list(text)) out.push_back(static_cast<std::size_t>(parse_uint(option, item, lo, hi)));
+  if (out.empty()) throw CLI::ValidationError(option, "expected a comma-separated list of whole numbers, got " + shown(text));
+  return out;
+}
 
 std::vector<std::string> split_list(const std::string& s) {
   std::vector<std::string> out;
@@ -14,35 +106,162 @@ std::vector<std::string> split_list(const std::string& s) {
   return out;
 }
 
-void add_filter_options(CLI::App* sub, FilterOptions& o) {
-  auto& f = o.localizer.filter;
-  sub->add_option("--seed", f.seed, "Random seed of the run (each swipe's filter is seeded from it)")->capture_default_str();
-  sub->add_option("--particles", f.particles, "Particle count (paper: 75)")->capture_default_str()->check(CLI::PositiveNumber);
-  sub->add_option("--process-var", f.process_var, "Q = diag(q), inches^2 (paper: 0.0004)")->capture_default_str()->check(CLI::NonNegativeNumber);
-  sub->add_option("--inject-fraction", f.inject_fraction, "Fraction re-drawn uniformly each step (paper: 0.13)")
-      ->capture_default_str()->check(CLI::Range(0.0, 1.0));
-  sub->add_flag("--keep-belief", o.localizer.keep_belief_across_swipes, "Keep the belief across swipes (multi-swipe tasks)");
-  sub->add_option("--k", o.model.k, "Neighbours of the local Gaussians, Eq. 4-7 (paper: 30)")->capture_default_str()->check(CLI::PositiveNumber);
-  sub->add_option("--floor-fraction", o.model.floor_fraction, "Covariance floor as a fraction of each channel's corpus std")
-      ->capture_default_str()->check(CLI::NonNegativeNumber);
-  sub->add_option("--sigma-x", o.model.gmm_sigma_x, "Sigma_x = diag(s) of Eq. 9, inches^2 (paper: 0.0075)")->capture_default_str();
-  sub->add_option("--sigma-t", o.model.gmm_sigma_t, "Sigma_t = diag(s) of Eq. 9, channel units^2 (paper: 0.001)")->capture_default_str();
-  sub->add_option("--proprio-channels", o.model.proprio_channels, "Channel selector of the proprioceptive part")->capture_default_str();
-  sub->add_option("--tactile-channels", o.model.tactile_channels, "Channel selector of the tactile part")->capture_default_str();
+CLI::Option* add_count(CLI::App* sub, const std::string& name, std::size_t& value, std::size_t lo, std::size_t hi,
+                       const std::string& help) {
+  return sub->add_option(name, value, help + " [" + std::to_string(lo) + ", " + std::to_string(hi) + "]")
+      ->capture_default_str()
+      ->type_name("INT")
+      ->check(validator([=](const std::string& s) { parse_uint(name, s, lo, hi); }, ""));
 }
 
-Progress::Progress(std::string label) : label_(std::move(label)), enabled_(::isatty(STDERR_FILENO) == 1) {}
+CLI::Option* add_seed(CLI::App* sub, const std::string& name, std::uint64_t& value, const std::string& help) {
+  return sub->add_option(name, value, help)
+      ->capture_default_str()
+      ->type_name("UINT64")
+      ->check(validator([=](const std::string& s) { parse_uint(name, s, 0, UINT64_MAX); }, ""));
+}
 
-Progress::~Progress() {
-  if (enabled_ && last_percent_ >= 0) std::fprintf(stderr, "\n");
+CLI::Option* add_real(CLI::App* sub, const std::string& name, double& value, double lo, double hi, bool lo_open,
+                      const std::string& help) {
+  return sub->add_option(name, value, help)
+      ->capture_default_str()
+      ->type_name("REAL")
+      ->check(validator([=](const std::string& s) { parse_real(name, s, lo, hi, lo_open); }, ""));
+}
+
+void add_model_options(CLI::App* sub, FilterOptions& o) {
+  auto& m = o.model;
+  o.k_option = add_count(sub, "--k", m.k, 1, limits::kMaxK,
+                         "Neighbours of the local Gaussians, Eq. 4-7 (default: the k stored in the map)");
+  add_real(sub, "--floor-fraction", m.floor_fraction, 0.0, 1e3, false,
+           "Covariance floor as a fraction of each channel's corpus std");
+  add_real(sub, "--sigma-x", m.gmm_sigma_x, 0.0, 1e6, true, "Sigma_x = diag(s) of Eq. 9, inches^2 (paper: 0.0075)");
+  sub->add_option("--sigma-t", m.gmm_sigma_t,
+                  "Sigma_t = diag(s) of Eq. 9, channel units^2 (paper: 0.001), or 'auto' (1% of the mean channel "
+                  "variance of the sensor)")
+      ->capture_default_str()
+      ->type_name("REAL|auto")
+      ->transform(CLI::Validator(
+          [](std::string& s) -> std::string {
+            if (s == "auto") {
+              s = "0";  // ModelConfig: <= 0 is auto
+              return {};
+            }
+            try {
+              parse_real("--sigma-t", s, 0.0, 1e12, true);
+            } catch (const CLI::ValidationError& e) {
+              const std::string w = e.what();
+              return w.substr(w.find(": ") + 2) + " or 'auto'";
+            }
+            return {};
+          },
+          ""));
+  sub->add_option("--proprio-channels", m.proprio_channels, "Channel selector of the proprioceptive part")->capture_default_str();
+  sub->add_option("--tactile-channels", m.tactile_channels, "Channel selector of the tactile part")->capture_default_str();
+}
+
+void add_filter_options(CLI::App* sub, FilterOptions& o, bool particles_and_belief) {
+  auto& f = o.localizer.filter;
+  add_seed(sub, "--seed", f.seed, "Random seed of the run (each swipe's filter is seeded from it)");
+  if (particles_and_belief) add_count(sub, "--particles", f.particles, 1, limits::kMaxParticles, "Particle count (paper: 75)");
+  add_real(sub, "--process-var", f.process_var, 0.0, 1e6, false, "Q = diag(q), inches^2 (paper: 0.0004)");
+  add_real(sub, "--inject-fraction", f.inject_fraction, 0.0, 1.0, false, "Fraction re-drawn uniformly each step (paper: 0.13)");
+  if (particles_and_belief)
+    sub->add_flag("--keep-belief", o.localizer.keep_belief_across_swipes, "Keep the belief across swipes (multi-swipe tasks)");
+  add_model_options(sub, o);
+}
+
+void apply_map_defaults(FilterOptions& o, const HapticMap& map) {
+  if (o.k_option == nullptr || o.k_option->count() == 0) o.model.k = map.config().k;
+}
+
+std::string check_model_limits(const std::string& model, const HapticMap& map, ModelConfig& config) {
+  if (config.k > map.size())
+    throw ConfigError("--k " + std::to_string(config.k) + " is larger than the map (" + std::to_string(map.size()) +
+                      " training pairs); the map was trained with k = " + std::to_string(map.config().k));
+  const auto names = model_names();
+  if (std::find(names.begin(), names.end(), model) == names.end()) return {};  // make_model names the valid ones
+  struct Group {
+    std::string name;
+    std::size_t d;
+    bool lattice;  // a local Gaussian part with precomputed per-node moments
+  };
+  std::vector<Group> groups;
+  const bool proprio = model.rfind("proprio", 0) == 0;
+  const bool tactile = model.find("tactile") != std::string::npos;
+  const bool gaussian_tactile = model == "proprio+tactile" || model == "tactile";
+  if (proprio)
+    groups.push_back({"the proprioceptive channels (" + config.proprio_channels + ")",
+                      select_channels(map.channels(), config.proprio_channels, model).size(), true});
+  if (tactile)
+    for (const auto& g : tactile_groups(map.channels(), config.tactile_channels, model))
+      groups.push_back({"tactile sensor '" + g.sensor + "'", g.channels.size(), gaussian_tactile});
+  for (const auto& g : groups)
+    if (g.d > limits::kMaxChannelsPerGroup)
+      throw ConfigError("model '" + model + "': " + g.name + " has " + std::to_string(g.d) +
+                        " channels, more than the limit of " + std::to_string(limits::kMaxChannelsPerGroup) +
+                        " per group (a local Gaussian needs d^2 memory and d^3 time); select fewer with "
+                        "--proprio-channels / --tactile-channels");
+  if (!(config.state_grid > 0)) return {};
+  // The lattice of LocalGaussianModel: nodes over the map plus a 0.1 in margin, d + d^2 doubles each.
+  const Box2 b = map.bounds();
+  const double h = config.state_grid;
+  const double nodes = (std::ceil((b.x_max + 0.1) / h) - std::floor((b.x_min - 0.1) / h) + 1) *
+                       (std::ceil((b.y_max + 0.1) / h) - std::floor((b.y_min - 0.1) / h) + 1);
+  double bytes = 0;
+  for (const auto& g : groups)
+    if (g.lattice) bytes += nodes * static_cast<double>(g.d + g.d * g.d + 2) * 8.0;
+  if (bytes <= limits::kMaxLatticeBytes) return {};
+  config.state_grid = 0.0;
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.1f GiB", bytes / (1024.0 * 1024.0 * 1024.0));
+  return "model '" + model + "': its lattice tables would need " + buf +
+         " (limit 1 GiB), so it is evaluated on the exact path (same density, slower)";
+}
+
+void make_output_directory(const std::string& dir) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) throw OutputError(dir, "cannot create the output directory: " + ec.message());
+  if (!std::filesystem::is_directory(dir, ec)) throw OutputError(dir, "exists and is not a directory");
+}
+
+void print_warnings(const std::string& command, const std::vector<std::string>& warnings) {
+  for (const auto& w : warnings) std::cerr << "hapticloc " << command << ": warning: " << w << "\n";
+}
+
+namespace {
+bool progress_wanted() {
+  const char* force = std::getenv("HAPTICLOC_PROGRESS");
+  if (force && std::string(force) == "always") return true;
+  if (force && std::string(force) == "never") return false;
+  return ::isatty(STDERR_FILENO) == 1;
+}
+}  // namespace
+
+Progress::Progress(std::string label) : label_(std::move(label)), enabled_(progress_wanted()) {}
+
+Progress::~Progress() { finish(); }
+
+void Progress::finish() {
+  if (enabled_ && dirty_) std::fprintf(stderr, "\n");
+  dirty_ = false;
 }
 
 void Progress::update(std::size_t done, std::size_t total) {
   if (!enabled_ || total == 0) return;
-  const int p = static_cast<int>(100 * done / total);
+  const int p = static_cast<int>(100.0 * static_cast<double>(done) / static_cast<double>(total));
   if (p == last_percent_) return;
   last_percent_ = p;
-  std::fprintf(stderr, "\r%s: %3d%% (%zu/%zu)", label_.c_str(), p, done, total);
+  dirty_ = true;
+  std::fprintf(stderr, "\r%s: %3d%% (%zu/%zu)\033[K", label_.c_str(), p, done, total);
+  std::fflush(stderr);
+}
+
+void Progress::status(const std::string& what) {
+  if (!enabled_) return;
+  dirty_ = true;
+  std::fprintf(stderr, "\r%s: %s\033[K", label_.c_str(), what.c_str());
   std::fflush(stderr);
 }
 

@@ -1,38 +1,94 @@
 #pragma once
-// Options shared by the subcommands that run a filter (localize, evaluate, ...), and terminal helpers.
+// What every subcommand shares: strict option values, the filter and model options, checks done
+// before anything is written, exit codes and terminal progress.
 #include <CLI/CLI.hpp>
+#include <cstdint>
 #include <cstdio>
 #include <string>
+#include <utility>
 #include <vector>
 
+#include "hapticloc/core/types.hpp"
 #include "hapticloc/eval/localizer.hpp"
+#include "hapticloc/map/haptic_map.hpp"
 #include "hapticloc/models/model_registry.hpp"
 
 namespace hapticloc::cli {
 
-struct FilterOptions {
-  LocalizerOptions localizer;
-  ModelConfig model;
+/// Exit status of `hapticloc` (docs/errors.md). A signal (Ctrl-C, SIGTERM) ends the run with the
+/// shell's 128 + signal (130, 143) after removing the temporaries of unfinished outputs.
+enum ExitCode : int {
+  kExitOk = 0,
+  kExitInternal = 1,  ///< a bug or an exhausted resource (out of memory): the message says which
+  kExitUsage = 2,     ///< a wrong option, input file or input content: the message names it
+  kExitOutput = 3,    ///< an output could not be written (disk full, no permission); nothing partial is left
 };
+
+// --- Strict option values: the whole text must be a decimal number in range (no hex, no "1e9" for
+// an integer, no nan). Each throws CLI::ValidationError naming the option; the fuzzer calls them.
+std::uint64_t parse_uint(const std::string& option, const std::string& text, std::uint64_t lo, std::uint64_t hi);
+/// A finite real in [lo, hi] (lo excluded if `lo_open`).
+double parse_real(const std::string& option, const std::string& text, double lo, double hi, bool lo_open = false);
+/// "X,Y" in inches (query --state).
+Point2 parse_state(const std::string& option, const std::string& text);
+/// "LOG:ROW", split at the last ':' so paths may contain colons.
+std::pair<std::string, std::size_t> parse_row_ref(const std::string& option, const std::string& text);
+/// A comma-separated list of integers in [lo, hi] (bench --particle-counts); at least one.
+std::vector<std::size_t> parse_counts(const std::string& option, const std::string& text, std::size_t lo, std::size_t hi);
 
 /// Non-empty items of a comma-separated list ("a,b,,c" -> a, b, c).
 std::vector<std::string> split_list(const std::string& s);
 
-/// --seed, --particles, --process-var, --inject-fraction, --keep-belief, --k, --floor-fraction,
-/// --sigma-x, --sigma-t, --proprio-channels, --tactile-channels. Defaults are the paper's.
-void add_filter_options(CLI::App* sub, FilterOptions& o);
+// --- Registration with the strict parsers as validators.
+CLI::Option* add_count(CLI::App* sub, const std::string& name, std::size_t& value, std::size_t lo, std::size_t hi,
+                       const std::string& help);
+CLI::Option* add_seed(CLI::App* sub, const std::string& name, std::uint64_t& value, const std::string& help);
+CLI::Option* add_real(CLI::App* sub, const std::string& name, double& value, double lo, double hi, bool lo_open,
+                      const std::string& help);
 
-/// Progress on a terminal (stderr is a TTY), silence when piped.
+struct FilterOptions {
+  LocalizerOptions localizer;
+  ModelConfig model;
+  CLI::Option* k_option = nullptr;  ///< to tell a given --k from the default (the map's k)
+};
+
+/// --k, --floor-fraction, --sigma-x, --sigma-t, --proprio-channels, --tactile-channels.
+void add_model_options(CLI::App* sub, FilterOptions& o);
+/// The model options plus --seed, --process-var, --inject-fraction and, where the command runs one
+/// filter of a chosen size over swipes, --particles and --keep-belief. Defaults are the paper's.
+void add_filter_options(CLI::App* sub, FilterOptions& o, bool particles_and_belief = true);
+
+/// Parameters the map stores are the defaults of every command that reads it: today its k.
+void apply_map_defaults(FilterOptions& o, const HapticMap& map);
+
+/// Checks a model's size limits before it is built: at most limits::kMaxChannelsPerGroup channels per
+/// group (ConfigError naming the group and the limit), k within the map; a model whose lattice tables
+/// would exceed limits::kMaxLatticeBytes is switched to the exact path (returned note says so).
+std::string check_model_limits(const std::string& model, const HapticMap& map, ModelConfig& config);
+
+/// Creates an output directory; OutputError naming it on failure (a file in the way, no permission).
+void make_output_directory(const std::string& dir);
+
+/// Prints "hapticloc CMD: warning: W" for each warning.
+void print_warnings(const std::string& command, const std::vector<std::string>& warnings);
+
+/// Progress on a terminal (stderr is a TTY), silence when piped. HAPTICLOC_PROGRESS=always|never
+/// overrides the terminal test (CI logs, tests).
 class Progress {
  public:
   explicit Progress(std::string label);
   ~Progress();
   void update(std::size_t done, std::size_t total);
+  /// A phase without a count ("building the models").
+  void status(const std::string& what);
+  /// Ends the progress line, so the next message starts on its own line.
+  void finish();
   bool enabled() const { return enabled_; }
 
  private:
   std::string label_;
   bool enabled_;
+  bool dirty_ = false;
   int last_percent_ = -1;
 };
 

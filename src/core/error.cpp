@@ -21,4 +21,7 @@ InputError::InputError(std::string file, std::size_t line, std::string field, co
       field_(std::move(field)),
       reason_(what) {}
 
+OutputError::OutputError(const std::string& path, const std::string& reason)
+    : std::runtime_error((path.empty() ? std::string("<output>") : path) + ": " + reason), path_(path) {}
+
 }  // namespace hapticloc

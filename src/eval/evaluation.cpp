@@ -6,6 +6,7 @@
 #include <thread>
 
 #include "hapticloc/core/error.hpp"
+#include "hapticloc/core/limits.hpp"
 
 namespace hapticloc {
 
@@ -73,12 +74,27 @@ Evaluation evaluate(const std::shared_ptr<const HapticMap>& map, const Corpus& t
   ev.seed = cfg.localizer.filter.seed;
   const auto ranges = swipe_ranges(test);
   ev.test_swipes = ranges.size();
+  if (!(cfg.bin_width > 0) || !std::isfinite(cfg.bin_width))
+    throw ConfigError("the curve bin width must be a positive number of inches");
+  {
+    // Bound the number of curve bins before any is made: positions span the test states.
+    double lo = 0, hi = 0;
+    for (Eigen::Index i = 0; i < test.state.rows(); ++i) {
+      const double p = position_along_swipe({test.state(i, 0), test.state(i, 1)}, ev.feature_center, ev.swipe_direction);
+      lo = i ? std::min(lo, p) : p;
+      hi = i ? std::max(hi, p) : p;
+    }
+    if (!((hi - lo) / cfg.bin_width <= limits::kMaxCurveBins))
+      throw ConfigError("a bin width of " + std::to_string(cfg.bin_width) + " in gives more than the limit of 1e6 bins over the " +
+                        std::to_string(hi - lo) + " in the test states span along the swipe; use a wider bin");
+  }
 
   std::vector<MeasurementModelPtr> models;
   for (const auto& name : cfg.models) models.push_back(make_model(name, map, cfg.model));
 
   const auto t0 = std::chrono::steady_clock::now();
   const std::size_t jobs = models.size() * ranges.size();
+  if (cfg.progress) cfg.progress(0, jobs);  // the models are built: say so before the first swipe ends
   std::vector<std::unique_ptr<SwipeResult>> results(jobs);
   std::atomic<std::size_t> next{0}, done{0};
   std::mutex progress_mutex;

@@ -47,10 +47,13 @@ StateQuery query_state(const MeasurementModel& model, const ChannelLayout& layou
 GridQuery query_grid(const MeasurementModel& model, Box2 bounds, double step, const Measurement& z) {
   if (!(step > 0) || !std::isfinite(step)) throw ConfigError("grid step must be > 0");
   GridQuery g;
-  g.nx = static_cast<std::size_t>(std::floor(bounds.width() / step + 1e-9)) + 1;
-  g.ny = static_cast<std::size_t>(std::floor(bounds.height() / step + 1e-9)) + 1;
-  if (static_cast<double>(g.nx) * static_cast<double>(g.ny) > 4e6)
-    throw ConfigError("grid of " + std::to_string(g.nx) + " x " + std::to_string(g.ny) + " points is too large");
+  // Point counts as doubles first: a tiny step would overflow the integer conversion (undefined).
+  const double fx = std::floor(bounds.width() / step + 1e-9) + 1, fy = std::floor(bounds.height() / step + 1e-9) + 1;
+  if (!(fx * fy <= 4e6))
+    throw ConfigError("grid step " + std::to_string(step) + " gives " + std::to_string(fx) + " x " + std::to_string(fy) +
+                      " points, more than the limit of 4e6 points");
+  g.nx = static_cast<std::size_t>(fx);
+  g.ny = static_cast<std::size_t>(fy);
   const auto n = static_cast<Eigen::Index>(g.nx * g.ny);
   g.points.resize(n, 2);
   for (std::size_t j = 0; j < g.ny; ++j)

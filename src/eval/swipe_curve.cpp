@@ -21,7 +21,9 @@ SwipeCurve::Acc& SwipeCurve::at(long bin) {
 
 void SwipeCurve::add(long swipe_key, double position, double error, double variance, double prior_error) {
   if (!std::isfinite(position) || !std::isfinite(error) || !std::isfinite(variance)) return;
-  Acc& a = at(static_cast<long>(std::floor(position / width_ + 0.5)));
+  const double bin = std::floor(position / width_ + 0.5);
+  if (!(std::fabs(bin) < 1e15)) return;  // beyond any long: the caller bounds the bin count (evaluate())
+  Acc& a = at(static_cast<long>(bin));
   ++a.count;
   a.err += error;
   a.var += variance;

@@ -1,9 +1,11 @@
 #include "hapticloc/eval/tactile_svd.hpp"
 
 #include <Eigen/SVD>
+#include <algorithm>
 #include <cmath>
 
 #include "hapticloc/core/error.hpp"
+#include "hapticloc/core/limits.hpp"
 
 namespace hapticloc {
 
@@ -30,7 +32,7 @@ SvdSpectrum svd_spectrum(const Eigen::MatrixXd& m, double rank_rel_tol, double r
 
 TactileSvd tactile_svd(const HapticMap& map, const TactileSvdConfig& cfg) {
   if (!(cfg.grid_step > 0) || !std::isfinite(cfg.grid_step)) throw ConfigError("SVD grid step must be > 0");
-  if (cfg.k == 0 || cfg.k > map.size())
+  if (cfg.k == 0 || cfg.k > map.size() || cfg.k > limits::kMaxK)
     throw ConfigError("SVD k must be in [1, " + std::to_string(map.size()) + "] (the map's size)");
   TactileSvd r;
   r.sensor = cfg.sensor;
@@ -49,10 +51,14 @@ TactileSvd tactile_svd(const HapticMap& map, const TactileSvdConfig& cfg) {
   }
   r.bounds = map.bounds();
   r.grid_step = cfg.grid_step;
-  r.nx = std::max<std::size_t>(1, static_cast<std::size_t>(std::floor(r.bounds.width() / cfg.grid_step + 1e-9)));
-  r.ny = std::max<std::size_t>(1, static_cast<std::size_t>(std::floor(r.bounds.height() / cfg.grid_step + 1e-9)));
-  if (static_cast<double>(r.nx) * static_cast<double>(r.ny) > 4e6)
-    throw ConfigError("SVD grid of " + std::to_string(r.nx) + " x " + std::to_string(r.ny) + " cells is too large");
+  // Cell counts as doubles first: a tiny step would overflow the integer conversion (undefined).
+  const double fx = std::max(1.0, std::floor(r.bounds.width() / cfg.grid_step + 1e-9));
+  const double fy = std::max(1.0, std::floor(r.bounds.height() / cfg.grid_step + 1e-9));
+  if (!(fx * fy <= limits::kMaxGridPoints))
+    throw ConfigError("SVD grid step " + std::to_string(cfg.grid_step) + " gives " + std::to_string(fx) + " x " +
+                      std::to_string(fy) + " cells, more than the limit of 4e6 cells");
+  r.nx = static_cast<std::size_t>(fx);
+  r.ny = static_cast<std::size_t>(fy);
   const std::size_t n = r.nx * r.ny, m = cols.size();
   r.cells.resize(static_cast<Eigen::Index>(n), 2);
   r.gamma.resize(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(m));
@@ -80,7 +86,8 @@ TactileSvd tactile_svd(const HapticMap& map, const TactileSvdConfig& cfg) {
   const Eigen::MatrixXd centred = r.gamma.rowwise() - r.gamma.colwise().mean();
   r.centred = svd_spectrum(centred, cfg.rank_rel_tol, cfg.rank_energy);
   Eigen::BDCSVD<Eigen::MatrixXd> svd(r.gamma, Eigen::ComputeThinU | Eigen::ComputeThinV);
-  const auto v = static_cast<Eigen::Index>(std::min<std::size_t>(cfg.vectors, m));
+  // The thin U has min(cells, channels) columns: a grid of fewer cells than `vectors` has fewer vectors.
+  const auto v = std::min({static_cast<Eigen::Index>(cfg.vectors), svd.matrixU().cols(), svd.matrixV().cols()});
   r.left = svd.matrixU().leftCols(v);
   r.right = svd.matrixV().leftCols(v);
   // Sign convention: each vector's largest-magnitude grid entry is positive (SVD signs are arbitrary).

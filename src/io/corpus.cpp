@@ -3,6 +3,8 @@
 #include <charconv>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
+#include <tuple>
 
 #include "hapticloc/core/error.hpp"
 #include "hapticloc/io/atomic_file.hpp"
@@ -93,12 +95,30 @@ void Corpus::append(const std::vector<LogRow>& rows) {
 
 std::string sidecar_path(const std::string& data_path) { return data_path + ".json"; }
 
-Corpus read_corpus(std::istream& in, const std::string& source, CorpusReadOptions options, Sidecar sidecar) {
+namespace {
+
+LogReaderOptions reader_options(const CorpusReadOptions& options, const std::string& unit) {
   LogReaderOptions ro;
   ro.require_state = options.require_state;
-  ro.expected = std::move(options.expected);
-  ro.inches_per_unit = inches_per_unit(sidecar.unit);
-  LogReader reader(in, source, std::move(ro));
+  ro.state_needed_by = options.state_needed_by;
+  ro.expected = options.expected;
+  ro.required = options.required;
+  ro.allow_nonfinite_measurements = options.allow_nonfinite_measurements;
+  ro.inches_per_unit = inches_per_unit(unit);
+  return ro;
+}
+
+// The CSV's unit and where it came from: an explicit override, the sidecar, or the default.
+std::pair<std::string, std::string> resolve_unit(const CorpusReadOptions& o, bool has_sidecar, const Sidecar& sc) {
+  if (!o.unit.empty()) return {o.unit, "--unit"};
+  if (has_sidecar) return {sc.unit, "its sidecar"};
+  return {o.default_unit, o.default_unit_origin};
+}
+
+Corpus read_rows(std::istream& in, const std::string& source, const CorpusReadOptions& options, Sidecar sidecar,
+                 const std::string& unit, std::uintmax_t size) {
+  (void)inches_per_unit(unit);  // ConfigError listing the valid units
+  LogReader reader(in, source, reader_options(options, unit));
 
   // Collect columns first and build the matrices once: no per-row reallocation.
   const std::size_t m = reader.channels().size();
@@ -107,8 +127,13 @@ Corpus read_corpus(std::istream& in, const std::string& source, CorpusReadOption
   c.source = source;
   c.channels = reader.channels();
   c.sidecar = std::move(sidecar);
+  c.warnings = reader.warnings();
   LogRow row;
   while (reader.next(row)) {
+    if (options.progress && size > 0 && (c.scan.size() & 4095) == 0) {
+      const auto at = in.tellg();
+      if (at >= 0) options.progress(static_cast<std::uintmax_t>(at), size);
+    }
     c.scan.push_back(row.scan);
     c.swipe.push_back(row.swipe);
     c.t.push_back(row.t);
@@ -126,7 +151,40 @@ Corpus read_corpus(std::istream& in, const std::string& source, CorpusReadOption
   c.hand = Eigen::Map<const StateMatrix>(hand.data(), n, 2);
   if (!state.empty()) c.state = Eigen::Map<const StateMatrix>(state.data(), n, 2);
   c.z = Eigen::Map<const MeasurementMatrix>(z.data(), n, static_cast<Eigen::Index>(m));
+  if (options.progress && size > 0) options.progress(size, size);
   return c;
+}
+
+}  // namespace
+
+Corpus read_corpus(std::istream& in, const std::string& source, CorpusReadOptions options, Sidecar sidecar) {
+  const std::string unit = options.unit.empty() ? sidecar.unit : options.unit;
+  return read_rows(in, source, options, std::move(sidecar), unit, 0);
+}
+
+OpenLog open_log(const std::string& path, const CorpusReadOptions& options) {
+  OpenLog log;
+  log.path = path;
+  bool has_sidecar = false;
+  if (path != "-") {
+    std::error_code ec;
+    if (std::filesystem::is_directory(path, ec)) throw InputError(path, 0, "", "is a directory, expected a CSV file");
+    auto file = std::make_unique<std::ifstream>(path, std::ios::binary);
+    if (!*file) throw InputError(path, 0, "", "cannot open the file");
+    if (std::filesystem::is_regular_file(path, ec)) log.size = std::filesystem::file_size(path, ec);
+    if (ec) log.size = 0;
+    log.file = std::move(file);
+    const std::string side = sidecar_path(path);
+    if (std::filesystem::exists(side, ec)) {
+      log.sidecar = read_sidecar(side, &log.warnings);
+      has_sidecar = true;
+    }
+  }
+  std::tie(log.unit, log.unit_origin) = resolve_unit(options, has_sidecar, log.sidecar);
+  (void)inches_per_unit(log.unit);
+  log.reader = std::make_unique<LogReader>(log.file ? *log.file : std::cin, path, reader_options(options, log.unit));
+  for (const auto& w : log.reader->warnings()) log.warnings.push_back(w);
+  return log;
 }
 
 Corpus read_corpus(const std::string& path, CorpusReadOptions options) {
@@ -134,9 +192,19 @@ Corpus read_corpus(const std::string& path, CorpusReadOptions options) {
   if (std::filesystem::is_directory(path, ec)) throw InputError(path, 0, "", "is a directory, expected a CSV file");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path, 0, "", "cannot open the file");
+  std::uintmax_t size = std::filesystem::file_size(path, ec);
+  if (ec) size = 0;
   const std::string side = sidecar_path(path);
-  Sidecar sc = std::filesystem::exists(side, ec) ? read_sidecar(side) : Sidecar{};
-  return read_corpus(in, path, std::move(options), std::move(sc));
+  std::vector<std::string> warnings;
+  const bool has_sidecar = std::filesystem::exists(side, ec);
+  Sidecar sc = has_sidecar ? read_sidecar(side, &warnings) : Sidecar{};
+  const auto [unit, origin] = resolve_unit(options, has_sidecar, sc);
+  Corpus c = read_rows(in, path, options, std::move(sc), unit, size);
+  c.unit_origin = origin;
+  c.sidecar.unit = unit;
+  warnings.insert(warnings.end(), c.warnings.begin(), c.warnings.end());
+  c.warnings = std::move(warnings);
+  return c;
 }
 
 void write_corpus(const std::string& path, const Corpus& corpus) {

@@ -7,6 +7,7 @@
 #include <unordered_map>
 
 #include "hapticloc/core/error.hpp"
+#include "hapticloc/core/limits.hpp"
 
 namespace hapticloc {
 
@@ -61,7 +62,7 @@ std::string number_problem(NumStatus st, std::string_view value) {
 
 }  // namespace
 
-bool split_csv_line(const std::string& line, std::vector<std::string>& fields) {
+bool split_csv_line(const std::string& line, std::vector<std::string>& fields, std::string* problem) {
   // Fields are reused (not reallocated) across calls: the reader calls this once per row.
   std::size_t n = 0;
   std::size_t i = 0;
@@ -75,6 +76,7 @@ bool split_csv_line(const std::string& line, std::vector<std::string>& fields) {
       for (;;) {
         if (i >= size) {
           fields.resize(n);  // the last field is the one whose quote is open
+          if (problem) *problem = "unterminated quote";
           return false;
         }
         const char c = line[i++];
@@ -87,8 +89,14 @@ bool split_csv_line(const std::string& line, std::vector<std::string>& fields) {
           break;
         }
       }
-      // Not RFC 4180, but harmless: keep anything between the closing quote and the next comma.
-      while (i < size && line[i] != ',') f += line[i++];
+      // Blanks may pad a quoted field; anything else after the closing quote ("0.5"7 would read as
+      // 0.57) is an error.
+      while (i < size && (line[i] == ' ' || line[i] == '\t')) ++i;
+      if (i < size && line[i] != ',') {
+        fields.resize(n);
+        if (problem) *problem = "text after the closing quote of a quoted field";
+        return false;
+      }
     } else {
       const std::size_t comma = line.find(',', i);
       const std::size_t end = comma == std::string::npos ? size : comma;
@@ -100,6 +108,45 @@ bool split_csv_line(const std::string& line, std::vector<std::string>& fields) {
   }
   fields.resize(n);
   return true;
+}
+
+namespace {
+
+std::string lowercase(std::string_view s) {
+  std::string out(s);
+  for (char& c : out)
+    if (c >= 'A' && c <= 'Z') c = static_cast<char>(c - 'A' + 'a');
+  return out;
+}
+
+}  // namespace
+
+std::string likely_column(const std::string& column, const ChannelLayout* expected) {
+  const std::string low = lowercase(column);
+  for (const char* r : {"scan", "swipe", "t", "hand_x", "hand_y", "x", "y"})
+    if (low == r && column != r) return r;
+  if (expected)
+    for (const auto& name : expected->names())
+      if (lowercase(name) == low && name != column) return name;
+  // A prop/tact prefix with another separator or case: "prop_gap", "Prop.gap", "tact-index-3".
+  std::string candidate;
+  for (const char* prefix : {"prop", "tact"}) {
+    if (low.rfind(prefix, 0) != 0 || low.size() < 6) continue;
+    const char sep = low[4];
+    if (sep != '.' && sep != '_' && sep != '-' && sep != ' ') continue;
+    candidate = std::string(prefix) + "." + column.substr(5);
+    if (candidate[0] == 't') {  // tact.<sensor>.<k>: the separator before a trailing index becomes a dot
+      std::size_t k = candidate.size();
+      while (k > 5 && candidate[k - 1] >= '0' && candidate[k - 1] <= '9') --k;
+      if (k < candidate.size() && k > 6 && (candidate[k - 1] == '_' || candidate[k - 1] == '-' || candidate[k - 1] == ' '))
+        candidate[k - 1] = '.';
+    }
+  }
+  if (candidate.empty() || candidate == column) return "";
+  if (expected)
+    for (const auto& name : expected->names())
+      if (lowercase(name) == lowercase(candidate)) return name;
+  return candidate;
 }
 
 namespace {
@@ -143,8 +190,9 @@ LogReader::LogReader(std::istream& in, std::string source, LogReaderOptions opti
     ++line_;
   } while (is_blank(buf_));
   if (line_ == 1 && buf_.rfind("\xEF\xBB\xBF", 0) == 0) buf_.erase(0, 3);  // UTF-8 byte order mark
-  if (!split_csv_line(buf_, header_))
-    throw InputError(source_, line_, "", "unterminated quote in the header (column " + std::to_string(header_.size()) + ")");
+  std::string problem;
+  if (!split_csv_line(buf_, header_, &problem))
+    throw InputError(source_, line_, "", problem + " in the header (column " + std::to_string(header_.size()) + ")");
   for (auto& h : header_) h = std::string(trim(h));
 
   // Only columns we use must be unique; duplicated unknown columns are ignored like any unknown column.
@@ -185,7 +233,7 @@ LogReader::LogReader(std::istream& in, std::string source, LogReaderOptions opti
       reason += ")";
     }
     if (options_.require_state && (missing.back() == "x" || missing.back() == "y"))
-      reason += "; a training corpus needs the state columns 'x' and 'y'";
+      reason += "; " + options_.state_needed_by + " needs the state columns 'x' and 'y'";
     throw InputError(source_, line_, missing.front(), reason);
   }
   if ((col_x_ < 0) != (col_y_ < 0)) {
@@ -199,12 +247,25 @@ LogReader::LogReader(std::istream& in, std::string source, LogReaderOptions opti
   col_hx_ = find("hand_x");
   col_hy_ = find("hand_y");
 
+  const ChannelLayout* expected = options_.expected ? &*options_.expected : nullptr;
+  for (const auto& name : header_) {
+    if (is_used(name)) continue;
+    const std::string meant = likely_column(name, expected);
+    if (!meant.empty())
+      warnings_.push_back(format_input_error(source_, line_, name,
+                                             "unknown column, ignored; did you mean '" + meant + "'?"));
+  }
+
   if (options_.expected) {
     channels_ = *options_.expected;
+    std::vector<bool> needed(channels_.size(), options_.required.empty());
+    for (const std::size_t i : options_.required)
+      if (i < needed.size()) needed[i] = true;
     std::vector<std::string> absent;
-    for (const auto& name : channels_.names()) {
-      const int c = find(name);
-      if (c < 0) absent.push_back(name);
+    for (std::size_t i = 0; i < channels_.size(); ++i) {
+      const std::string& name = channels_.names()[i];
+      const int c = needed[i] ? find(name) : -1;
+      if (needed[i] && c < 0) absent.push_back(name);
       channel_columns_.push_back(c);
     }
     if (!absent.empty()) {
@@ -220,6 +281,10 @@ LogReader::LogReader(std::istream& in, std::string source, LogReaderOptions opti
         names.push_back(header_[c]);
         channel_columns_.push_back(static_cast<int>(c));
       }
+    if (names.size() > limits::kMaxChannels)
+      throw InputError(source_, line_, names[limits::kMaxChannels],
+                       std::to_string(names.size()) + " measurement channels: more than the limit of " +
+                           std::to_string(limits::kMaxChannels));
     channels_ = ChannelLayout(std::move(names));  // unique: duplicates were rejected above
   }
 }
@@ -235,15 +300,16 @@ bool LogReader::next(LogRow& row) {
     ++line_;
   } while (is_blank(buf_));  // blank lines (e.g. a trailing one) carry no data
 
-  if (!split_csv_line(buf_, fields_)) {
+  std::string problem;
+  if (!split_csv_line(buf_, fields_, &problem)) {
     const std::size_t c = fields_.size() - 1;
-    throw InputError(source_, line_, c < header_.size() ? header_[c] : "", "unterminated quote");
+    throw InputError(source_, line_, c < header_.size() ? header_[c] : "", problem);
   }
   if (fields_.size() != header_.size()) {
     const std::string counts =
         "expected " + std::to_string(header_.size()) + " fields, got " + std::to_string(fields_.size());
     if (st == LineStatus::kNoNewline && fields_.size() < header_.size())
-      throw InputError(source_, line_, "", "truncated line: " + counts + " (the last line has no newline)");
+      throw TruncatedLineError(source_, line_, "", "truncated line: " + counts + " (the last line has no newline)");
     throw InputError(source_, line_, "", "wrong number of fields: " + counts);
   }
 
@@ -259,11 +325,18 @@ bool LogReader::next(LogRow& row) {
     const std::string_view f = trim(fields_[static_cast<std::size_t>(c)]);
     long v = 0;
     const auto [p, ec] = std::from_chars(f.data(), f.data() + f.size(), v);
-    if (ec == std::errc() && p == f.data() + f.size() && !f.empty()) return v;
+    auto bounded = [&](long id) {
+      if (id > limits::kMaxScanOrSwipe || id < -limits::kMaxScanOrSwipe)
+        throw InputError(source_, line_, field_name(c), "id out of range: " + quote_value(f) + " (limit +-1e9)");
+      return id;
+    };
+    if (ec == std::errc() && p == f.data() + f.size() && !f.empty()) return bounded(v);
     // Tools such as pandas write integer columns as "3.0"; an integral decimal is accepted.
     double d = 0.0;
     if (parse_double(f, d) == NumStatus::kOk && d == std::floor(d) && std::fabs(d) < 9.0e15)
-      return static_cast<long>(d);
+      return bounded(static_cast<long>(d));
+    if (ec == std::errc::result_out_of_range)
+      throw InputError(source_, line_, field_name(c), "id out of range: " + quote_value(f) + " (limit +-1e9)");
     throw InputError(source_, line_, field_name(c),
                      f.empty() ? std::string("expected an integer, got an empty field")
                                : "expected an integer, got " + quote_value(f));
@@ -273,8 +346,13 @@ bool LogReader::next(LogRow& row) {
   row.swipe = integer(col_swipe_);
   row.t = required(col_t_);
   auto length = [&](int c) {
-    const double v = options_.inches_per_unit * required(c);
+    const double raw = required(c);
+    const double v = options_.inches_per_unit * raw;
     if (!std::isfinite(v)) throw InputError(source_, line_, field_name(c), "number out of range after unit conversion");
+    if (std::fabs(v) > limits::kMaxCoordinate)
+      throw InputError(source_, line_, field_name(c),
+                       "length out of range: " + quote_value(trim(fields_[static_cast<std::size_t>(c)])) +
+                           " is beyond the limit of 1e6 inches");
     return v;
   };
   row.hand = {length(col_hx_), length(col_hy_)};
@@ -285,6 +363,10 @@ bool LogReader::next(LogRow& row) {
   row.z.resize(static_cast<Eigen::Index>(channel_columns_.size()));
   for (std::size_t k = 0; k < channel_columns_.size(); ++k) {
     const int c = channel_columns_[k];
+    if (c < 0) {  // an expected channel the caller does not read
+      row.z[static_cast<Eigen::Index>(k)] = 0.0;
+      continue;
+    }
     const std::string& f = fields_[static_cast<std::size_t>(c)];
     double v = 0.0;
     const NumStatus ns = parse_double(f, v);

@@ -1,11 +1,14 @@
 #include "hapticloc/io/sidecar.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <string_view>
 #include <sstream>
 
 #include "hapticloc/core/error.hpp"
+#include "hapticloc/core/limits.hpp"
 #include "hapticloc/io/atomic_file.hpp"
 
 namespace hapticloc {
@@ -25,6 +28,39 @@ bool is_known_key(std::string_view key) {
   return false;
 }
 
+char lower(char c) { return (c >= 'A' && c <= 'Z') ? static_cast<char>(c - 'A' + 'a') : c; }
+
+// Optimal string alignment distance (insertions, deletions, substitutions, transpositions), case-blind.
+std::size_t edit_distance(std::string_view a, std::string_view b) {
+  std::vector<std::vector<std::size_t>> d(a.size() + 1, std::vector<std::size_t>(b.size() + 1));
+  for (std::size_t i = 0; i <= a.size(); ++i) d[i][0] = i;
+  for (std::size_t j = 0; j <= b.size(); ++j) d[0][j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i)
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t cost = lower(a[i - 1]) == lower(b[j - 1]) ? 0 : 1;
+      d[i][j] = std::min({d[i - 1][j] + 1, d[i][j - 1] + 1, d[i - 1][j - 1] + cost});
+      if (i > 1 && j > 1 && lower(a[i - 1]) == lower(b[j - 2]) && lower(a[i - 2]) == lower(b[j - 1]))
+        d[i][j] = std::min(d[i][j], d[i - 2][j - 2] + 1);
+    }
+  return d[a.size()][b.size()];
+}
+
+// The known key an unknown one was probably meant to be, or empty: within 2 edits (1 for short keys).
+std::string_view likely_key(std::string_view key) {
+  if (key.size() > 64) return {};
+  std::string_view best;
+  std::size_t best_d = 3;
+  for (const auto k : kKnownKeys) {
+    const std::size_t limit = k.size() <= 4 ? 1 : 2;
+    const std::size_t dist = edit_distance(key, k);
+    if (dist <= limit && dist < best_d) {
+      best = k;
+      best_d = dist;
+    }
+  }
+  return best;
+}
+
 class Parser {
  public:
   Parser(std::string source, double scale) : source_(std::move(source)), scale_(scale) {}
@@ -41,11 +77,15 @@ class Parser {
     if (!std::isfinite(d)) fail(field, "expected a finite number");
     return d;
   }
-  double length(const json& v, const std::string& field) const { return scaled(scale_, number(v, field), field); }
-  // Unit conversion can overflow a finite value (1e308 m); never hand out an infinite length.
-  double scaled(double s, double d, const std::string& field) const {
-    const double out = s * d;
+  double length(const json& v, const std::string& field) const { return scaled(true, number(v, field), field); }
+  // Unit conversion can overflow a finite value (1e308 m); never hand out an infinite length, nor one
+  // so large that differences of positions overflow or lose every digit.
+  double scaled(bool is_length, double d, const std::string& field) const {
+    if (!is_length) return d;  // a direction: any scale, normalized by the caller
+    const double out = scale_ * d;
     if (!std::isfinite(out)) fail(field, "number out of range");
+    if (std::fabs(out) > limits::kMaxCoordinate)
+      fail(field, "length out of range: " + json(d).dump() + " is beyond the limit of 1e6 inches");
     return out;
   }
   double nonnegative_length(const json& v, const std::string& field) const {
@@ -56,7 +96,7 @@ class Parser {
 
   // A point is [x, y] or {"x": .., "y": ..}; `is_length` scales it to inches.
   Point2 point(const json& v, const std::string& field, bool is_length) const {
-    const double s = is_length ? scale_ : 1.0;
+    const bool s = is_length;
     if (v.is_array()) {
       if (v.size() != 2) fail(field, "expected [x, y], got an array of " + std::to_string(v.size()));
       return {scaled(s, number(v[0], field + "[0]"), field + "[0]"), scaled(s, number(v[1], field + "[1]"), field + "[1]")};
@@ -134,8 +174,9 @@ double inches_per_unit(const std::string& unit) {
   throw ConfigError("unknown length unit '" + unit + "' (valid units: " + kValidUnits + ")");
 }
 
-Sidecar sidecar_from_json(const nlohmann::json& j, const std::string& source) {
+Sidecar sidecar_from_json(const nlohmann::json& j, const std::string& source, std::vector<std::string>* warnings) {
   if (!j.is_object()) throw InputError(source, 0, "", std::string("expected a JSON object, got ") + j.type_name());
+  check_json_depth(j, source);  // `extra` copies values recursively
   Sidecar s;
   // The unit comes first: every length below is scaled by it.
   if (j.contains("unit")) {
@@ -166,10 +207,55 @@ Sidecar sidecar_from_json(const nlohmann::json& j, const std::string& source) {
     } else if (key == "hand") {
       s.hand = p.hand(val, key);
     } else {
+      const std::string_view meant = likely_key(key);
+      if (warnings && !meant.empty())
+        warnings->push_back(format_input_error(source, 0, key, "unknown key, kept as extra data; did you mean '" +
+                                                                   std::string(meant) + "'?"));
       s.extra[key] = val;
     }
   }
   return s;
+}
+
+void check_json_depth(const nlohmann::json& j, const std::string& source) {
+  std::vector<std::pair<const json*, int>> todo{{&j, 1}};
+  while (!todo.empty()) {
+    const auto [v, depth] = todo.back();
+    todo.pop_back();
+    if (!v->is_structured()) continue;
+    if (depth > limits::kMaxJsonDepth)
+      throw InputError(source, 0, "", "JSON nested deeper than " + std::to_string(limits::kMaxJsonDepth) + " levels");
+    for (const auto& c : *v) todo.emplace_back(&c, depth + 1);
+  }
+}
+
+nlohmann::json parse_json(const std::string& text, const std::string& source) {
+  auto line_of = [&](std::size_t byte) {
+    std::size_t line = 1;
+    const std::size_t end = std::min<std::size_t>(byte > 0 ? byte - 1 : 0, text.size());
+    for (std::size_t i = 0; i < end; ++i) line += text[i] == '\n';
+    return line;
+  };
+  // The depth is bounded while parsing, so a 100,000-deep document is never built.
+  const json::parser_callback_t bound = [&](int depth, json::parse_event_t event, json&) {
+    if ((event == json::parse_event_t::object_start || event == json::parse_event_t::array_start) &&
+        depth >= limits::kMaxJsonDepth)
+      throw InputError(source, 0, "", "JSON nested deeper than " + std::to_string(limits::kMaxJsonDepth) + " levels");
+    return true;
+  };
+  try {
+    return json::parse(text, bound);
+  } catch (const json::parse_error& e) {
+    // Report the line of the offending byte; nlohmann counts bytes from 1.
+    std::string what = e.what();
+    const std::size_t pos = what.find("syntax error");
+    throw InputError(source, line_of(e.byte), "", "malformed JSON: " + (pos == std::string::npos ? what : what.substr(pos)));
+  } catch (const json::exception& e) {
+    // Not a syntax error but still unreadable, e.g. a number that overflows a double (found by fuzz_sidecar).
+    std::string what = e.what();
+    const std::size_t pos = what.find("] ");
+    throw InputError(source, 0, "", "malformed JSON: " + (pos == std::string::npos ? what : what.substr(pos + 2)));
+  }
 }
 
 nlohmann::json sidecar_to_json(const Sidecar& s) {
@@ -196,30 +282,15 @@ nlohmann::json sidecar_to_json(const Sidecar& s) {
   return j;
 }
 
-Sidecar read_sidecar(const std::string& path) {
+Sidecar read_sidecar(const std::string& path, std::vector<std::string>* warnings) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) throw InputError(path, 0, "", "is a directory, expected a JSON sidecar file");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path, 0, "", "cannot open the sidecar file");
   std::ostringstream ss;
   ss << in.rdbuf();
-  const std::string text = ss.str();
-  json j;
-  try {
-    j = json::parse(text);
-  } catch (const json::parse_error& e) {
-    // Report the line of the offending byte; nlohmann counts bytes from 1.
-    std::size_t line = 1;
-    const std::size_t end = std::min<std::size_t>(e.byte > 0 ? e.byte - 1 : 0, text.size());
-    for (std::size_t i = 0; i < end; ++i) line += text[i] == '\n';
-    std::string what = e.what();
-    const std::size_t pos = what.find("syntax error");
-    throw InputError(path, line, "", "malformed JSON: " + (pos == std::string::npos ? what : what.substr(pos)));
-  } catch (const json::exception& e) {
-    // Not a syntax error but still unreadable, e.g. a number that overflows a double (found by fuzz_sidecar).
-    std::string what = e.what();
-    const std::size_t pos = what.find("] ");
-    throw InputError(path, 0, "", "malformed JSON: " + (pos == std::string::npos ? what : what.substr(pos + 2)));
-  }
-  return sidecar_from_json(j, path);
+  if (in.bad()) throw InputError(path, 0, "", "cannot read the sidecar file");
+  return sidecar_from_json(parse_json(ss.str(), path), path, warnings);
 }
 
 void write_sidecar(const std::string& path, const Sidecar& s) {

@@ -1,8 +1,10 @@
 #include "hapticloc/map/haptic_map.hpp"
 
 #include <cmath>
+#include <map>
 
 #include "hapticloc/core/error.hpp"
+#include "hapticloc/core/limits.hpp"
 
 namespace hapticloc {
 
@@ -37,6 +39,9 @@ std::shared_ptr<const HapticMap> HapticMap::build(const Corpus& corpus, MapConfi
     const std::size_t line = i < corpus.line.size() ? corpus.line[i] : 0;
     if (!std::isfinite(corpus.state(r, 0)) || !std::isfinite(corpus.state(r, 1)))
       throw InputError(src, line, std::isfinite(corpus.state(r, 0)) ? "y" : "x", "state is not finite");
+    if (std::fabs(corpus.state(r, 0)) > limits::kMaxCoordinate || std::fabs(corpus.state(r, 1)) > limits::kMaxCoordinate)
+      throw InputError(src, line, std::fabs(corpus.state(r, 0)) > limits::kMaxCoordinate ? "x" : "y",
+                       "state beyond the limit of 1e6 inches");
     for (Eigen::Index c = 0; c < corpus.z.cols(); ++c)
       if (!std::isfinite(corpus.z(r, c)))
         throw InputError(src, line, corpus.channels.names()[static_cast<std::size_t>(c)], "measurement is not finite");
@@ -44,8 +49,11 @@ std::shared_ptr<const HapticMap> HapticMap::build(const Corpus& corpus, MapConfi
   const Box2 box = bounding_box(corpus.state);
   if (box.width() <= 0.0 && box.height() <= 0.0)
     throw InputError(src, 0, "x", "all training states are identical: the map cannot tell states apart");
+  // Dense ids in order of first appearance: no arithmetic on user ids, so none can overflow or collide.
   std::vector<long> ids(corpus.size());
-  for (std::size_t i = 0; i < corpus.size(); ++i) ids[i] = corpus.scan[i] * 100000L + corpus.swipe[i];
+  std::map<std::pair<long, long>, long> dense;
+  for (std::size_t i = 0; i < corpus.size(); ++i)
+    ids[i] = dense.emplace(std::pair{corpus.scan[i], corpus.swipe[i]}, static_cast<long>(dense.size())).first->second;
   return std::make_shared<const HapticMap>(corpus.state, corpus.z, corpus.channels, corpus.sidecar, config, src,
                                            std::move(ids));
 }

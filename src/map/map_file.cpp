@@ -8,6 +8,7 @@
 #include <limits>
 
 #include "hapticloc/core/error.hpp"
+#include "hapticloc/core/limits.hpp"
 #include "hapticloc/io/atomic_file.hpp"
 
 namespace hapticloc {
@@ -139,7 +140,9 @@ void save_map(const HapticMap& map, const std::string& path) {
   w.u64(map.config().k);
   w.u64(m);
   for (const auto& name : map.channels().names()) w.str(name);
-  w.str(sidecar_to_json(map.meta()).dump());
+  nlohmann::json meta = sidecar_to_json(map.meta());
+  meta["data_unit"] = map.meta().unit;  // the corpus CSV's unit: the default unit of the logs read against the map
+  w.str(meta.dump());
   w.str(map.source());
   w.u64(n);
   w.f64s(map.states().data(), n * 2);
@@ -241,6 +244,16 @@ std::shared_ptr<const HapticMap> load_map(const std::string& path) {
   r.f64s(z.data(), static_cast<std::size_t>(n * m), "measurements");
   for (auto& id : ids) id = static_cast<long>(r.i64("swipe id"));
 
+  for (const auto& name : names) {
+    // Only names a corpus could have given: a CSV reader would never produce "x", "" or a NUL byte.
+    bool printable = true;
+    for (const unsigned char c : name) printable = printable && c >= 0x20 && c != 0x7f;
+    if (!ChannelLayout::is_measurement_column(name) || !printable || name.size() > 256)
+      r.corrupt("channel name " + nlohmann::json(name).dump(-1, ' ', true, nlohmann::json::error_handler_t::replace) +
+                " is not a prop.* or tact.* channel");
+  }
+  if (m > limits::kMaxChannels)
+    r.corrupt(std::to_string(m) + " channels: more than the limit of " + std::to_string(limits::kMaxChannels));
   ChannelLayout channels;
   try {
     channels = ChannelLayout(std::move(names));
@@ -249,7 +262,21 @@ std::shared_ptr<const HapticMap> load_map(const std::string& path) {
   }
   Sidecar meta;
   try {
-    meta = sidecar_from_json(nlohmann::json::parse(sidecar_text), path + " (embedded sidecar)");
+    const std::string where = path + " (embedded sidecar)";
+    nlohmann::json j = parse_json(sidecar_text, where);
+    std::string data_unit = "inch";
+    if (j.is_object() && j.contains("data_unit")) {
+      if (!j["data_unit"].is_string()) r.corrupt("embedded sidecar: 'data_unit' is not a string");
+      data_unit = j["data_unit"].get<std::string>();
+      j.erase("data_unit");
+      try {
+        (void)inches_per_unit(data_unit);
+      } catch (const ConfigError& e) {
+        r.corrupt(std::string("embedded sidecar: 'data_unit': ") + e.what());
+      }
+    }
+    meta = sidecar_from_json(j, where);
+    meta.unit = data_unit;
   } catch (const nlohmann::json::exception& e) {
     r.corrupt(std::string("embedded sidecar: ") + e.what());
   }
@@ -260,6 +287,7 @@ std::shared_ptr<const HapticMap> load_map(const std::string& path) {
   if (config.k == 0 || config.k > n)
     r.corrupt("k = " + std::to_string(config.k) + " is not in [1, " + std::to_string(n) + "]");
   if (!states.allFinite()) r.corrupt("non-finite state");
+  if (states.cwiseAbs().maxCoeff() > limits::kMaxCoordinate) r.corrupt("a state beyond the limit of 1e6 inches");
   if (!z.allFinite()) r.corrupt("non-finite measurement");
   const Box2 box = bounding_box(states);
   if (box.width() <= 0.0 && box.height() <= 0.0) r.corrupt("all states are identical");

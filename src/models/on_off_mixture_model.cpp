@@ -27,15 +27,15 @@ OnOffMixtureModel::OnOffMixtureModel(std::shared_ptr<const HapticMap> map, std::
     region_ = map_->meta().on_feature;
   } else {
     throw ConfigError("model '" + name_ + "' needs an on-feature region (Section IV-A), but " + src +
-                      " has none: add 'on_feature' (discs and/or boxes) to the training corpus sidecar JSON and "
-                      "retrain, or set ModelConfig::on_feature");
+                      " has none: add the sidecar key 'on_feature' (discs and/or boxes) to the training corpus's "
+                      "sidecar JSON and retrain");
   }
 
   const HandGeometry* hand = config.hand ? &*config.hand : (map_->meta().hand ? &*map_->meta().hand : nullptr);
   if (!hand)
     throw ConfigError("model '" + name_ + "' needs the hand geometry (tactile sensor offsets from the thumb, Eq. 11), "
-                      "but " + src + " has none: add 'hand' to the training corpus sidecar JSON and retrain, or set "
-                      "ModelConfig::hand");
+                      "but " + src + " has none: add the sidecar key 'hand' to the training corpus's sidecar JSON and "
+                      "retrain");
   std::string missing;
   for (const auto& g : groups)
     if (!hand->has(g.sensor)) missing += (missing.empty() ? "'" : ", '") + g.sensor + "'";

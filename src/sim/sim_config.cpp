@@ -1,9 +1,14 @@
 #include "hapticloc/sim/sim_config.hpp"
 
 #include <cmath>
+#include <limits>
 #include <set>
 
+#include <fstream>
+#include <sstream>
+
 #include "hapticloc/core/error.hpp"
+#include "hapticloc/io/sidecar.hpp"
 #include "hapticloc/sim/feature.hpp"
 
 namespace hapticloc::sim {
@@ -99,18 +104,28 @@ void section_from_json(const nlohmann::json& j, const std::string& name, S& s) {
       v = x.get<double>();
     } else {
       if (!x.is_number_integer()) throw ConfigError(where + " must be an integer");
+      // Range first: get<T>() of a value that does not fit T would wrap silently.
+      const bool negative = !x.is_number_unsigned() && x.get<long long>() < 0;
       if constexpr (std::is_unsigned_v<T>) {
-        if (x.is_number_unsigned()) v = x.get<T>();
-        else if (x.get<long long>() < 0) throw ConfigError(where + " must be non-negative");
-        else v = static_cast<T>(x.get<long long>());
+        if (negative) throw ConfigError(where + " must be non-negative");
+        if (x.get<unsigned long long>() > std::numeric_limits<T>::max()) throw ConfigError(where + " is out of range");
+        v = static_cast<T>(x.get<unsigned long long>());
       } else {
-        v = x.get<T>();
+        if (negative ? x.get<long long>() < std::numeric_limits<T>::min()
+                     : x.get<unsigned long long>() > static_cast<unsigned long long>(std::numeric_limits<T>::max()))
+          throw ConfigError(where + " is out of range");
+        v = static_cast<T>(x.get<long long>());
       }
     }
   }, static_cast<S*>(nullptr));
   for (const auto& [key, value] : j.items())
     if (!known.count(key)) throw ConfigError("simulator config: unknown key '" + name + "." + key + "'");
 }
+
+constexpr double kMaxValue = 1e6;     // any real parameter
+constexpr int kMaxCount = 100000;     // any protocol count
+constexpr double kMaxRows = 1e7;      // rows of one simulation (~1.5 GB of corpus at 19 channels)
+constexpr int kMaxWaves = 1000;       // plane waves per material field (cost per sample)
 
 void require(bool ok, const std::string& what) {
   if (!ok) throw ConfigError("simulator config: " + what);
@@ -128,6 +143,10 @@ void validate(const SimConfig& c) {
       if constexpr (std::is_same_v<T, Point2>) ok = std::isfinite(v.x) && std::isfinite(v.y);
       else if constexpr (std::is_floating_point_v<T>) ok = std::isfinite(v);
       require(ok, std::string(section) + "." + key + " must be finite");
+      bool small = true;
+      if constexpr (std::is_same_v<T, Point2>) small = std::fabs(v.x) <= kMaxValue && std::fabs(v.y) <= kMaxValue;
+      else if constexpr (std::is_floating_point_v<T>) small = std::fabs(v) <= kMaxValue;
+      require(small, std::string(section) + "." + key + " must be within +-1e6");
     }, tag);
   };
   finite("protocol", c.protocol, static_cast<ProtocolConfig*>(nullptr));
@@ -147,6 +166,15 @@ void validate(const SimConfig& c) {
   require(p.return_time >= 0, "protocol.return_time must be >= 0");
   require(p.test_swipes >= 1, "protocol.test_swipes must be >= 1");
   require(p.test_swipe_spacing >= 0, "protocol.test_swipe_spacing must be >= 0 (0: auto)");
+  // Sizes bound the run's time and memory (docs/simulator.md, limits).
+  require(p.train_scans <= kMaxCount && p.swipes_per_scan <= kMaxCount && p.samples_per_swipe <= kMaxCount &&
+              p.test_swipes <= kMaxCount,
+          "protocol counts must be <= 100000 each");
+  const double rows = (static_cast<double>(p.train_scans) * p.swipes_per_scan + p.test_swipes) * p.samples_per_swipe;
+  require(rows <= kMaxRows, "the protocol simulates " + std::to_string(static_cast<long long>(rows)) +
+                                " rows, more than the limit of 10,000,000 (train_scans * swipes_per_scan + "
+                                "test_swipes) * samples_per_swipe");
+  require(c.material.variation_waves <= kMaxWaves, "material.variation_waves must be <= 1000");
   const auto& h = c.hand;
   require(h.squeeze_force > 0, "hand.squeeze_force must be > 0");
   require(h.tip_radius > 0, "hand.tip_radius must be > 0");
@@ -201,6 +229,26 @@ SimConfig sim_config_from_json(const nlohmann::json& j) {
     }
   }
   return c;
+}
+
+SimConfig sim_config_from_text(const std::string& text, const std::string& source) {
+  const nlohmann::json j = parse_json(text, source);  // InputError naming the source
+  try {
+    SimConfig c = sim_config_from_json(j);
+    validate(c);
+    return c;
+  } catch (const ConfigError& e) {
+    throw InputError(source, 0, "", e.what());
+  }
+}
+
+SimConfig read_sim_config(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path, 0, "", "cannot open the simulator config");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  if (in.bad()) throw InputError(path, 0, "", "cannot read the simulator config");
+  return sim_config_from_text(ss.str(), path);
 }
 
 }  // namespace hapticloc::sim

@@ -90,7 +90,7 @@ TEST_F(BumpPipeline, BenchReportsEveryMeasurementWithItsBaseline) {
   EXPECT_NE(r.out.find("tactile-gmm"), std::string::npos);
   const auto bad = run_cli("bench --map '" + path("map.hlmap") + "' --log '" + path("test.csv") + "' --particle-counts 75,0");
   EXPECT_EQ(bad.exit_code, 2);
-  EXPECT_NE(bad.err.find("--particle-counts: '0' is not a positive integer"), std::string::npos) << bad.err;
+  EXPECT_NE(bad.err.find("--particle-counts: '0' is out of range: the limit is [1, 10000000]"), std::string::npos) << bad.err;
 }
 
 TEST_F(BumpPipeline, LocalizeWritesOneRowPerInputRow) {

@@ -56,6 +56,22 @@ TEST(SvdSpectrum, RanksOfAKnownMatrix) {
   EXPECT_THROW(svd_spectrum(m, 1e-3, 1.5), ConfigError);
 }
 
+// Issue 11: a grid of fewer cells than the vectors asked for (analyze --grid 1.5 on a 1 x 1 in map)
+// read past U's columns (heap over-read, garbage in singular_vectors.csv). Now it keeps what exists.
+TEST(TactileSvd, GridOfFewerCellsThanVectorsKeepsOnlyTheVectorsThatExist) {
+  const auto map = rank2_map();
+  TactileSvdConfig cfg;
+  cfg.sensor = "s";
+  cfg.grid_step = 0.6;  // a 1 x 1 in map: a 1 x 1 grid, one cell
+  const TactileSvd r = tactile_svd(*map, cfg);
+  ASSERT_EQ(r.nx * r.ny, 1u);
+  EXPECT_EQ(r.left.rows(), 1);
+  EXPECT_EQ(r.left.cols(), 1);  // min(cells, channels, vectors)
+  EXPECT_NEAR(std::abs(r.left(0, 0)), 1.0, 1e-12);
+  cfg.grid_step = 1e-300;  // the cell count would overflow the integer conversion
+  EXPECT_THROW(tactile_svd(*map, cfg), ConfigError);
+}
+
 TEST(TactileSvd, SyntheticMapHasItsKnownRank) {
   const auto map = rank2_map();
   TactileSvdConfig cfg;

@@ -1,6 +1,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <sys/stat.h>
+
 #include <filesystem>
 
 #include "hapticloc/core/error.hpp"
@@ -57,16 +59,54 @@ TEST(AtomicFile, AbortKeepsThePreviousFile) {
   EXPECT_EQ(count_files(dir.path()), 1u);
 }
 
-TEST(AtomicFile, UnwritableDirectoryIsAnInputErrorNamingThePath) {
+TEST(AtomicFile, UnwritableDirectoryIsAnOutputErrorNamingThePath) {
   TempDir dir;
   const std::string path = dir.file("no/such/dir/out.txt");
   try {
     AtomicFile f(path);
     FAIL();
-  } catch (const InputError& e) {
-    EXPECT_EQ(e.file(), path);
-    EXPECT_THAT(e.reason(), ::testing::HasSubstr("cannot write"));
+  } catch (const OutputError& e) {
+    EXPECT_EQ(e.path(), path);
+    EXPECT_THAT(e.what(), ::testing::HasSubstr("cannot write"));
   }
+}
+
+// Issue 11: a write error (here ENOSPC from /dev/full) is an error, never a silent loss.
+TEST(AtomicFile, WriteErrorOfADeviceIsAnOutputError) {
+  AtomicFile f("/dev/full");
+  EXPECT_TRUE(f.direct());
+  f.stream() << std::string(1 << 16, 'x');
+  EXPECT_THROW(f.commit(), OutputError);
+}
+
+// Issue 11: the rename never replaces a special file or a link.
+TEST(AtomicFile, DevicesAreWrittenInPlaceAndLinksKeepTheirTarget) {
+  {
+    AtomicFile f("/dev/null");
+    EXPECT_TRUE(f.direct());
+    f.stream() << "discarded";
+    f.commit();
+  }
+  struct stat st {};
+  ASSERT_EQ(::stat("/dev/null", &st), 0);
+  EXPECT_TRUE(S_ISCHR(st.st_mode));
+
+  TempDir dir;
+  write_text(dir.file("real.txt"), "old");
+  std::filesystem::create_symlink(dir.file("real.txt"), dir.file("link.txt"));
+  {
+    AtomicFile f(dir.file("link.txt"));
+    EXPECT_FALSE(f.direct());
+    f.stream() << "new";
+    f.commit();
+  }
+  EXPECT_TRUE(std::filesystem::is_symlink(dir.file("link.txt")));
+  EXPECT_EQ(read_text(dir.file("real.txt")), "new");
+
+  std::filesystem::create_directory(dir.file("sub"));
+  EXPECT_THROW(AtomicFile f(dir.file("sub")), OutputError);
+  std::filesystem::create_symlink(dir.file("missing"), dir.file("dangling"));
+  EXPECT_THROW(AtomicFile f(dir.file("dangling")), OutputError);
 }
 
 }  // namespace

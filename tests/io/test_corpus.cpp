@@ -32,7 +32,8 @@ Corpus make_corpus(std::size_t n, bool with_state = true) {
     r.swipe = static_cast<long>(i / 10 % 5);
     r.t = 0.1 * static_cast<double>(i % 10) + 1e-17;
     r.hand = {g(rng), 1.0 / 3.0 + g(rng)};
-    if (with_state) r.state = Point2{std::ldexp(g(rng), -30), 1e300 * g(rng)};
+    // Tiny and large (within the 1e6 in coordinate limit) values: every digit must survive.
+    if (with_state) r.state = Point2{std::ldexp(g(rng), -30), 1e5 * g(rng)};
     r.z = Measurement(4);
     r.z << g(rng), 5e-324 * static_cast<double>(i % 3), -0.0, std::nextafter(1.0, 2.0);
     r.line = i + 2;

@@ -268,7 +268,7 @@ TEST(LogReaderErrors, TruncatedFinalLineAfterEarlierRowsWereReturned) {
   try {
     r.next(row);
     FAIL() << "expected InputError";
-  } catch (const InputError& e) {
+  } catch (const TruncatedLineError& e) {  // its own type: callers never match message text (issue 9)
     EXPECT_EQ(e.line(), 3u);
     EXPECT_THAT(e.reason(), HasSubstr("truncated line"));
     EXPECT_THAT(e.reason(), HasSubstr("expected 9 fields, got 8"));
@@ -276,6 +276,72 @@ TEST(LogReaderErrors, TruncatedFinalLineAfterEarlierRowsWereReturned) {
   EXPECT_FALSE(r.next(row));  // and the caller can stop there
   // A complete final line without newline is fine.
   EXPECT_EQ(read_all(kHeader + "0,0,0,0,0,0,0,1,2").size(), 1u);
+}
+
+// Issue 11: "0.5"7 read as 0.57; anything but blanks after a closing quote is an error.
+TEST(SplitCsvLine, TextAfterAClosingQuoteIsAnError) {
+  std::vector<std::string> f;
+  std::string problem;
+  EXPECT_FALSE(split_csv_line(R"(1,"0.5"7,2)", f, &problem));
+  EXPECT_EQ(problem, "text after the closing quote of a quoted field");
+  EXPECT_EQ(f.size(), 2u);  // the offending field is the last
+  ASSERT_TRUE(split_csv_line(R"(1,"0.5"  ,2)", f));
+  EXPECT_THAT(f, ElementsAre("1", "0.5", "2"));
+  const auto e = read_error(kHeader + "0,0,0,0,0,0,0,\"0.5\"7,1\n");
+  EXPECT_EQ(e.line(), 2u);
+  EXPECT_EQ(e.field(), "prop.a");
+  EXPECT_THAT(e.reason(), HasSubstr("text after the closing quote"));
+}
+
+// Issue 11: unknown columns that look like a channel or a required column are a warning with the
+// probable name; other unknown columns stay silently ignored.
+TEST(LogReader, ChannelLikeUnknownColumnsWarnWithTheProbableName) {
+  EXPECT_EQ(likely_column("prop_gap"), "prop.gap");
+  EXPECT_EQ(likely_column("Prop.gap"), "prop.gap");
+  EXPECT_EQ(likely_column("prop-gap"), "prop.gap");
+  EXPECT_EQ(likely_column("tact_middle_tip_3"), "tact.middle_tip.3");
+  EXPECT_EQ(likely_column("Hand_X"), "hand_x");
+  EXPECT_EQ(likely_column("comment"), "");
+  EXPECT_EQ(likely_column("properties"), "");
+  const ChannelLayout layout({"prop.Gap"});
+  EXPECT_EQ(likely_column("prop.gap", &layout), "prop.Gap");
+
+  std::istringstream in("scan,swipe,t,hand_x,hand_y,x,y,prop.a,prop_gap,notes\n0,0,0,0,0,0,0,1,2,hi\n");
+  LogReader r(in, "c.csv");
+  ASSERT_EQ(r.warnings().size(), 1u);
+  EXPECT_EQ(r.warnings()[0], "c.csv:1: field 'prop_gap': unknown column, ignored; did you mean 'prop.gap'?");
+  EXPECT_EQ(r.channels().size(), 1u);
+}
+
+// Issue 11: a model that reads only prop.* must not require the tact.* channels of the map.
+TEST(LogReader, OnlyTheRequiredChannelsOfTheExpectedLayoutMustBePresent) {
+  LogReaderOptions o;
+  o.expected = ChannelLayout({"prop.a", "tact.s.0", "tact.s.1"});
+  o.required = {0};
+  const auto rows = read_all("scan,swipe,t,hand_x,hand_y,prop.a\n0,0,0,0,0,7\n", o);
+  ASSERT_EQ(rows.size(), 1u);
+  ASSERT_EQ(rows[0].z.size(), 3);
+  EXPECT_EQ(rows[0].z[0], 7.0);
+  EXPECT_EQ(rows[0].z[1], 0.0);  // not read
+  o.required = {0, 2};
+  const auto e = read_error("scan,swipe,t,hand_x,hand_y,prop.a\n0,0,0,0,0,7\n", o);
+  EXPECT_EQ(e.field(), "tact.s.1");
+  EXPECT_THAT(e.reason(), HasSubstr("1 of 3 missing"));
+}
+
+// Issue 11: coordinates of 1e308 passed train and failed later; scan = 2^63-1 overflowed an id.
+TEST(LogReaderErrors, CoordinatesAndIdsBeyondTheLimits) {
+  auto e = read_error(kHeader + "0,0,0,0,0,1e308,0,1,2\n");
+  EXPECT_EQ(e.field(), "x");
+  EXPECT_THAT(e.reason(), HasSubstr("beyond the limit of 1e6 inches"));
+  e = read_error(kHeader + "0,0,0,1e300,0,0,0,1,2\n");
+  EXPECT_EQ(e.field(), "hand_x");
+  e = read_error(kHeader + "9223372036854775807,0,0,0,0,0,0,1,2\n");
+  EXPECT_EQ(e.field(), "scan");
+  EXPECT_THAT(e.reason(), HasSubstr("id out of range"));
+  e = read_error(kHeader + "0,99999999999999999999,0,0,0,0,0,1,2\n");
+  EXPECT_EQ(e.field(), "swipe");
+  EXPECT_THAT(e.reason(), HasSubstr("id out of range"));
 }
 
 }  // namespace

@@ -154,5 +154,46 @@ TEST(SidecarErrors, MalformedJsonNamesFileAndLine) {
   EXPECT_THROW(read_sidecar(dir.file("missing.json")), InputError);
 }
 
+// Issue 11: a sidecar nested 100,000 levels deep overflowed the stack (SIGSEGV) when converted.
+TEST(SidecarErrors, NestingDeeperThanTheLimitIsAnErrorNotACrash) {
+  TempDir d;
+  const std::string deep = "{\"extra\": " + std::string(100000, '[') + std::string(100000, ']') + "}";
+  write_text(d.file("s.json"), deep);
+  try {
+    read_sidecar(d.file("s.json"));
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.file(), d.file("s.json"));
+    EXPECT_THAT(e.reason(), HasSubstr("nested deeper than 64 levels"));
+  }
+  // Already-parsed JSON (a library caller) is checked without recursion too.
+  json j = json::array();
+  for (int i = 0; i < 200; ++i) j = json::array({j});
+  EXPECT_THROW(sidecar_from_json(json{{"extra", j}}, "s.json"), InputError);
+  json ok = json::array();
+  for (int i = 0; i < 60; ++i) ok = json::array({ok});
+  EXPECT_NO_THROW(sidecar_from_json(json{{"extra", ok}}, "s.json"));
+}
+
+// Issue 11: "units" (meant "unit") went to `extra` without a word and the data was read as inches.
+TEST(Sidecar, KeyTyposWarnWithTheLikelyKey) {
+  std::vector<std::string> warnings;
+  const Sidecar s = sidecar_from_json(json::parse(R"({"units": "mm", "Feature": "bump", "seed": 3, "simulator": {}})"),
+                                      "s.json", &warnings);
+  ASSERT_EQ(warnings.size(), 2u);
+  EXPECT_EQ(warnings[0], "s.json: field 'Feature': unknown key, kept as extra data; did you mean 'feature'?");
+  EXPECT_EQ(warnings[1], "s.json: field 'units': unknown key, kept as extra data; did you mean 'unit'?");
+  EXPECT_EQ(s.unit, "inch");
+  EXPECT_TRUE(s.extra.contains("units"));
+}
+
+// Issue 11: a centre of 1e308 mm gave positions of -4.6e17 (an overflowing conversion later on).
+TEST(SidecarErrors, LengthsBeyondTheLimitAreErrors) {
+  const auto e = from_json_error(R"({"unit": "mm", "feature_center": [1e308, 0]})");
+  EXPECT_EQ(e.field(), "feature_center[0]");
+  EXPECT_THAT(e.reason(), HasSubstr("beyond the limit of 1e6 inches"));
+  EXPECT_NO_THROW(sidecar_from_json(json::parse(R"({"swipe_direction": [1e300, 0]})"), "s.json"));  // a direction
+}
+
 }  // namespace
 }  // namespace hapticloc

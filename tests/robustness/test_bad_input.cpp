@@ -217,15 +217,18 @@ TEST_F(WithMap, EmptyLog) {
   expect_log_rejected(log, log + ":1: empty file: expected a header row");
 }
 
-TEST_F(WithMap, BadRowMidLogKeepsTheCompleteRowsBefore) {
+TEST_F(WithMap, BadRowMidLogLeavesNothingUnderTheOutputName) {
   const std::string log = d_.file("log.csv"), out = d_.file("out.csv");
   write_text(log, kHeader + rows(3) + "0,0,0.1,0.2,0.3,0.2,0.3,abc,1\n" + rows(3));
-  const auto r = run_cli("localize --map " + q(map_) + " --log " + q(log) + " --out " + q(out));
+  auto r = run_cli("localize --map " + q(map_) + " --log " + q(log) + " --out " + q(out));
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_EQ(r.err, "hapticloc: error: " + log + ":5: field 'prop.a': expected a number, got 'abc'\n");
-  // A stream's consumer already has the rows before the error: they stay, complete.
-  const std::string text = read_text(out);
-  EXPECT_EQ(std::count(text.begin(), text.end(), '\n'), 4);  // header + 3 rows
+  // A failed command leaves no partial output under a final name (issue 11)...
+  EXPECT_FALSE(fs::exists(out));
+  // ...while a stream's consumer already has the complete rows before the error.
+  r = run_cli("localize --map " + q(map_) + " --log " + q(log) + " --out -");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 4);  // header + 3 rows
 }
 
 class MapFileRejects : public WithMap {

@@ -209,7 +209,10 @@ TEST_F(CliFaults, LocalizeStreamKilledHalfWayLeavesCompleteLinesOnly) {
     ::close(in_pipe[1]);
     const int devnull = ::open("/dev/null", O_WRONLY);
     ::dup2(devnull, 2);
-    ::execl(HAPTICLOC_CLI, HAPTICLOC_CLI, "localize", "--map", map_.c_str(), "--log", "-", "--out", out.c_str(),
+    // Streamed to standard output (a file --out is written to a temporary and renamed when complete).
+    const int file = ::open(out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    ::dup2(file, 1);
+    ::execl(HAPTICLOC_CLI, HAPTICLOC_CLI, "localize", "--map", map_.c_str(), "--log", "-", "--out", "-",
             static_cast<char*>(nullptr));
     ::_exit(127);
   }

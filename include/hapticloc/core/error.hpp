@@ -26,6 +26,13 @@ class InputError : public std::runtime_error {
   std::string reason_;
 };
 
+/// A data file that ends in the middle of a line (its writer was killed): the rows before it are
+/// complete. Callers that stream a live log may stop there instead of failing.
+class TruncatedLineError : public InputError {
+ public:
+  using InputError::InputError;
+};
+
 /// Message format: "FILE:LINE: field 'FIELD': REASON" (parts omitted when absent).
 std::string format_input_error(const std::string& file, std::size_t line, const std::string& field,
                                const std::string& reason);
@@ -34,6 +41,17 @@ std::string format_input_error(const std::string& file, std::size_t line, const 
 class ConfigError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
+};
+
+/// An output could not be written (disk full, no permission, a directory in the way). Nothing is left
+/// under the output's final name. The CLI exits with status 3.
+class OutputError : public std::runtime_error {
+ public:
+  OutputError(const std::string& path, const std::string& reason);
+  const std::string& path() const { return path_; }
+
+ private:
+  std::string path_;
 };
 
 }  // namespace hapticloc

@@ -4,6 +4,7 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "hapticloc/core/region.hpp"
 #include "hapticloc/core/types.hpp"
@@ -25,11 +26,21 @@ struct Sidecar {
   nlohmann::json extra = nlohmann::json::object();  ///< everything else (e.g. simulator parameters, seed)
 };
 
+/// Parses JSON `text` from `source` with the nesting depth bounded by limits::kMaxJsonDepth (deeper
+/// documents would overflow the stack of any recursive consumer). InputError naming the source and
+/// line on a syntax error, a number out of range or a too-deep document.
+nlohmann::json parse_json(const std::string& text, const std::string& source);
+/// InputError if `j` nests deeper than limits::kMaxJsonDepth. Iterative: safe on any depth.
+void check_json_depth(const nlohmann::json& j, const std::string& source);
+
 /// Reads `path`; throws InputError naming the file and the JSON field on any problem.
-/// Lengths are converted to inches.
-Sidecar read_sidecar(const std::string& path);
+/// Lengths are converted to inches; a length beyond limits::kMaxCoordinate is an error. Unknown
+/// top-level keys go to `extra`; one within a small edit distance of a known key (a typo such as
+/// "units") adds a warning naming the likely key to `warnings`, if given.
+Sidecar read_sidecar(const std::string& path, std::vector<std::string>* warnings = nullptr);
 /// Same from parsed JSON (`source` names the origin for errors).
-Sidecar sidecar_from_json(const nlohmann::json& j, const std::string& source);
+Sidecar sidecar_from_json(const nlohmann::json& j, const std::string& source,
+                          std::vector<std::string>* warnings = nullptr);
 /// Serializes in inches (unit "inch").
 nlohmann::json sidecar_to_json(const Sidecar& s);
 /// Writes atomically (temporary file + rename).

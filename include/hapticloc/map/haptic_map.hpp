@@ -33,7 +33,8 @@ class HapticMap {
   Box2 bounds() const { return bounds_; }
   /// Per-channel standard deviation over the whole corpus (for scale-free covariance floors).
   const Eigen::VectorXd& channel_std() const { return channel_std_; }
-  /// Swipe id of each training row (scan * 100000 + swipe), for analyses per swipe.
+  /// Swipe id of each training row (one id per (scan, swipe) pair, 0, 1, ... in order of first
+  /// appearance), for analyses per swipe.
   const std::vector<long>& swipe_ids() const { return swipe_ids_; }
 
   HapticMap(StateMatrix states, MeasurementMatrix z, ChannelLayout channels, Sidecar meta, MapConfig config,

@@ -91,12 +91,19 @@ struct SimConfig {
 };
 
 /// Throws ConfigError naming the first invalid parameter (non-positive counts or sizes, negative
-/// sigmas, probabilities outside [0, 1], unknown feature).
+/// sigmas, probabilities outside [0, 1], unknown feature) or the first beyond a limit that bounds a
+/// run's time and memory (real values within +-1e6, counts <= 100000, <= 1e7 simulated rows,
+/// variation_waves <= 1000; docs/simulator.md).
 void validate(const SimConfig& config);
 
 nlohmann::json to_json(const SimConfig& config);
 /// Inverse of to_json; keys absent from `j` keep their defaults. Throws ConfigError on a wrong type
 /// or an unknown key (naming it).
 SimConfig sim_config_from_json(const nlohmann::json& j);
+/// Reads and validates a JSON config file (nesting bounded like a sidecar's). InputError naming the
+/// file on any problem, including a parameter beyond the limits of validate().
+SimConfig read_sim_config(const std::string& path);
+/// The same from the file's text (`source` names it in errors).
+SimConfig sim_config_from_text(const std::string& text, const std::string& source);
 
 }  // namespace hapticloc::sim
