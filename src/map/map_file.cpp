@@ -263,7 +263,12 @@ std::shared_ptr<const HapticMap> load_map(const std::string& path) {
   Sidecar meta;
   try {
     const std::string where = path + " (embedded sidecar)";
-    nlohmann::json j = parse_json(sidecar_text, where);
+    nlohmann::json j;
+    try {
+      j = parse_json(sidecar_text, where);
+    } catch (const InputError& e) {
+      r.corrupt("embedded sidecar: " + e.reason());
+    }
     std::string data_unit = "inch";
     if (j.is_object() && j.contains("data_unit")) {
       if (!j["data_unit"].is_string()) r.corrupt("embedded sidecar: 'data_unit' is not a string");

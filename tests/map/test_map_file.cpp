@@ -1,6 +1,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <limits>
+
 #include <chrono>
 #include <cstring>
 #include <filesystem>
@@ -74,6 +76,23 @@ struct MapFileTest : ::testing::Test {
   std::string bytes() const { return read_text(path); }
   void rewrite(const std::string& b) const { write_text(path, b); }
 };
+
+// Issue 11: the map records the unit its corpus was in (the default unit of logs read against it),
+// and swipe ids are dense, so scan = 2^63-1 cannot overflow an id (it did: scan * 100000).
+TEST(MapFile, StoresTheCorpusUnitAndDenseSwipeIds) {
+  TempDir dir;
+  Corpus c = make_corpus(40, 3);
+  c.sidecar.unit = "mm";
+  for (auto& s : c.scan) s = s == 0 ? std::numeric_limits<long>::max() : s;
+  const auto map = HapticMap::build(c, MapConfig{5});
+  EXPECT_EQ(map->swipe_ids().front(), 0);
+  EXPECT_EQ(map->swipe_ids().back(), 3);  // 4 (scan, swipe) pairs
+  save_map(*map, dir.file("m.hlmap"));
+  const auto back = load_map(dir.file("m.hlmap"));
+  EXPECT_EQ(back->meta().unit, "mm");
+  EXPECT_EQ(back->swipe_ids(), map->swipe_ids());
+  EXPECT_EQ(back->meta().feature_center, map->meta().feature_center);  // lengths stay in inches
+}
 
 TEST(Fnv1a64, KnownVectors) {
   EXPECT_EQ(fnv1a64("", 0), 0xcbf29ce484222325ULL);
@@ -216,6 +235,15 @@ TEST_F(MapFileTest, ValidatesLikeBuild) {
   // Embedded sidecar that is not JSON.
   rewrite(with_payload(u64(1) + u64(1) + u64(6) + "prop.a" + u64(2) + "{]" + u64(1) + "s" + u64(0)));
   EXPECT_THAT(load_error(path).reason(), HasSubstr("sidecar"));
+  // Issue 11: an embedded sidecar nested 100,000 deep overflowed the stack; and channel names a CSV
+  // could never give ("x", empty, a NUL byte) are corrupt.
+  const std::string deep = "{\"a\":" + std::string(100000, '[') + std::string(100000, ']') + "}";
+  rewrite(with_payload(u64(1) + u64(1) + u64(6) + "prop.a" + u64(deep.size()) + deep + u64(1) + "s" + u64(0)));
+  EXPECT_THAT(load_error(path).reason(), HasSubstr("embedded sidecar: JSON nested deeper than 64 levels"));
+  for (const std::string& name : {std::string("x"), std::string(), std::string("prop.\0", 6)}) {
+    rewrite(with_payload(u64(1) + u64(1) + u64(name.size()) + name + u64(2) + "{}" + u64(1) + "s" + u64(0)));
+    EXPECT_THAT(load_error(path).reason(), HasSubstr("is not a prop.* or tact.* channel")) << name;
+  }
 }
 
 TEST(MapFile, LoadsTheFullSizeMapInMilliseconds) {
