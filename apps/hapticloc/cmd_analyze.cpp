@@ -43,6 +43,7 @@ void add_analyze(CLI::App& app) {
   add_real(sub, "--rank-energy", args->svd.rank_energy, 1e-6, 1.0, false, "Energy rank: share of sum sigma^2");
   sub->callback([args, k] {
     require_input_file(args->map);
+    check_output_directory(args->out);
     const std::string json_path = (std::filesystem::path(args->out) / "analysis.json").string();
     const std::string csv_path = (std::filesystem::path(args->out) / "singular_vectors.csv").string();
     refuse_outputs_over_inputs({{"--out", json_path}, {"--out", csv_path}}, {{"--map", args->map}});

@@ -123,6 +123,7 @@ void add_evaluate(CLI::App& app) {
   add_filter_options(sub, args->filter);
   sub->callback([args] {
     cfg_check_models(args->models);
+    check_output_directory(args->out);
     require_input_file(args->map);
     require_input_file(args->log);
     const std::string curve_path = (std::filesystem::path(args->out) / "curve.csv").string();

@@ -98,13 +98,23 @@ void add_localize(CLI::App& app) {
     Progress progress("localize " + args->log);
     const Box2 box = map->bounds();
     const double far = std::max({box.width(), box.height(), 1e-9});
-    bool warned_far = false;
+    bool warned_far = false, warned_hand = false;
+    Point2 swipe_start;
     LogRow row;
     std::size_t rows = 0;
     try {
       while (log.reader->next(row)) {
         const auto r = loc.process(row);
         writer.write(record(row, r));
+        if (r.reset) swipe_start = row.hand;
+        if (!warned_hand && norm(row.hand - swipe_start) > 3 * std::hypot(box.width(), box.height())) {
+          // A swipe's hand track much longer than the map: most often a unit mismatch too.
+          warned_hand = true;
+          std::cerr << "hapticloc localize: warning: " << args->log << ":" << row.line
+                    << ": the hand moved " << norm(row.hand - swipe_start) << " in within one swipe, more than 3 times "
+                    << "the map's diagonal: the log is read in " << log.unit << " (" << log.unit_origin
+                    << "), the map's corpus was in " << map->meta().unit << "; if they differ, give --unit or a sidecar\n";
+        }
         ++rows;
         if (r.skipped)
           std::cerr << "hapticloc localize: warning: " << args->log << ":" << row.line

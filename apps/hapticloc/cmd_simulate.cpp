@@ -34,6 +34,7 @@ void add_simulate(CLI::App& app) {
   sub->callback([args, feature_opt] {
     const auto t0 = std::chrono::steady_clock::now();
     sim::SimConfig config;
+    check_output_directory(args->out);
     const std::string train = (std::filesystem::path(args->out) / "train.csv").string();
     const std::string test = (std::filesystem::path(args->out) / "test.csv").string();
     if (!args->config.empty()) {

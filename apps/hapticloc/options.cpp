@@ -226,6 +226,14 @@ void make_output_directory(const std::string& dir) {
   if (!std::filesystem::is_directory(dir, ec)) throw OutputError(dir, "exists and is not a directory");
 }
 
+void check_output_directory(const std::string& dir) {
+  std::error_code ec;
+  std::filesystem::path p = std::filesystem::absolute(dir, ec);
+  while (!p.empty() && !std::filesystem::exists(p, ec) && p.has_parent_path() && p.parent_path() != p) p = p.parent_path();
+  if (std::filesystem::exists(p, ec) && !std::filesystem::is_directory(p, ec))
+    throw OutputError(dir, "cannot create the output directory: " + p.string() + " is not a directory");
+}
+
 void print_warnings(const std::string& command, const std::vector<std::string>& warnings) {
   for (const auto& w : warnings) std::cerr << "hapticloc " << command << ": warning: " << w << "\n";
 }

@@ -68,6 +68,9 @@ std::string check_model_limits(const std::string& model, const HapticMap& map, M
 
 /// Creates an output directory; OutputError naming it on failure (a file in the way, no permission).
 void make_output_directory(const std::string& dir);
+/// The same checks without creating anything, for before the work: OutputError if `dir` or its
+/// nearest existing ancestor is not a directory.
+void check_output_directory(const std::string& dir);
 
 /// Prints "hapticloc CMD: warning: W" for each warning.
 void print_warnings(const std::string& command, const std::vector<std::string>& warnings);

@@ -410,6 +410,7 @@ TEST_F(SharpEdges, ALogsUnitDefaultsToItsMapsAndAFarEstimateNamesTheUnits) {
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_THAT(r.err, HasSubstr("is far outside the map's states (x in [0, 1], y in [0, 1] in): the log is read in inch "
                                "(the unit of the map's training corpus (the log has no sidecar)), the map's corpus was in inch"));
+  EXPECT_THAT(r.err, HasSubstr("within one swipe, more than 3 times the map's diagonal: the log is read in inch"));
   r = run_cli("evaluate --map " + q(map_) + " --log " + q(d_.file("mmlog.csv")) + " --out " + q(d_.file("e")) + " --quiet");
   EXPECT_THAT(r.err, HasSubstr("are far outside the map's"));
 }
