@@ -38,7 +38,7 @@ void add_analyze(CLI::App& app) {
   sub->add_option("--out", args->out, "Directory for analysis.json and singular_vectors.csv")->required();
   sub->add_option("--sensor", args->svd.sensor, "Tactile sensor (channels tact.<sensor>.*)")->capture_default_str();
   add_real(sub, "--grid", args->svd.grid_step, 0.0, 1e6, true, "Grid cell size, inches");
-  auto* k = add_count(sub, "--k", args->svd.k, 1, limits::kMaxK, "Neighbours of the Eq. 6 mean (default: the map's k)");
+  auto* k = add_count(sub, "--k", args->svd.k, 1, limits::kMaxK, "Neighbours of the Eq. 6 mean (default: the map's k)")->default_str("");
   add_real(sub, "--rank-tol", args->svd.rank_rel_tol, 1e-15, 0.999999, false, "Numerical rank: sigma_i > tol * sigma_1");
   add_real(sub, "--rank-energy", args->svd.rank_energy, 1e-6, 1.0, false, "Energy rank: share of sum sigma^2");
   sub->callback([args, k] {

@@ -132,7 +132,8 @@ CLI::Option* add_real(CLI::App* sub, const std::string& name, double& value, dou
 void add_model_options(CLI::App* sub, FilterOptions& o) {
   auto& m = o.model;
   o.k_option = add_count(sub, "--k", m.k, 1, limits::kMaxK,
-                         "Neighbours of the local Gaussians, Eq. 4-7 (default: the k stored in the map)");
+                         "Neighbours of the local Gaussians, Eq. 4-7 (default: the k stored in the map)")
+                   ->default_str("");  // not ModelConfig's 30: the map's k
   add_real(sub, "--floor-fraction", m.floor_fraction, 0.0, 1e3, false,
            "Covariance floor as a fraction of each channel's corpus std");
   add_real(sub, "--sigma-x", m.gmm_sigma_x, 0.0, 1e6, true, "Sigma_x = diag(s) of Eq. 9, inches^2 (paper: 0.0075)");

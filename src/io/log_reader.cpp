@@ -248,13 +248,17 @@ LogReader::LogReader(std::istream& in, std::string source, LogReaderOptions opti
   col_hy_ = find("hand_y");
 
   const ChannelLayout* expected = options_.expected ? &*options_.expected : nullptr;
+  std::size_t near_misses = 0;
   for (const auto& name : header_) {
     if (is_used(name)) continue;
     const std::string meant = likely_column(name, expected);
-    if (!meant.empty())
-      warnings_.push_back(format_input_error(source_, line_, name,
-                                             "unknown column, ignored; did you mean '" + meant + "'?"));
+    if (meant.empty()) continue;
+    if (++near_misses <= 10)  // a header of thousands of them must not become thousands of lines
+      warnings_.push_back(format_input_error(source_, line_, name, "unknown column, ignored; did you mean '" + meant + "'?"));
   }
+  if (near_misses > 10)
+    warnings_.push_back(format_input_error(source_, line_, "", std::to_string(near_misses - 10) +
+                                                                  " more unknown columns that look like channels, ignored"));
 
   if (options_.expected) {
     channels_ = *options_.expected;
