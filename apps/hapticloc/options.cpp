@@ -114,6 +114,13 @@ CLI::Option* add_count(CLI::App* sub, const std::string& name, std::size_t& valu
       ->check(validator([=](const std::string& s) { parse_uint(name, s, lo, hi); }, ""));
 }
 
+CLI::Option* add_count(CLI::App* sub, const std::string& name, int& value, int lo, int hi, const std::string& help) {
+  return sub->add_option(name, value, help + " [" + std::to_string(lo) + ", " + std::to_string(hi) + "]")
+      ->capture_default_str()
+      ->type_name("INT")
+      ->check(validator([=](const std::string& s) { parse_uint(name, s, static_cast<std::uint64_t>(lo), static_cast<std::uint64_t>(hi)); }, ""));
+}
+
 CLI::Option* add_seed(CLI::App* sub, const std::string& name, std::uint64_t& value, const std::string& help) {
   return sub->add_option(name, value, help)
       ->capture_default_str()
@@ -159,6 +166,26 @@ void add_model_options(CLI::App* sub, FilterOptions& o) {
           ""));
   sub->add_option("--proprio-channels", m.proprio_channels, "Channel selector of the proprioceptive part")->capture_default_str();
   sub->add_option("--tactile-channels", m.tactile_channels, "Channel selector of the tactile part")->capture_default_str();
+  sub->add_option("--state-grid", m.state_grid,
+                  "Lattice spacing the models are evaluated on, inches: 'auto' (from the data, coarsened within the "
+                  "lattice's node and memory limits), 0 exact, or a spacing")
+      ->default_str("auto")
+      ->type_name("REAL|auto")
+      ->transform(CLI::Validator(
+          [](std::string& s) -> std::string {
+            if (s == "auto") {
+              s = "-1";  // ModelConfig: < 0 is auto
+              return {};
+            }
+            try {
+              parse_real("--state-grid", s, 0.0, 1e6, false);
+            } catch (const CLI::ValidationError& e) {
+              const std::string w = e.what();
+              return w.substr(w.find(": ") + 2) + " or 'auto'";
+            }
+            return {};
+          },
+          ""));
 }
 
 void add_filter_options(CLI::App* sub, FilterOptions& o, bool particles_and_belief) {
@@ -167,6 +194,7 @@ void add_filter_options(CLI::App* sub, FilterOptions& o, bool particles_and_beli
   if (particles_and_belief) add_count(sub, "--particles", f.particles, 1, limits::kMaxParticles, "Particle count (paper: 75)");
   add_real(sub, "--process-var", f.process_var, 0.0, 1e6, false, "Q = diag(q), inches^2 (paper: 0.0004)");
   add_real(sub, "--inject-fraction", f.inject_fraction, 0.0, 1.0, false, "Fraction re-drawn uniformly each step (paper: 0.13)");
+  add_count(sub, "--filter-threads", f.threads, 1, 256, "Threads of the filter's per-particle loops (results do not depend on it)");
   if (particles_and_belief)
     sub->add_flag("--keep-belief", o.localizer.keep_belief_across_swipes, "Keep the belief across swipes (multi-swipe tasks)");
   add_model_options(sub, o);
@@ -185,39 +213,23 @@ std::string check_model_limits(const std::string& model, const HapticMap& map, M
   struct Group {
     std::string name;
     std::size_t d;
-    bool lattice;  // a local Gaussian part with precomputed per-node moments
   };
   std::vector<Group> groups;
   const bool proprio = model.rfind("proprio", 0) == 0;
   const bool tactile = model.find("tactile") != std::string::npos;
-  const bool gaussian_tactile = model == "proprio+tactile" || model == "tactile";
   if (proprio)
     groups.push_back({"the proprioceptive channels (" + config.proprio_channels + ")",
-                      select_channels(map.channels(), config.proprio_channels, model).size(), true});
+                      select_channels(map.channels(), config.proprio_channels, model).size()});
   if (tactile)
     for (const auto& g : tactile_groups(map.channels(), config.tactile_channels, model))
-      groups.push_back({"tactile sensor '" + g.sensor + "'", g.channels.size(), gaussian_tactile});
+      groups.push_back({"tactile sensor '" + g.sensor + "'", g.channels.size()});
   for (const auto& g : groups)
     if (g.d > limits::kMaxChannelsPerGroup)
       throw ConfigError("model '" + model + "': " + g.name + " has " + std::to_string(g.d) +
                         " channels, more than the limit of " + std::to_string(limits::kMaxChannelsPerGroup) +
                         " per group (a local Gaussian needs d^2 memory and d^3 time); select fewer with "
                         "--proprio-channels / --tactile-channels");
-  if (!(config.state_grid > 0)) return {};
-  // The lattice of LocalGaussianModel: nodes over the map plus a 0.1 in margin, d + d^2 doubles each.
-  const Box2 b = map.bounds();
-  const double h = config.state_grid;
-  const double nodes = (std::ceil((b.x_max + 0.1) / h) - std::floor((b.x_min - 0.1) / h) + 1) *
-                       (std::ceil((b.y_max + 0.1) / h) - std::floor((b.y_min - 0.1) / h) + 1);
-  double bytes = 0;
-  for (const auto& g : groups)
-    if (g.lattice) bytes += nodes * static_cast<double>(g.d + g.d * g.d + 2) * 8.0;
-  if (bytes <= limits::kMaxLatticeBytes) return {};
-  config.state_grid = 0.0;
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.1f GiB", bytes / (1024.0 * 1024.0 * 1024.0));
-  return "model '" + model + "': its lattice tables would need " + buf +
-         " (limit 1 GiB), so it is evaluated on the exact path (same density, slower)";
+  return {};  // the lattice's memory is bounded by the registry (choose_lattice coarsens it)
 }
 
 void make_output_directory(const std::string& dir) {

@@ -42,6 +42,7 @@ std::vector<std::string> split_list(const std::string& s);
 // --- Registration with the strict parsers as validators.
 CLI::Option* add_count(CLI::App* sub, const std::string& name, std::size_t& value, std::size_t lo, std::size_t hi,
                        const std::string& help);
+CLI::Option* add_count(CLI::App* sub, const std::string& name, int& value, int lo, int hi, const std::string& help);
 CLI::Option* add_seed(CLI::App* sub, const std::string& name, std::uint64_t& value, const std::string& help);
 CLI::Option* add_real(CLI::App* sub, const std::string& name, double& value, double lo, double hi, bool lo_open,
                       const std::string& help);
@@ -52,9 +53,9 @@ struct FilterOptions {
   CLI::Option* k_option = nullptr;  ///< to tell a given --k from the default (the map's k)
 };
 
-/// --k, --floor-fraction, --sigma-x, --sigma-t, --proprio-channels, --tactile-channels.
+/// --k, --floor-fraction, --sigma-x, --sigma-t, --proprio-channels, --tactile-channels, --state-grid.
 void add_model_options(CLI::App* sub, FilterOptions& o);
-/// The model options plus --seed, --process-var, --inject-fraction and, where the command runs one
+/// The model options plus --seed, --process-var, --inject-fraction, --filter-threads and, where the command runs one
 /// filter of a chosen size over swipes, --particles and --keep-belief. Defaults are the paper's.
 void add_filter_options(CLI::App* sub, FilterOptions& o, bool particles_and_belief = true);
 
@@ -62,8 +63,8 @@ void add_filter_options(CLI::App* sub, FilterOptions& o, bool particles_and_beli
 void apply_map_defaults(FilterOptions& o, const HapticMap& map);
 
 /// Checks a model's size limits before it is built: at most limits::kMaxChannelsPerGroup channels per
-/// group (ConfigError naming the group and the limit), k within the map; a model whose lattice tables
-/// would exceed limits::kMaxLatticeBytes is switched to the exact path (returned note says so).
+/// group (ConfigError naming the group and the limit), k within the map. The lattice's nodes and
+/// memory are bounded by the registry (choose_lattice). Returns a note to print, or empty.
 std::string check_model_limits(const std::string& model, const HapticMap& map, ModelConfig& config);
 
 /// Creates an output directory; OutputError naming it on failure (a file in the way, no permission).

@@ -114,7 +114,7 @@ TEST_F(Conventions, MessagesUseTheCliWords) {
   r = run_cli("localize --map " + q(map_) + " --log " + q(log_) + " --out " + q(d_.file("o.csv")) +
               " --model proprio+tactile-gmm-onoff");
   EXPECT_EQ(r.exit_code, 2);
-  EXPECT_THAT(r.err, HasSubstr("sidecar key 'on_feature'"));
+  EXPECT_THAT(r.err, HasSubstr("add 'on_feature' (discs and/or boxes) to the training corpus sidecar JSON"));
   EXPECT_THAT(r.err, Not(HasSubstr("ModelConfig")));
 }
 

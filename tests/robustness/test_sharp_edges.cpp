@@ -267,7 +267,7 @@ TEST_F(SharpEdges, SizesBeyondTheLimitsAreRefusedNamingTheLimit) {
   EXPECT_FALSE(fs::exists(d_.file("sim")));
 }
 
-TEST_F(SharpEdges, ManyChannelsAreRefusedPerGroupOrFallBackToTheExactPath) {
+TEST_F(SharpEdges, ManyChannelsAreRefusedPerGroupAndWideMapsStayBounded) {
   auto wide = [&](int channels, int n, double extent) {
     std::string s = "scan,swipe,t,hand_x,hand_y,x,y";
     for (int c = 0; c < channels; ++c) s += ",prop.c" + std::to_string(c);
@@ -291,13 +291,13 @@ TEST_F(SharpEdges, ManyChannelsAreRefusedPerGroupOrFallBackToTheExactPath) {
                    q(d_.file("o.csv")));
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_THAT(r.err, HasSubstr("has 203 channels, more than the limit of 128 per group"));
-  // 100 channels over 10 x 10 in: the lattice would need ~80 GiB, so the exact path is used.
+  // 100 channels over 10 x 10 in: a fine lattice would need ~80 GiB; the registry coarsens it within
+  // its memory limit, and the run completes.
   write_text(d_.file("big.csv"), wide(100, 49, 10.0));
   ASSERT_EQ(run_cli("train --corpus " + q(d_.file("big.csv")) + " --out " + q(d_.file("big.hlmap"))).exit_code, 0);
   r = run_cli("localize --map " + q(d_.file("big.hlmap")) + " --log " + q(d_.file("big.csv")) + " --out " +
               q(d_.file("o.csv")) + " --particles 20");
   EXPECT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_THAT(r.err, HasSubstr("so it is evaluated on the exact path"));
   EXPECT_EQ(lines_of(read_text(d_.file("o.csv"))), 50u);
 }
 

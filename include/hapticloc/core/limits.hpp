@@ -20,9 +20,7 @@ inline constexpr std::size_t kMaxChannelsPerGroup = 128;
 inline constexpr std::size_t kMaxK = 1000;
 /// Particles of one filter.
 inline constexpr std::size_t kMaxParticles = 10'000'000;
-/// Memory of the precomputed state-lattice tables of one model part; beyond it the part is
-/// evaluated on the exact path (same density, slower, no tables).
-inline constexpr double kMaxLatticeBytes = 1024.0 * 1024.0 * 1024.0;
+// The state lattice's nodes and memory: kMaxLatticeNodes, kMaxLatticeBytes in models/model_registry.hpp.
 /// Points of a `query --grid` or cells of an `analyze --grid`.
 inline constexpr double kMaxGridPoints = 4e6;
 /// Bins of an evaluation curve.
