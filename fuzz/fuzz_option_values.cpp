@@ -13,7 +13,7 @@ namespace {
 
 const char* const kOptions[] = {"--seed",  "--particles",      "--process-var", "--inject-fraction", "--k",
                                 "--floor-fraction", "--sigma-x", "--sigma-t",     "--proprio-channels",
-                                "--tactile-channels"};
+                                "--tactile-channels", "--state-grid", "--filter-threads"};
 
 }  // namespace
 
@@ -56,7 +56,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         const auto& f = o.localizer.filter;
         if (f.particles < 1 || !std::isfinite(f.process_var) || !(f.inject_fraction >= 0 && f.inject_fraction <= 1) ||
             o.model.k < 1 || !std::isfinite(o.model.gmm_sigma_x) || !std::isfinite(o.model.gmm_sigma_t) ||
-            !std::isfinite(o.model.floor_fraction))
+            !std::isfinite(o.model.floor_fraction) || !std::isfinite(o.model.state_grid) || f.threads < 1)
           __builtin_trap();
       }
     }
