@@ -38,8 +38,11 @@ if(HAPTICLOC_FUZZ)
   target_link_options(hapticloc_options INTERFACE -fsanitize=address,undefined)
 endif()
 
-# One static library per layer (core -> io -> sim -> map -> models -> filter -> eval); each layer links
-# only the layers to its left. hapticloc::hapticloc is the umbrella.
+# One static library per layer; each links only layers to its left:
+#   core -> io -> map -> models -> filter   (the runtime: a robot process that localizes links filter only)
+#           io -> sim                        (the simulator)
+#   filter + sim -> eval                     (experiments, figures, reports)
+# hapticloc::hapticloc is the umbrella.
 set(_hl_layers)
 function(hapticloc_layer name)
   cmake_parse_arguments(L "" "" "DEPS" ${ARGN})
@@ -65,7 +68,8 @@ hapticloc_layer(map DEPS hapticloc_io)
 # Header-only and private to the neighbour index: not part of the installed interface.
 target_link_libraries(hapticloc_map PRIVATE $<BUILD_INTERFACE:nanoflann::nanoflann>)
 hapticloc_layer(models DEPS hapticloc_map)
-hapticloc_layer(filter DEPS hapticloc_models)
+# The Localizer steps over io's LogRow: io is named, not only reached through models -> map.
+hapticloc_layer(filter DEPS hapticloc_models hapticloc_io)
 foreach(_t hapticloc_models hapticloc_filter)
   if(OpenMP_CXX_FOUND)
     target_link_libraries(${_t} PUBLIC OpenMP::OpenMP_CXX)

@@ -9,6 +9,7 @@
 #include "commands.hpp"
 #include "hapticloc/core/error.hpp"
 #include "hapticloc/eval/evaluation.hpp"
+#include "hapticloc/eval/report.hpp"
 #include "hapticloc/io/atomic_file.hpp"
 #include "hapticloc/io/corpus.hpp"
 #include "hapticloc/io/paths.hpp"
@@ -22,39 +23,6 @@ namespace {
 // Before any file is read: --models must name at least one model.
 void cfg_check_models(const std::string& models) {
   if (split_list(models).empty()) throw ConfigError("--models names no model");
-}
-
-nlohmann::json num(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
-
-nlohmann::json summary_json(const Evaluation& ev) {
-  nlohmann::json j;
-  j["feature"] = ev.feature;
-  j["test_swipes"] = ev.test_swipes;
-  j["wall_s"] = ev.wall_s;
-  j["seed"] = ev.seed;
-  j["feature_center"] = {ev.feature_center.x, ev.feature_center.y};
-  j["feature_radius"] = ev.feature_radius;
-  j["models"] = nlohmann::json::object();
-  for (const auto& m : ev.models) {
-    const auto& s = m.summary;
-    j["models"][m.model] = {
-        {"min_mean_error", num(s.min_mean_error)},
-        {"min_at", num(s.min_at)},
-        {"window_mean_error", num(s.window_mean_error)},
-        {"window_mean_variance", num(s.window_mean_variance)},
-        {"final_mean_error", num(s.final_mean_error)},
-        {"prior_mean_error", num(s.prior_mean_error)},
-        {"pre_contact_mean_error", num(s.pre_contact_mean_error)},
-        {"pre_contact_mean_variance", num(s.pre_contact_mean_variance)},
-        {"post_contact_mean_error", num(s.post_contact_mean_error)},
-        {"steps", m.steps},
-        {"skipped_rows", m.skipped_rows},
-        {"underflow_steps", m.underflow_steps},
-        {"filter_s", m.wall_s},
-        {"updates_per_s", m.wall_s > 0 ? static_cast<double>(m.steps) / m.wall_s : 0.0},
-    };
-  }
-  return j;
 }
 
 void print_table(const Evaluation& ev, std::ostream& os) {
@@ -170,19 +138,9 @@ void add_evaluate(CLI::App& app) {
     // Both files are complete before either is renamed into place: a full disk leaves neither.
     make_output_directory(args->out);
     AtomicFile curve(curve_path);
-    {
-      auto& os = curve.stream();
-      os << "model,position,mean_error,mean_variance,prior_error,steps,swipes\n";
-      char buf[256];
-      for (const auto& m : ev.models)
-        for (const auto& b : m.curve) {
-          std::snprintf(buf, sizeof buf, "%s,%.4f,%.6g,%.6g,%.6g,%zu,%zu\n", m.model.c_str(), b.position, b.mean_error,
-                        b.mean_variance, b.mean_prior_error, b.count, b.swipes);
-          os << buf;
-        }
-    }
+    curve.stream() << evaluation_curve_csv(ev);
     AtomicFile summary(summary_path);
-    summary.stream() << summary_json(ev).dump(2) << "\n";
+    summary.stream() << evaluation_summary_json(ev).dump(2) << "\n";
     curve.close();
     summary.close();
     curve.commit();

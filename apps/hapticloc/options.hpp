@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "hapticloc/core/types.hpp"
-#include "hapticloc/eval/localizer.hpp"
+#include "hapticloc/filter/localizer.hpp"
 #include "hapticloc/map/haptic_map.hpp"
 #include "hapticloc/models/model_registry.hpp"
 

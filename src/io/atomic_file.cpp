@@ -1,5 +1,6 @@
 #include "hapticloc/io/atomic_file.hpp"
 
+#include <fcntl.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -46,6 +47,27 @@ extern "C" void remove_temporaries_and_die(int sig) {
 }
 
 std::string errno_text(int err) { return err ? std::strerror(err) : "unknown error"; }
+
+// fsync, retried on EINTR. Returns 0 or the errno of the failure.
+int fsync_fd(int fd) {
+  while (::fsync(fd) != 0) {
+    if (errno != EINTR) return errno;
+  }
+  return 0;
+}
+
+// Opens `path` with `flags`, fsyncs and closes it. Returns 0 or the errno of the first failure.
+// `allow_unsupported`: a directory on a file system that cannot sync directories (EINVAL/ENOTSUP) is
+// not an error (the rename is then as durable as that file system makes it).
+int sync_path(const std::string& path, int flags, bool allow_unsupported) {
+  const int fd = ::open(path.c_str(), flags | O_CLOEXEC);
+  if (fd < 0) return errno;
+  int err = fsync_fd(fd);
+  if (allow_unsupported && (err == EINVAL || err == ENOTSUP)) err = 0;
+  // Linux releases the descriptor even when close fails; never retry it.
+  if (::close(fd) != 0 && err == 0) err = errno;
+  return err;
+}
 
 }  // namespace
 
@@ -111,6 +133,14 @@ void AtomicFile::close() {
     if (!tmp_.empty()) std::remove(tmp_.c_str());
     throw OutputError(path_, "write failed: " + errno_text(err) + "; nothing was written under this name");
   }
+  if (direct_) return;  // a device or FIFO: nothing to make durable
+  // The data reaches the disk before the name points at it: without this a power cut after the
+  // rename can leave PATH naming an empty or partial file.
+  if (const int sync_err = sync_path(tmp_, O_RDONLY, false); sync_err != 0) {
+    std::remove(tmp_.c_str());
+    throw OutputError(path_, "cannot flush the temporary file to disk: " + errno_text(sync_err) +
+                                 "; nothing was written under this name");
+  }
 }
 
 void AtomicFile::commit() {
@@ -121,8 +151,14 @@ void AtomicFile::commit() {
     std::remove(tmp_.c_str());
     throw OutputError(path_, "cannot rename the temporary file into place: " + errno_text(err));
   }
-  committed_ = true;
+  committed_ = true;  // the temporary is gone: nothing left for the destructor
   unregister_temporary(slot_);
+  if (direct_) return;
+  // The rename is a change of the directory: sync it so the new name survives a power cut.
+  const std::filesystem::path parent = std::filesystem::path(path_).parent_path();
+  const std::string dir = parent.empty() ? std::string(".") : parent.string();
+  if (const int err = sync_path(dir, O_RDONLY | O_DIRECTORY, true); err != 0)
+    throw OutputError(path_, "cannot flush the directory " + dir + " to disk: " + errno_text(err));
 }
 
 }  // namespace hapticloc

@@ -5,10 +5,11 @@
 
 #include "hapticloc/core/error.hpp"
 #include "hapticloc/core/limits.hpp"
+#include "hapticloc/io/sidecar.hpp"
 
 namespace hapticloc {
 
-HapticMap::HapticMap(StateMatrix states, MeasurementMatrix z, ChannelLayout channels, Sidecar meta, MapConfig config,
+HapticMap::HapticMap(StateMatrix states, MeasurementMatrix z, ChannelLayout channels, MaterialInfo meta, MapConfig config,
                      std::string source, std::vector<long> swipe_ids)
     : states_(std::move(states)),
       z_(std::move(z)),
@@ -54,7 +55,7 @@ std::shared_ptr<const HapticMap> HapticMap::build(const Corpus& corpus, MapConfi
   std::map<std::pair<long, long>, long> dense;
   for (std::size_t i = 0; i < corpus.size(); ++i)
     ids[i] = dense.emplace(std::pair{corpus.scan[i], corpus.swipe[i]}, static_cast<long>(dense.size())).first->second;
-  return std::make_shared<const HapticMap>(corpus.state, corpus.z, corpus.channels, corpus.sidecar, config, src,
+  return std::make_shared<const HapticMap>(corpus.state, corpus.z, corpus.channels, material_info(corpus.sidecar), config, src,
                                            std::move(ids));
 }
 

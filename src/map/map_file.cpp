@@ -10,6 +10,7 @@
 #include "hapticloc/core/error.hpp"
 #include "hapticloc/core/limits.hpp"
 #include "hapticloc/io/atomic_file.hpp"
+#include "hapticloc/io/sidecar.hpp"
 
 namespace hapticloc {
 
@@ -140,7 +141,7 @@ void save_map(const HapticMap& map, const std::string& path) {
   w.u64(map.config().k);
   w.u64(m);
   for (const auto& name : map.channels().names()) w.str(name);
-  nlohmann::json meta = sidecar_to_json(map.meta());
+  nlohmann::json meta = sidecar_to_json(sidecar_of(map.meta()));
   meta["data_unit"] = map.meta().unit;  // the corpus CSV's unit: the default unit of the logs read against the map
   w.str(meta.dump());
   w.str(map.source());
@@ -260,7 +261,7 @@ std::shared_ptr<const HapticMap> load_map(const std::string& path) {
   } catch (const ConfigError& e) {
     r.corrupt(e.what());
   }
-  Sidecar meta;
+  MaterialInfo meta;
   try {
     const std::string where = path + " (embedded sidecar)";
     nlohmann::json j;
@@ -280,7 +281,7 @@ std::shared_ptr<const HapticMap> load_map(const std::string& path) {
         r.corrupt(std::string("embedded sidecar: 'data_unit': ") + e.what());
       }
     }
-    meta = sidecar_from_json(j, where);
+    meta = material_info(sidecar_from_json(j, where));
     meta.unit = data_unit;
   } catch (const nlohmann::json::exception& e) {
     r.corrupt(std::string("embedded sidecar: ") + e.what());

@@ -10,6 +10,7 @@
 #include <sstream>
 #include <string>
 
+#include "support/cli_support.hpp"
 #include "support/test_support.hpp"
 
 namespace hapticloc {

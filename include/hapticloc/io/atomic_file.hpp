@@ -1,12 +1,14 @@
 #pragma once
-// Atomic writes: content goes to `PATH.tmp.<pid>` and is renamed over PATH on commit(), so a killed
-// process never leaves a half-written file under the final name, and two processes writing the same
+// Atomic, durable writes: content goes to `PATH.tmp.<pid>`; close() flushes it to the disk (fsync),
+// commit() renames it over PATH and fsyncs PATH's directory, so PATH holds the old content or the
+// complete new one after a killed process and after a power cut, and two processes writing the same
 // PATH never interleave (the last commit wins, complete). Every write is checked: a failure (disk
 // full, EFBIG, EIO) throws OutputError and leaves nothing under PATH.
 //
 // Targets that are not regular files are never replaced by the rename: a character device or FIFO
-// (/dev/null, /dev/stdout, a named pipe) is written directly (direct() is true), a symbolic link has
-// its target replaced (the link stays), and a directory or socket is refused.
+// (/dev/null, /dev/stdout, a named pipe) is written directly (direct() is true; no temporary, no
+// fsync), a symbolic link has its target replaced (the link stays), and a directory or socket is
+// refused.
 #include <fstream>
 #include <string>
 
@@ -20,14 +22,18 @@ class AtomicFile {
   ~AtomicFile();  // removes the temporary if commit() was not called
 
   std::ostream& stream() { return out_; }
-  /// Flushes and closes, checking every write; the content is not yet under PATH. Lets a command
-  /// with several outputs finish all of them before it renames any. Throws OutputError.
+  /// Flushes, closes and fsyncs the temporary, checking every write; the content is not yet under
+  /// PATH. Lets a command with several outputs finish all of them before it renames any. Throws
+  /// OutputError (the temporary is removed).
   void close();
-  /// close() if needed, then renames into place. Throws OutputError on failure.
+  /// close() if needed, then renames into place and fsyncs PATH's directory. Throws OutputError
+  /// naming the target on failure (the temporary is removed unless the rename already happened).
   void commit();
   /// True when writing straight into a device or FIFO (no temporary, nothing to rename).
   bool direct() const { return direct_; }
   const std::string& path() const { return path_; }
+  /// Name of the temporary the content goes to until commit(); empty when direct().
+  const std::string& temporary_path() const { return tmp_; }
 
  private:
   std::string path_;

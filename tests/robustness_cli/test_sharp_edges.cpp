@@ -20,6 +20,7 @@
 #include <string>
 #include <thread>
 
+#include "support/cli_support.hpp"
 #include "support/test_support.hpp"
 
 namespace hapticloc {
