@@ -87,6 +87,8 @@ class Progress {
   void status(const std::string& what);
   /// Ends the progress line, so the next message starts on its own line.
   void finish();
+  /// The same with what is running now after the count (the line is cleared to its end).
+  void update(std::size_t done, std::size_t total, const std::string& detail);
   bool enabled() const { return enabled_; }
 
  private:
@@ -94,6 +96,7 @@ class Progress {
   bool enabled_;
   bool dirty_ = false;
   int last_percent_ = -1;
+  std::string last_detail_;
 };
 
 }  // namespace hapticloc::cli
