@@ -3,14 +3,17 @@
 // --matrix: the same over the benchmark matrix of corpora (eval/bench_matrix.hpp), with the NumPy
 // baseline, map-build timings and the memory-bandwidth bound; JSON for docs/performance.md.
 #include <cstdio>
-#include <fstream>
 #include <iostream>
+#include <limits>
 
 #include "commands.hpp"
 #include "hapticloc/core/error.hpp"
+#include "hapticloc/core/limits.hpp"
 #include "hapticloc/eval/bench_matrix.hpp"
 #include "hapticloc/eval/filter_benchmark.hpp"
 #include "hapticloc/eval/python_baseline.hpp"
+#include "hapticloc/io/atomic_file.hpp"
+#include "hapticloc/io/paths.hpp"
 #include "hapticloc/map/map_file.hpp"
 #include "options.hpp"
 
@@ -22,43 +25,31 @@ namespace hapticloc::cli {
 
 namespace {
 
-std::vector<std::size_t> parse_counts(const std::string& option, const std::string& list, bool allow_zero = false) {
-  std::vector<std::size_t> out;
-  for (const auto& c : split_list(list)) {
-    std::size_t used = 0;
-    unsigned long long n = 0;
-    try {
-      n = std::stoull(c, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used != c.size() || c.front() == '-' || (n == 0 && !allow_zero))
-      throw ConfigError(option + ": '" + c + "' is not a positive integer");
-    if (n > 0) out.push_back(static_cast<std::size_t>(n));
-  }
-  return out;
-}
+// Map-build timings (--build-pairs) beyond this are refused before any corpus is generated.
+constexpr std::size_t kMaxBuildPairs = 100'000'000;
 
 // "1-10,12" -> 1..10, 12.
 std::vector<std::uint64_t> parse_seeds(const std::string& list) {
   std::vector<std::uint64_t> out;
   for (const auto& item : split_list(list)) {
     const auto dash = item.find('-', 1);
-    const auto lo = parse_counts("--seeds", item.substr(0, dash), true);
-    const auto hi = dash == std::string::npos ? lo : parse_counts("--seeds", item.substr(dash + 1), true);
-    if (lo.size() != 1 || hi.size() != 1 || hi[0] < lo[0] || hi[0] - lo[0] > 100000)
-      throw ConfigError("--seeds: '" + item + "' is not a seed or a range A-B of positive seeds");
-    for (std::uint64_t s = lo[0]; s <= hi[0]; ++s) out.push_back(s);
+    const std::uint64_t top = std::numeric_limits<std::uint64_t>::max();
+    const std::uint64_t lo = parse_uint("--seeds", item.substr(0, dash), 1, top);
+    const std::uint64_t hi = dash == std::string::npos ? lo : parse_uint("--seeds", item.substr(dash + 1), 1, top);
+    if (hi < lo || hi - lo > 100000)
+      throw ConfigError("--seeds: '" + item + "' is not a seed or a range A-B of at most 100001 positive seeds");
+    for (std::uint64_t i = 0; i <= hi - lo; ++i) out.push_back(lo + i);  // no s <= hi loop: hi may be 2^64-1
   }
   if (out.empty()) throw ConfigError("--seeds: no seed given");
   return out;
 }
 
+// Checked and atomic: a full disk is an error, not an empty or cut file.
 void write_json(const std::string& path, const nlohmann::json& j) {
   if (path.empty()) return;
-  std::ofstream f(path);
-  f << j.dump(2) << "\n";
-  if (!f) throw ConfigError("cannot write " + path);
+  AtomicFile f(path);
+  f.stream() << j.dump(2) << "\n";
+  f.commit();
 }
 
 std::string fmt_rate(double v) {
@@ -130,22 +121,18 @@ void add_bench(CLI::App& app) {
   sub->add_flag("--no-python", args->no_python, "--matrix: skip the NumPy/SciPy baseline");
   sub->add_option("--baseline-corpora", args->baseline_corpora, "--matrix: run the baseline on these corpora only");
   sub->add_option("--baseline-script", args->script, "--matrix: path of bench/baseline.py")->capture_default_str();
-  sub->add_option("--baseline-max-seconds", args->baseline_max_seconds, "--matrix: time budget per baseline measurement")
-      ->capture_default_str()
-      ->check(CLI::PositiveNumber);
-  sub->add_option("--tolerance", args->tolerance, "--matrix: baseline agreement, |a - b| <= tol * max(1, |a|)")
-      ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+  add_real(sub, "--baseline-max-seconds", args->baseline_max_seconds, 0.0, 86400.0, true,
+           "--matrix: time budget per baseline measurement");
+  add_real(sub, "--tolerance", args->tolerance, 0.0, 1.0, true, "--matrix: baseline agreement, |a - b| <= tol * max(1, |a|)");
   sub->add_option("--work-dir", args->work_dir, "--matrix: keep the corpora's files here (default: a removed temp dir)");
-  sub->add_option("--steps", args->steps, "Filter updates per measurement")->capture_default_str()->check(CLI::PositiveNumber);
-  sub->add_option("--max-seconds", args->max_seconds, "Stop a measurement early (after >= 3 updates) past this")
-      ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+  add_count(sub, "--steps", args->steps, 1, 1'000'000, "Filter updates per measurement");
+  add_real(sub, "--max-seconds", args->max_seconds, 0.0, 86400.0, true, "Stop a measurement early (after >= 3 updates) past this");
   sub->add_flag("--no-baseline", args->no_baseline, "Skip the exact-path baseline");
   sub->add_option("--json", args->json, "Also write the table as JSON to this file");
-  add_filter_options(sub, args->filter);
+  add_filter_options(sub, args->filter, false);  // --particle-counts replaces --particles
   sub->callback([args, sub] {
     if (args->matrix) {
+      refuse_outputs_over_inputs({{"--json", args->json}}, {{"--baseline-script", args->script}});
       if (!args->map.empty() || !args->log.empty()) throw ConfigError("bench: --matrix builds its own corpora; drop --map/--log");
       BenchMatrixConfig mc;
       mc.features = split_list(args->features);
@@ -154,14 +141,18 @@ void add_bench(CLI::App& app) {
       mc.only = split_list(args->corpora);
       mc.quick = args->quick;
       mc.bench.models = sub->count("--models") ? split_list(args->models) : model_names();
-      mc.bench.particles = parse_counts("--particle-counts", sub->count("--particle-counts") ? args->counts : "75,100000");
+      mc.bench.particles = parse_counts("--particle-counts", sub->count("--particle-counts") ? args->counts : "75,100000", 1,
+                                        limits::kMaxParticles);
       mc.bench.steps = sub->count("--steps") ? args->steps : 100;
       mc.bench.max_seconds = sub->count("--max-seconds") ? args->max_seconds : 2.0;
       // --state-grid 0: the lattice rows are the exact path already.
       mc.bench.exact_baseline = !args->no_baseline && args->filter.model.state_grid != 0.0;
       mc.bench.localizer = args->filter.localizer;
       mc.bench.model = args->filter.model;
-      mc.build_pairs = parse_counts("--build-pairs", sub->count("--build-pairs") || !args->quick ? args->build_pairs : "2000,20000", true);
+      mc.build_pairs.clear();
+      for (const std::size_t n : parse_counts("--build-pairs", sub->count("--build-pairs") || !args->quick ? args->build_pairs : "2000,20000",
+                                              0, kMaxBuildPairs))
+        if (n > 0) mc.build_pairs.push_back(n);  // 0: none
       mc.work_dir = args->work_dir;
       mc.baseline_max_seconds = args->baseline_max_seconds;
       mc.baseline_only = split_list(args->baseline_corpora);
@@ -185,13 +176,22 @@ void add_bench(CLI::App& app) {
       return;
     }
     if (args->map.empty() || args->log.empty()) throw ConfigError("bench: --map and --log are required (or --matrix)");
+    const auto counts = parse_counts("--particle-counts", args->counts, 1, limits::kMaxParticles);  // before any work
+    require_input_file(args->map);
+    require_input_file(args->log);
+    refuse_outputs_over_inputs({{"--json", args->json}}, {{"--map", args->map}, {"--log", args->log}});
     const auto map = load_map(args->map);
+    apply_map_defaults(args->filter, *map);
     CorpusReadOptions ro;
     ro.expected = map->channels();
     const Corpus log = read_corpus(args->log, ro);
     FilterBenchConfig cfg;
     cfg.models = split_list(args->models);
-    cfg.particles = parse_counts("--particle-counts", args->counts);
+    cfg.particles = counts;
+    for (const auto& name : cfg.models) {
+      const std::string note = check_model_limits(name, *map, args->filter.model);
+      if (!note.empty()) std::cerr << "hapticloc bench: note: " << note << "\n";
+    }
     cfg.steps = args->steps;
     cfg.max_seconds = args->max_seconds;
     cfg.exact_baseline = !args->no_baseline;

@@ -196,8 +196,12 @@ TEST(BenchMatrix, BaselineCheckFailsOnAWrongReference) {
   const auto d = sim::synthetic_corpus(sc, 9);
   sim::write_synthetic(dir.file("train.csv"), d.train, "inch");
   sim::write_synthetic(dir.file("test.csv"), d.test, "inch");
-  const auto map = HapticMap::build(read_corpus(dir.file("train.csv"), {.require_state = true, .expected = std::nullopt}));
-  const Corpus log = read_corpus(dir.file("test.csv"), {.require_state = false, .expected = map->channels()});
+  CorpusReadOptions train_ro;  // fields set by name: designated initializers would warn on every later field
+  train_ro.require_state = true;
+  const auto map = HapticMap::build(read_corpus(dir.file("train.csv"), train_ro));
+  CorpusReadOptions log_ro;
+  log_ro.expected = map->channels();
+  const Corpus log = read_corpus(dir.file("test.csv"), log_ro);
   write_reference_loglik(dir.file("ref.csv"), map, log, {"proprio+tactile-gmm"}, ModelConfig{});
   PythonBaselineRequest r;
   r.python = kPython;
