@@ -11,6 +11,9 @@
 #include "hapticloc/models/model_registry.hpp"
 #include "models/synthetic.hpp"
 
+// The replacements pair malloc with free themselves; GCC cannot see that through the operators.
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+
 namespace {
 std::atomic<long> g_allocations{0};
 }  // namespace
