@@ -19,20 +19,6 @@ void check_channels(const HapticMap& map, const std::vector<std::size_t>& channe
   }
 }
 
-void check_call(const HapticMap& map, const std::vector<std::size_t>& channels, const StateMatrix& states,
-                const Measurement& z, Eigen::Index out_size, const std::string& model) {
-  if (out_size != states.rows())
-    throw ConfigError("model '" + model + "': output has " + std::to_string(out_size) + " entries for " +
-                      std::to_string(states.rows()) + " states");
-  if (z.size() != static_cast<Eigen::Index>(map.channels().size()))
-    throw ConfigError("model '" + model + "': measurement has " + std::to_string(z.size()) +
-                      " values, the map has " + std::to_string(map.channels().size()) + " channels");
-  for (std::size_t c : channels)
-    if (!std::isfinite(z(static_cast<Eigen::Index>(c))))
-      throw ConfigError("model '" + model + "': measurement channel '" + map.channels().names()[c] +
-                        "' is not finite (skip such rows with a prediction-only step)");
-}
-
 void check_measurement(const HapticMap& map, const std::vector<std::size_t>& channels, const Measurement& z,
                        const std::string& model) {
   if (z.size() != static_cast<Eigen::Index>(map.channels().size()))
@@ -42,13 +28,6 @@ void check_measurement(const HapticMap& map, const std::vector<std::size_t>& cha
     if (!std::isfinite(z(static_cast<Eigen::Index>(c))))
       throw ConfigError("model '" + model + "': measurement channel '" + map.channels().names()[c] +
                         "' is not finite (skip such rows with a prediction-only step)");
-}
-
-Eigen::VectorXd gather(const Measurement& z, const std::vector<std::size_t>& channels) {
-  Eigen::VectorXd out(static_cast<Eigen::Index>(channels.size()));
-  for (std::size_t j = 0; j < channels.size(); ++j)
-    out(static_cast<Eigen::Index>(j)) = z(static_cast<Eigen::Index>(channels[j]));
-  return out;
 }
 
 MeasurementMatrix gather_columns(const MeasurementMatrix& z, const std::vector<std::size_t>& channels,

@@ -11,17 +11,9 @@ namespace hapticloc::detail {
 /// Throws ConfigError unless `channels` is non-empty, distinct and within the map's layout.
 void check_channels(const HapticMap& map, const std::vector<std::size_t>& channels, const std::string& model);
 
-/// Throws ConfigError unless z has one value per map channel and the model's channels are finite,
-/// and out has one entry per state.
-void check_call(const HapticMap& map, const std::vector<std::size_t>& channels, const StateMatrix& states,
-                const Measurement& z, Eigen::Index out_size, const std::string& model);
-
 /// Throws ConfigError unless z has one value per map channel and the model's channels are finite.
 void check_measurement(const HapticMap& map, const std::vector<std::size_t>& channels, const Measurement& z,
                        const std::string& model);
-
-/// Gathers z(channels) into a contiguous vector.
-Eigen::VectorXd gather(const Measurement& z, const std::vector<std::size_t>& channels);
 
 /// Training measurements of `channels` (rows `rows`, or all if empty), contiguous row-major.
 MeasurementMatrix gather_columns(const MeasurementMatrix& z, const std::vector<std::size_t>& channels,
