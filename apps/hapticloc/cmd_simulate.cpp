@@ -22,6 +22,7 @@ void add_simulate(CLI::App& app) {
     std::string out;
     std::string config;
     std::size_t train_scans = 0;
+    double drift = 0;
   };
   auto args = std::make_shared<Args>();
   auto* sub = app.add_subcommand("simulate", "Simulate training and test scans over a feature (Section III-A)");
@@ -31,6 +32,8 @@ void add_simulate(CLI::App& app) {
   sub->add_option("--config", args->config,
                   "JSON file of simulator parameters (docs/simulator.md; same shape as the sidecar's extra.simulator)");
   add_count(sub, "--train-scans", args->train_scans, 1, 100000, "Override the number of training scans (default 6)");
+  add_real(sub, "--drift", args->drift, 0.0, 100.0, false,
+           "Test scan on a day B drifted by D (0: the training day; 1: a different day, docs/simulator.md)");
   sub->callback([args, feature_opt] {
     const auto t0 = std::chrono::steady_clock::now();
     sim::SimConfig config;
@@ -48,7 +51,14 @@ void add_simulate(CLI::App& app) {
     if (args->train_scans > 0) config.protocol.train_scans = static_cast<int>(args->train_scans);
     sim::validate(config);  // the limits too, before anything is simulated or written
 
-    const sim::SimulatedData data = sim::simulate(config, args->seed);
+    sim::SimulatedData data = sim::simulate(config, args->seed);
+    if (args->drift > 0) {
+      // Day B: the same material and robot, drifted sensors and squeeze, a slightly different feature.
+      sim::SimConfig b = config;
+      b.drift.level = args->drift;
+      if (b.drift.seed == 0) b.drift.seed = sim::drift_seed(args->seed);
+      data.test = sim::SwipeSimulator(b, args->seed).test_corpus();
+    }
     make_output_directory(args->out);
     write_corpus(train, data.train);
     write_corpus(test, data.test);

@@ -74,6 +74,16 @@ void visit(C& c, F&& f, NoiseConfig*) {
   f("edge_slip", c.edge_slip);
   f("edge_stay_probability", c.edge_stay_probability);
 }
+template <class C, class F>
+void visit(C& c, F&& f, DriftConfig*) {
+  f("level", c.level);
+  f("seed", c.seed);
+  f("gauge_offset", c.gauge_offset);
+  f("gauge_gain", c.gauge_gain);
+  f("squeeze", c.squeeze);
+  f("feature_size", c.feature_size);
+  f("feature_stiffness", c.feature_stiffness);
+}
 
 template <class S>
 nlohmann::json section_to_json(const S& s) {
@@ -153,6 +163,7 @@ void validate(const SimConfig& c) {
   finite("hand", c.hand, static_cast<HandConfig*>(nullptr));
   finite("material", c.material, static_cast<MaterialConfig*>(nullptr));
   finite("noise", c.noise, static_cast<NoiseConfig*>(nullptr));
+  finite("drift", c.drift, static_cast<DriftConfig*>(nullptr));
 
   const auto& p = c.protocol;
   require(p.patch_size > 0, "protocol.patch_size must be > 0");
@@ -199,6 +210,10 @@ void validate(const SimConfig& c) {
   require(n.wander_length > 0, "noise.wander_length must be > 0");
   require(n.edge_stay_probability >= 0 && n.edge_stay_probability <= 1,
           "noise.edge_stay_probability must be in [0, 1]");
+  const auto& d = c.drift;
+  require(d.level >= 0 && d.level <= 100, "drift.level must be in [0, 100]");
+  require(d.gauge_offset >= 0 && d.gauge_gain >= 0 && d.squeeze >= 0 && d.feature_size >= 0 && d.feature_stiffness >= 0,
+          "drift magnitudes must be >= 0");
 }
 
 nlohmann::json to_json(const SimConfig& c) {
@@ -206,7 +221,8 @@ nlohmann::json to_json(const SimConfig& c) {
           {"protocol", section_to_json(c.protocol)},
           {"hand", section_to_json(c.hand)},
           {"material", section_to_json(c.material)},
-          {"noise", section_to_json(c.noise)}};
+          {"noise", section_to_json(c.noise)},
+          {"drift", section_to_json(c.drift)}};
 }
 
 SimConfig sim_config_from_json(const nlohmann::json& j) {
@@ -224,6 +240,8 @@ SimConfig sim_config_from_json(const nlohmann::json& j) {
       section_from_json(value, key, c.material);
     } else if (key == "noise") {
       section_from_json(value, key, c.noise);
+    } else if (key == "drift") {
+      section_from_json(value, key, c.drift);
     } else {
       throw ConfigError("simulator config: unknown key '" + key + "'");
     }

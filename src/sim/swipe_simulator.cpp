@@ -13,7 +13,7 @@ constexpr int kProp = 3;
 constexpr int kChannels = kProp + kFingers * kGauges;
 
 // Stream ids for derive_seed: every random quantity of a run comes from one of these.
-constexpr std::uint64_t kStreamMaterial = 0, kStreamTrain = 1, kStreamTest = 2;
+constexpr std::uint64_t kStreamMaterial = 0, kStreamTrain = 1, kStreamTest = 2, kStreamDrift = 3;
 
 std::uint64_t splitmix64(std::uint64_t x) {
   x += 0x9e3779b97f4a7c15ULL;
@@ -29,10 +29,22 @@ ChannelLayout make_channels() {
   return ChannelLayout(std::move(names));
 }
 
-Material make_material(const SimConfig& config, std::uint64_t seed) {
+Material make_material(const SimConfig& config, std::uint64_t seed, const DayDrift& drift) {
   validate(config);
   Rng rng(derive_seed(seed, kStreamMaterial));
-  return Material(feature_by_name(config.feature), config.material, rng);
+  Feature f = feature_by_name(config.feature);
+  // Day B: the same feature slightly larger or smaller and stiffer or softer (scaled about its centre).
+  const double k = drift.feature_size;
+  for (auto& e : f.elements) {
+    e.r0 *= k;
+    e.r1 *= k;  // radii, widths and the ripples' wavelength alike: stretched laterally, heights kept
+    e.offset = k * e.offset;
+  }
+  f.outer_radius *= k;
+  f.edge_radius *= k;
+  f.edge_band *= k;
+  f.stiffness_factor *= drift.feature_stiffness;
+  return Material(std::move(f), config.material, rng);
 }
 
 // Grows `c` to hold `rows` rows (keeping its content).
@@ -69,6 +81,39 @@ std::size_t fill_rows(SwipeGenerator& gen, Corpus& out, std::size_t row) {
 
 }  // namespace
 
+std::uint64_t drift_seed(std::uint64_t run_seed) { return derive_seed(run_seed, kStreamDrift, 0xDA7B); }
+
+DayDrift DayDrift::draw(const DriftConfig& c) {
+  DayDrift d;
+  for (auto& g : d.gauge_gain) g.fill(1.0);
+  if (!(c.level > 0)) return d;
+  // Fixed draw order, so a day's changes scale with the level and nothing else.
+  Rng rng(derive_seed(c.seed, kStreamDrift));
+  std::normal_distribution<double> n(0.0, 1.0);
+  const double D = c.level;
+  d.squeeze = std::max(0.5, 1.0 + D * c.squeeze * n(rng));
+  d.feature_size = std::max(0.5, 1.0 + D * c.feature_size * n(rng));
+  d.feature_stiffness = std::max(0.2, 1.0 + D * c.feature_stiffness * n(rng));
+  for (int f = 0; f < kFingers; ++f)
+    for (int k = 0; k < kGauges; ++k) {
+      const auto fi = static_cast<std::size_t>(f), ki = static_cast<std::size_t>(k);
+      d.gauge_gain[fi][ki] = std::max(0.2, 1.0 + D * c.gauge_gain * n(rng));
+      d.gauge_offset[fi][ki] = D * c.gauge_offset * n(rng);
+    }
+  return d;
+}
+
+nlohmann::json DayDrift::to_json() const {
+  nlohmann::json j = {{"squeeze", squeeze}, {"feature_size", feature_size}, {"feature_stiffness", feature_stiffness}};
+  for (int f = 0; f < kFingers; ++f) {
+    const auto fi = static_cast<std::size_t>(f);
+    const std::string name = sensor_name(static_cast<Finger>(f));
+    j["gauge_gain"][name] = gauge_gain[fi];
+    j["gauge_offset_rms_units"][name] = gauge_offset[fi];
+  }
+  return j;
+}
+
 std::uint64_t derive_seed(std::uint64_t seed, std::uint64_t a, std::uint64_t b, std::uint64_t c) {
   std::uint64_t h = splitmix64(seed ^ 0x68617074696c6f63ULL);  // "hapticloc"
   h = splitmix64(h ^ a);
@@ -87,7 +132,8 @@ SwipeGenerator::SwipeGenerator(const SwipeSimulator& sim, const SwipeRequest& re
   // or less this swipe; at feature edges each fingertip stays on or slides off this swipe.
   std::bernoulli_distribution stay(noise.edge_stay_probability);
   for (int f = 0; f < kFingers; ++f) {
-    squeeze_[static_cast<std::size_t>(f)] = std::clamp(1.0 + noise.squeeze_sigma * normal(rng_), 0.5, 1.5);
+    squeeze_[static_cast<std::size_t>(f)] =
+        std::clamp(1.0 + noise.squeeze_sigma * normal(rng_), 0.5, 1.5) * sim.drift().squeeze;
     edge_state_[static_cast<std::size_t>(f)] = stay(rng_) ? -1 : +1;
   }
   lateral_ = noise.lateral_offset_sigma * normal(rng_);
@@ -137,7 +183,8 @@ bool SwipeGenerator::next(LogRow& row, SampleTruth* truth) {
 SwipeSimulator::SwipeSimulator(SimConfig config, std::uint64_t seed)
     : config_(std::move(config)),
       seed_(seed),
-      material_(make_material(config_, seed)),
+      drift_(DayDrift::draw(config_.drift)),
+      material_(make_material(config_, seed, drift_)),
       hand_(config_.hand),
       channels_(make_channels()) {}
 
@@ -173,6 +220,11 @@ void SwipeSimulator::measure(Point2 pos, double speed, const std::array<double, 
     s.gradient = flatten * s.gradient;
     heights[i] = s.height;
     auto g = hand_.gauges(f, hand_.load(s, squeeze[i], speed));
+    // Day B: each load-cell channel's zero and gain have moved since the map was trained.
+    for (int k = 0; k < kGauges; ++k) {
+      const auto ki = static_cast<std::size_t>(k);
+      g[ki] = drift_.gauge_gain[i][ki] * g[ki] + drift_.gauge_offset[i][ki] * hand_.gauge_rms(f);
+    }
     if (rng) {
       const double sigma = noise.tactile_sigma * hand_.gauge_rms(f);
       for (double& v : g) v += sigma * normal(*rng);
@@ -205,7 +257,7 @@ double SwipeSimulator::edge_drag_weight(Point2 pos) const {
 
 Measurement SwipeSimulator::noise_free(Point2 state) const {
   Measurement z(kChannels);
-  measure(state, 0.0, {1.0, 1.0}, {0, 0}, nullptr, z.data(), nullptr);
+  measure(state, 0.0, {drift_.squeeze, drift_.squeeze}, {0, 0}, nullptr, z.data(), nullptr);
   return z;
 }
 
@@ -223,6 +275,7 @@ Sidecar SwipeSimulator::sidecar(const std::string& scan_kind) const {
   s.extra["simulator"] = to_json(config_);
   s.extra["seed"] = seed_;
   s.extra["scan_kind"] = scan_kind;
+  if (config_.drift.level > 0) s.extra["drift"] = drift_.to_json();
   return s;
 }
 

@@ -82,12 +82,29 @@ struct NoiseConfig {
   double edge_stay_probability = 0.5; ///< per swipe and finger Bernoulli: stay on the edge
 };
 
+/// A different day (day B, issue 12; docs/simulator.md "Drift"): what changes between the training
+/// day and a later test day, all scaled by `level` (D; 0 = the training day) and drawn from `seed`.
+/// D = 1 is "a different day" without recalibration: per load-cell channel a zero offset of rms
+/// `gauge_offset` times the rest gauge rms and a gain change of rms `gauge_gain`; a change of the
+/// squeeze force of rms `squeeze` (tendon-tension offsets feed the torque controller); the feature
+/// `feature_size` larger or smaller and `feature_stiffness` stiffer or softer (rms, relative).
+struct DriftConfig {
+  double level = 0.0;                ///< D >= 0
+  std::uint64_t seed = 0;            ///< the day's draws
+  double gauge_offset = 0.3;         ///< per-channel zero offset rms at D = 1, fraction of the rest gauge rms
+  double gauge_gain = 0.05;          ///< per-channel relative gain change rms at D = 1
+  double squeeze = 0.08;             ///< relative squeeze-force change rms at D = 1
+  double feature_size = 0.03;        ///< relative feature size change rms at D = 1
+  double feature_stiffness = 0.1;    ///< relative feature stiffness change rms at D = 1
+};
+
 struct SimConfig {
   std::string feature = "bump";       ///< feature_by_name()
   ProtocolConfig protocol;
   HandConfig hand;
   MaterialConfig material;
   NoiseConfig noise;
+  DriftConfig drift;
 };
 
 /// Throws ConfigError naming the first invalid parameter (non-positive counts or sizes, negative

@@ -49,6 +49,19 @@ struct SampleTruth {
 
 class SwipeSimulator;
 
+/// The realized changes of a day B (SimConfig::drift, drawn from drift.seed, scaled by drift.level):
+/// identity for level 0. Gauge offsets are in units of the finger's rest gauge rms.
+struct DayDrift {
+  double squeeze = 1.0;            ///< factor on the squeeze of every finger and swipe
+  double feature_size = 1.0;       ///< factor on the feature's radii
+  double feature_stiffness = 1.0;  ///< factor on the feature's stiffness_factor
+  std::array<std::array<double, kGauges>, kFingers> gauge_gain{};
+  std::array<std::array<double, kGauges>, kFingers> gauge_offset{};
+  /// Draws the day from config (level 0: identity).
+  static DayDrift draw(const DriftConfig& config);
+  nlohmann::json to_json() const;
+};
+
 /// Streams the samples of one swipe (for closed-loop use, e.g. the insertion tasks of Section IV-B:
 /// stop as soon as the filter is confident). Owns its RNG (seeded from the caller's at construction)
 /// and holds a pointer to the simulator, which must outlive it.
@@ -87,6 +100,8 @@ class SwipeSimulator {
   const Feature& feature() const { return material_.feature(); }
   const Material& material() const { return material_; }
   const HandModel& hand() const { return hand_; }
+  /// The day-B changes this simulator applies (identity unless config.drift.level > 0).
+  const DayDrift& drift() const { return drift_; }
   /// prop.d_index_middle, prop.d_index_thumb, prop.d_middle_thumb, tact.index_tip.0..7, tact.middle_tip.0..7
   const ChannelLayout& channels() const { return channels_; }
   /// Sidecar for a corpus of this run; `scan_kind` is "train" or "test" (goes into extra).
@@ -119,6 +134,7 @@ class SwipeSimulator {
  private:
   SimConfig config_;
   std::uint64_t seed_;
+  DayDrift drift_;
   Material material_;
   HandModel hand_;
   ChannelLayout channels_;
@@ -131,6 +147,9 @@ struct SimulatedData {
 
 /// Simulates the training corpus and the test scan of one run. Same (config, seed) -> identical data.
 SimulatedData simulate(const SimConfig& config, std::uint64_t seed);
+
+/// The seed of a run's day-B drift draws (DriftConfig::seed) from the run seed.
+std::uint64_t drift_seed(std::uint64_t run_seed);
 
 /// Deterministic seed of an independent stream (SplitMix64 of the inputs).
 std::uint64_t derive_seed(std::uint64_t seed, std::uint64_t a, std::uint64_t b = 0, std::uint64_t c = 0);
