@@ -57,6 +57,12 @@ void ParticleFilter::reset() {
   fresh_ = true;
 }
 
+void ParticleFilter::set_prior(const Box2& prior) {
+  if (!(prior.width() >= 0.0 && prior.height() >= 0.0) || !std::isfinite(prior.width() + prior.height()))
+    throw ConfigError("prior region is empty or not finite");
+  prior_ = prior;
+}
+
 void ParticleFilter::reset(std::uint64_t seed) {
   rng_.seed_with(seed);
   reset();

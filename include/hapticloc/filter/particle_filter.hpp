@@ -39,6 +39,9 @@ class ParticleFilter {
   /// Reseeds the filter's RNG, then reset(): each swipe of a log starts from a seed derived from the
   /// run seed and the swipe, so results do not depend on the order swipes are processed in.
   void reset(std::uint64_t seed);
+  /// Replaces the region of reset() and injection (ConfigError if empty or not finite); particles
+  /// are untouched. A task whose prior travels with the hand moves it before each step.
+  void set_prior(const Box2& prior);
 
   /// One SIR step: resample by the current weights and inject uniform particles, predict by the hand
   /// displacement u (Eq. 1, 3), weight by the measurement likelihood (Eq. 2). Returns the estimate.
