@@ -1,9 +1,13 @@
 #!/usr/bin/env bash
 # Regenerates docs/results.md: the paper's experiments (bump, snap, grommet; every model; tactile SVD)
-# over the seeds in $HAPTICLOC_SEEDS (default 1,2,3), in process through `hapticloc results`.
+# over the seeds in $HAPTICLOC_SEEDS (default 1,2,3), in process through `hapticloc results`; then the
+# insertion tasks on day A and drifted days B ($HAPTICLOC_TASK_TRIALS trials, default 100) through
+# `hapticloc task-results`.
 # Never edit docs/results.md by hand. Extra arguments go to `hapticloc results` (e.g. --work DIR).
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 bash "$here/scripts/setup.sh" hapticloc_cli
 bin="${HAPTICLOC_BUILD_DIR:-$here/build}/hapticloc"
 "$bin" results --seeds "${HAPTICLOC_SEEDS:-1,2,3}" --out "$here/docs/results.md" "$@"
+# The insertion tasks and drift (issue 12): appended as their own section of the same file.
+"$bin" task-results --trials "${HAPTICLOC_TASK_TRIALS:-100}" --seed "${HAPTICLOC_TASK_SEED:-1}" --out "$here/docs/results.md"

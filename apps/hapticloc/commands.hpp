@@ -15,5 +15,6 @@ void add_analyze(CLI::App& app);
 void add_results(CLI::App& app);
 void add_bench(CLI::App& app);
 void add_task(CLI::App& app);
+void add_task_results(CLI::App& app);
 
 }  // namespace hapticloc::cli

@@ -45,6 +45,7 @@ int main(int argc, char** argv) {
   add_results(app);
   add_bench(app);
   add_task(app);
+  add_task_results(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::Success& e) {  // --help, --version

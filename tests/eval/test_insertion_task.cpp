@@ -153,6 +153,23 @@ TEST(InsertionTask, FarAboveShuffledMeasurements) {
   EXPECT_EQ(j["ci95"].size(), 2u);
 }
 
+TEST(InsertionTask, DriftBreaksTheTaskAndCompensationRestoresIt) {
+  const auto& d = bump_day();
+  sim::SimConfig b = d.world->config();
+  b.drift.level = 1.0;
+  b.drift.seed = sim::drift_seed(3);
+  const sim::SwipeSimulator day_b(b, 3);
+  TaskConfig c = bump_config(8);
+  const double none = run_trials(d.map, day_b, c).summaries[0].success_rate;
+  c.compensate = Compensation::kRezero;
+  const double rezero = run_trials(d.map, day_b, c).summaries[0].success_rate;
+  c.compensate = Compensation::kOnline;
+  const double online = run_trials(d.map, day_b, c).summaries[0].success_rate;
+  EXPECT_LE(none, 0.25);
+  EXPECT_GE(rezero, 0.75);
+  EXPECT_GE(online, 0.75);
+}
+
 TEST(InsertionTask, RejectsBadSettings) {
   const auto& d = bump_day();
   TaskConfig c = bump_config(0);
