@@ -91,7 +91,8 @@ add_executable(hapticloc_cli ${_app_srcs})
 set_target_properties(hapticloc_cli PROPERTIES OUTPUT_NAME hapticloc)
 target_link_libraries(hapticloc_cli PRIVATE hapticloc::hapticloc CLI11::CLI11 Threads::Threads hapticloc_options)
 # `bench --matrix` runs the NumPy/SciPy reference from the source tree by default (--baseline-script).
-target_compile_definitions(hapticloc_cli PRIVATE HAPTICLOC_BASELINE_SCRIPT="${PROJECT_SOURCE_DIR}/bench/baseline.py")
+target_compile_definitions(hapticloc_cli PRIVATE HAPTICLOC_BASELINE_SCRIPT="${PROJECT_SOURCE_DIR}/bench/baseline.py"
+                           HAPTICLOC_VERSION="${PROJECT_VERSION}")
 
 if(HAPTICLOC_BUILD_TESTS)
   enable_testing()

@@ -4,6 +4,11 @@
 #include <iostream>
 #include <memory>
 #include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <nlohmann/json.hpp>
 
 #include "commands.hpp"
 #include "hapticloc/core/error.hpp"
@@ -14,14 +19,44 @@
 #include "hapticloc/map/map_file.hpp"
 #include "options.hpp"
 
+#ifndef HAPTICLOC_VERSION
+#define HAPTICLOC_VERSION "unknown"
+#endif
+
 namespace hapticloc::cli {
 
 namespace {
 
-EstimateRecord record(const LogRow& row, const Localizer::Output& r) {
+EstimateRecord record(const LogRow& row, const Localizer::Output& r, bool resampled) {
   const Estimate& e = r.estimate;
   return {row.scan, row.swipe, row.t, e.mean.x, e.mean.y, e.cov_xx, e.cov_xy, e.cov_yy, e.trace(),
-          e.max_weight.x, e.max_weight.y, e.ess, r.skipped};
+          e.max_weight.x, e.max_weight.y, e.ess, r.skipped,
+          r.skipped ? std::nan("") : e.log_evidence, !r.skipped && resampled};
+}
+
+// What replays the run: the output's sidecar (docs/data-format.md).
+nlohmann::json run_sidecar(const std::string& map, const std::string& log, const std::string& model,
+                           const ModelConfig& m, const LocalizerOptions& o) {
+  nlohmann::json j;
+  j["command"] = "localize";
+  j["hapticloc_version"] = HAPTICLOC_VERSION;
+  j["map"] = map;
+  j["log"] = log;
+  j["model"] = model;
+  j["seed"] = o.filter.seed;
+  j["model_params"] = {{"k", m.k},
+                       {"floor_fraction", m.floor_fraction},
+                       {"proprio_channels", m.proprio_channels},
+                       {"tactile_channels", m.tactile_channels},
+                       {"gmm_sigma_x", m.gmm_sigma_x},
+                       {"gmm_sigma_t", m.gmm_sigma_t <= 0 ? nlohmann::json("auto") : nlohmann::json(m.gmm_sigma_t)},
+                       {"gmm_cutoff_sigmas", m.gmm_cutoff_sigmas},
+                       {"state_grid", m.state_grid < 0 ? nlohmann::json("auto") : nlohmann::json(m.state_grid)}};
+  j["filter_params"] = {{"particles", o.filter.particles},
+                        {"process_var", o.filter.process_var},
+                        {"inject_fraction", o.filter.inject_fraction},
+                        {"keep_belief", o.keep_belief_across_swipes}};
+  return j;
 }
 
 // Distance of p outside box b (0 inside).
@@ -41,7 +76,8 @@ std::string box_text(const Box2& b) {
 
 void add_localize(CLI::App& app) {
   struct Args {
-    std::string map, log, out = "-", model = "proprio", unit;
+    std::string map, log, out = "-", model = "proprio", unit, particles_out;
+    std::size_t particles_every = 1;
     FilterOptions filter;
   };
   auto args = std::make_shared<Args>();
@@ -58,6 +94,10 @@ void add_localize(CLI::App& app) {
   sub->add_option("--unit", args->unit,
                   "Length unit of the log: inch, in, mm, cm, m (default: its sidecar's, else the unit of the map's "
                   "training corpus)");
+  sub->add_option("--particles-out", args->particles_out,
+                  "Also write the particles and their normalized log weights after every (--particles-every) row: CSV "
+                  "row,scan,swipe,t,particle,x,y,log_weight");
+  add_count(sub, "--particles-every", args->particles_every, 1, 1000000000, "With --particles-out: every k-th row (default 1)");
   add_filter_options(sub, args->filter);
   sub->callback([args] {
     // Every check that can fail happens before the output is touched.
@@ -70,7 +110,14 @@ void add_localize(CLI::App& app) {
     }
     require_input_file(args->map);
     require_input_file(args->log);
-    refuse_outputs_over_inputs({{"--out", args->out}},
+    std::vector<NamedPath> outputs{{"--out", args->out}};
+    if (args->out != "-") outputs.push_back({"--out's sidecar", sidecar_path(args->out)});
+    if (!args->particles_out.empty()) {
+      if (args->particles_out == "-") throw ConfigError("--particles-out: give a file (standard output is --out's)");
+      if (args->particles_out == args->out) throw ConfigError("--particles-out: the same file as --out");
+      outputs.push_back({"--particles-out", args->particles_out});
+    }
+    refuse_outputs_over_inputs(outputs,
                                {{"--map", args->map}, {"--log", args->log}, {"the log's sidecar", sidecar_path(args->log)}});
     const auto map = load_map(args->map);
     apply_map_defaults(args->filter, *map);
@@ -94,6 +141,12 @@ void add_localize(CLI::App& app) {
     if (args->out != "-") file.emplace(args->out);
     const bool stream = !file || file->direct();
     EstimateWriter writer(file ? file->stream() : std::cout, args->out == "-" ? "standard output" : args->out, stream);
+    std::optional<AtomicFile> sidecar, particles;
+    if (file) sidecar.emplace(sidecar_path(args->out));
+    if (!args->particles_out.empty()) {
+      particles.emplace(args->particles_out);
+      particles->stream() << "row,scan,swipe,t,particle,x,y,log_weight\n";
+    }
 
     Progress progress("localize " + args->log);
     const Box2 box = map->bounds();
@@ -105,7 +158,19 @@ void add_localize(CLI::App& app) {
     try {
       while (log.reader->next(row)) {
         const auto r = loc.process(row);
-        writer.write(record(row, r));
+        writer.write(record(row, r, loc.filter().resampled()));
+        if (particles && rows % args->particles_every == 0) {
+          const auto& p = loc.filter().particles();
+          const auto& w = loc.filter().log_weights();
+          char line[256];
+          auto& os = particles->stream();
+          for (Eigen::Index i = 0; i < p.rows(); ++i) {
+            const int n = std::snprintf(line, sizeof line, "%zu,%ld,%ld,%.17g,%ld,%.9g,%.9g,%.9g\n", rows, row.scan,
+                                        row.swipe, row.t, static_cast<long>(i), p(i, 0), p(i, 1), w[i]);
+            os.write(line, n);
+          }
+          if (!os) throw OutputError(args->particles_out, "write failed");
+        }
         if (r.reset) swipe_start = row.hand;
         if (!warned_hand && norm(row.hand - swipe_start) > 3 * std::hypot(box.width(), box.height())) {
           // A swipe's hand track much longer than the map: most often a unit mismatch too.
@@ -138,8 +203,19 @@ void add_localize(CLI::App& app) {
       // A log cut off mid-line (a robot process killed): everything before it is processed.
       std::cerr << "hapticloc localize: warning: " << e.what() << "; stopped there\n";
     }
+    if (sidecar) {
+      nlohmann::json j = run_sidecar(args->map, args->log, args->model, args->filter.model, args->filter.localizer);
+      j["rows"] = rows;
+      j["skipped_rows"] = loc.skipped_rows();
+      if (particles) j["particles_out"] = {{"file", args->particles_out}, {"every", args->particles_every}};
+      sidecar->stream() << j.dump(2) << "\n";
+      sidecar->close();
+    }
+    if (particles) particles->close();
     if (file) file->commit();
     else std::cout.flush();
+    if (sidecar) sidecar->commit();
+    if (particles) particles->commit();
     if (!std::cout) throw OutputError("standard output", "write failed");
     if (log.size > 0) progress.update(static_cast<std::size_t>(log.size), static_cast<std::size_t>(log.size));
     progress.finish();

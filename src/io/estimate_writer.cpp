@@ -9,7 +9,7 @@
 namespace hapticloc {
 
 const char* EstimateWriter::header() {
-  return "scan,swipe,t,mean_x,mean_y,cov_xx,cov_xy,cov_yy,trace,max_x,max_y,ess,skipped\n";
+  return "scan,swipe,t,mean_x,mean_y,cov_xx,cov_xy,cov_yy,trace,max_x,max_y,ess,skipped,log_evidence,resampled\n";
 }
 
 EstimateWriter::EstimateWriter(std::ostream& out, std::string name, bool flush_rows)
@@ -22,9 +22,9 @@ EstimateWriter::EstimateWriter(std::ostream& out, std::string name, bool flush_r
 void EstimateWriter::write(const EstimateRecord& r) {
   char line[512];
   // One write per row: a reader of the stream sees whole lines.
-  const int n = std::snprintf(line, sizeof line, "%ld,%ld,%.17g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.6g,%d\n", r.scan,
-                              r.swipe, r.t, r.mean_x, r.mean_y, r.cov_xx, r.cov_xy, r.cov_yy, r.trace, r.max_x, r.max_y,
-                              r.ess, r.skipped ? 1 : 0);
+  const int n = std::snprintf(line, sizeof line, "%ld,%ld,%.17g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.6g,%d,%.9g,%d\n",
+                              r.scan, r.swipe, r.t, r.mean_x, r.mean_y, r.cov_xx, r.cov_xy, r.cov_yy, r.trace, r.max_x,
+                              r.max_y, r.ess, r.skipped ? 1 : 0, r.log_evidence, r.resampled ? 1 : 0);
   out_.write(line, n);
   if (flush_rows_) out_.flush();
   check();

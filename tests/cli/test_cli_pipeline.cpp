@@ -6,8 +6,10 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <vector>
 
 #include "support/cli_support.hpp"
 #include "support/test_support.hpp"
@@ -106,7 +108,66 @@ TEST_F(BumpPipeline, LocalizeWritesOneRowPerInputRow) {
   const auto r = run_cli("localize --map '" + path("map.hlmap") + "' --log '" + path("test.csv") + "' --out -");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(count_lines(r.out), count_lines(read_text(path("test.csv"))));
-  EXPECT_EQ(r.out.substr(0, r.out.find('\n')), "scan,swipe,t,mean_x,mean_y,cov_xx,cov_xy,cov_yy,trace,max_x,max_y,ess,skipped");
+  EXPECT_EQ(r.out.substr(0, r.out.find('\n')), "scan,swipe,t,mean_x,mean_y,cov_xx,cov_xy,cov_yy,trace,max_x,max_y,ess,skipped,log_evidence,resampled");
+}
+
+// Issue 13: each step's log-evidence and whether it re-drew particles; the particles every k-th row; a
+// sidecar that replays the run.
+TEST_F(BumpPipeline, LocalizeExportsEvidenceResamplingParticlesAndItsSettings) {
+  const auto r = run_cli("localize --map '" + path("map.hlmap") + "' --log '" + path("test.csv") + "' --out '" +
+                         path("est.csv") + "' --model proprio --seed 9 --particles 40 --particles-out '" +
+                         path("particles.csv") + "' --particles-every 10");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::istringstream est(read_text(path("est.csv")));
+  std::string line;
+  std::getline(est, line);
+  std::size_t rows = 0, resampled = 0, first_steps = 0;
+  long last_swipe = -1;
+  while (std::getline(est, line)) {
+    std::vector<std::string> f;
+    std::stringstream ss(line);
+    for (std::string x; std::getline(ss, x, ',');) f.push_back(x);
+    ASSERT_EQ(f.size(), 15u) << line;
+    const long swipe = std::stol(f[1]);
+    const double evidence = std::stod(f[13]);
+    EXPECT_TRUE(std::isfinite(evidence)) << line;
+    const bool first = swipe != last_swipe;
+    last_swipe = swipe;
+    // The first step of a swipe starts from the prior: nothing to resample; every later step resamples.
+    EXPECT_EQ(f[14], first ? "0" : "1") << line;
+    first_steps += first;
+    resampled += f[14] == "1";
+    ++rows;
+  }
+  EXPECT_EQ(first_steps, 20u);
+  EXPECT_EQ(resampled, rows - 20);
+  // 40 particles after rows 0, 10, 20, ...
+  const std::string particles = read_text(path("particles.csv"));
+  EXPECT_EQ(particles.substr(0, particles.find('\n')), "row,scan,swipe,t,particle,x,y,log_weight");
+  EXPECT_EQ(count_lines(particles) - 1, 40 * ((rows + 9) / 10));
+  {
+    std::istringstream ps(particles);
+    std::getline(ps, line);
+    std::size_t n = 0;
+    while (std::getline(ps, line)) {
+      const std::size_t row = std::stoul(line.substr(0, line.find(',')));
+      EXPECT_EQ(row, (n / 40) * 10) << line;
+      ++n;
+    }
+  }
+  const auto j = nlohmann::json::parse(read_text(path("est.csv.json")));
+  EXPECT_EQ(j["seed"], 9);
+  EXPECT_EQ(j["model"], "proprio");
+  EXPECT_EQ(j["hapticloc_version"], "0.1.0");
+  EXPECT_EQ(j["filter_params"]["particles"], 40);
+  EXPECT_EQ(j["model_params"]["k"], 30);
+  EXPECT_EQ(j["rows"], rows);
+  // Replaying with the sidecar's settings gives the same estimates.
+  const auto again = run_cli("localize --map '" + path("map.hlmap") + "' --log '" + path("test.csv") + "' --out - --model " +
+                             std::string(j["model"]) + " --seed " + std::to_string(static_cast<long>(j["seed"])) +
+                             " --particles " + std::to_string(static_cast<long>(j["filter_params"]["particles"])));
+  ASSERT_EQ(again.exit_code, 0) << again.err;
+  EXPECT_EQ(again.out, read_text(path("est.csv")));
 }
 
 TEST_F(BumpPipeline, InfoDescribesTheMap) {

@@ -2,6 +2,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <limits>
 #include <sstream>
 
 #include "hapticloc/core/error.hpp"
@@ -25,7 +26,21 @@ TEST(EstimateWriter, HeaderThenOneLinePerRecord) {
   r.ess = 42;
   r.skipped = true;
   w.write(r);
-  EXPECT_EQ(out.str(), std::string(EstimateWriter::header()) + "2,7,0.25,1.5,-0.5,0.01,0,0.02,0.03,0,0,42,1\n");
+  EXPECT_EQ(out.str(), std::string(EstimateWriter::header()) + "2,7,0.25,1.5,-0.5,0.01,0,0.02,0.03,0,0,42,1,0,0\n");
+}
+
+TEST(EstimateWriter, WritesTheStepsEvidenceAndResampling) {
+  std::ostringstream out;
+  EstimateWriter w(out, "o.csv", false);
+  EstimateRecord r;
+  r.log_evidence = -3.5;
+  r.resampled = true;
+  w.write(r);
+  r.log_evidence = -std::numeric_limits<double>::infinity();
+  r.resampled = false;
+  w.write(r);
+  EXPECT_EQ(out.str(), std::string(EstimateWriter::header()) + "0,0,0,0,0,0,0,0,0,0,0,0,0,-3.5,1\n" +
+                           "0,0,0,0,0,0,0,0,0,0,0,0,0,-inf,0\n");
 }
 
 TEST(EstimateWriter, AFailedStreamIsAnOutputError) {

@@ -16,6 +16,8 @@ struct EstimateRecord {
   double max_x = 0, max_y = 0;   ///< the highest-weight particle
   double ess = 0;                ///< effective sample size
   bool skipped = false;          ///< the row's measurement was not finite: prediction only
+  double log_evidence = 0;       ///< log p(z_t | z_1:t-1) of the step (NaN when skipped, -inf if all underflowed)
+  bool resampled = false;        ///< the step resampled and re-drew particles (not on a swipe's first step)
 };
 
 class EstimateWriter {
