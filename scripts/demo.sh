@@ -4,7 +4,7 @@
 # measurement model, printing the error/variance curves. Results go to out/<feature>/.
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-bash "$here/scripts/setup.sh" hapticloc_cli
+bash "$here/scripts/setup.sh" hapticloc_cli hapticloc_python
 bin="${HAPTICLOC_BUILD_DIR:-$here/build}/hapticloc"
 out="${HAPTICLOC_OUT:-$here/out}"
 seed="${HAPTICLOC_SEED:-1}"

@@ -285,3 +285,29 @@ def test_bad_arguments_raise_value_error(bump_map, test_log):
 def test_version_is_the_projects():
     assert hapticloc.__version__ == "0.1.0"
     assert hapticloc.model_names()[:4] == hapticloc.PAPER_MODELS
+
+
+def test_the_docs_example_runs(capsys):
+    """docs/python.md's example is runnable as written."""
+    import pathlib
+    import re
+    text = (pathlib.Path(__file__).resolve().parents[2] / "docs" / "python.md").read_text()
+    code = re.search(r"```python\n(.*?)```", text, re.S).group(1)
+    exec(compile(code, "docs/python.md", "exec"), {})
+    out = capsys.readouterr().out
+    assert "error after the swipe:" in out and "particles (75, 2)" in out
+
+
+def test_the_example_script_plots_the_error(run_dir, tmp_path):
+    import pathlib
+    import subprocess
+    import sys
+    script = pathlib.Path(__file__).resolve().parents[2] / "examples" / "localize_and_plot.py"
+    out = tmp_path / "error.png"
+    r = subprocess.run([sys.executable, str(script), str(run_dir / "train.csv"), str(run_dir / "test.csv"),
+                        "--model", "proprio", "--out", str(out)], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert "20 swipes" in r.stdout
+    import matplotlib.image
+    img = matplotlib.image.imread(str(out))
+    assert img.shape[0] > 200 and img.shape[1] > 500 and img[..., :3].std() > 0.01  # not blank
