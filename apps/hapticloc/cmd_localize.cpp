@@ -31,7 +31,7 @@ EstimateRecord record(const LogRow& row, const Localizer::Output& r, bool resamp
   const Estimate& e = r.estimate;
   return {row.scan, row.swipe, row.t, e.mean.x, e.mean.y, e.cov_xx, e.cov_xy, e.cov_yy, e.trace(),
           e.max_weight.x, e.max_weight.y, e.ess, r.skipped,
-          r.skipped ? std::nan("") : e.log_evidence, !r.skipped && resampled};
+          r.skipped ? 0.0 : e.log_evidence, !r.skipped && resampled};
 }
 
 // What replays the run: the output's sidecar (docs/data-format.md).

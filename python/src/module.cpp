@@ -790,7 +790,7 @@ PYBIND11_MODULE(_hapticloc, m) {
         maxw.row(static_cast<Eigen::Index>(i)) << e.max_weight.x, e.max_weight.y;
         cov.row(static_cast<Eigen::Index>(i)) << e.cov_xx, e.cov_xy, e.cov_yy;
         ess[static_cast<Eigen::Index>(i)] = e.ess;
-        evidence[static_cast<Eigen::Index>(i)] = r.skipped ? std::nan("") : e.log_evidence;
+        evidence[static_cast<Eigen::Index>(i)] = r.skipped ? 0.0 : e.log_evidence;
         resampled[i] = !r.skipped && loc.filter().resampled();
         skipped[i] = r.skipped;
         reset[i] = r.reset;
@@ -841,7 +841,7 @@ PYBIND11_MODULE(_hapticloc, m) {
         py::arg("particles_every") = 0,
         "Runs the filter over a log row by row as `hapticloc localize` does (reset at each swipe from "
         "swipe_seed(seed, scan, swipe)). Returns a dict of arrays: mean [N,2], cov [N,3] (xx, xy, yy), max_weight, "
-        "ess, log_evidence, resampled, skipped, reset; with particles_every = k > 0 also particle_rows [K], "
+        "ess, log_evidence (0 on a skipped row), resampled, skipped, reset; with particles_every = k > 0 also particle_rows [K], "
         "particles [K, P, 2] and log_weights [K, P] after every k-th row.");
 
   // ---- Evaluation

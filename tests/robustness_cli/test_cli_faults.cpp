@@ -79,7 +79,12 @@ TEST_F(CliFaults, RowWithANaNChannelIsSkippedWithAWarningAndCounted) {
   const auto o = lines(read_text(out));
   ASSERT_EQ(o.size(), 11u);
   for (std::size_t i = 1; i < o.size(); ++i) {
-    EXPECT_EQ(o[i].back(), (i == 4 || i == 7) ? '1' : '0') << o[i];
+    // Column 12 is `skipped` (then log_evidence, resampled).
+    std::vector<std::string> f;
+    std::stringstream ss(o[i]);
+    for (std::string x; std::getline(ss, x, ',');) f.push_back(x);
+    ASSERT_EQ(f.size(), 15u) << o[i];
+    EXPECT_EQ(f[12], (i == 4 || i == 7) ? "1" : "0") << o[i];
     EXPECT_EQ(o[i].find("nan"), std::string::npos) << o[i];
   }
 }
@@ -133,7 +138,7 @@ TEST_F(CliFaults, LocalizeStreamKilledHalfWayLeavesCompleteLinesOnly) {
   EXPECT_EQ(text.back(), '\n') << "the last line is incomplete";
   const auto o = lines(text);
   EXPECT_EQ(o.size(), 41u);  // header + one line per complete input row
-  for (const auto& l : o) EXPECT_EQ(fields(l), 13) << l;
+  for (const auto& l : o) EXPECT_EQ(fields(l), 15) << l;
 }
 
 }  // namespace

@@ -177,7 +177,7 @@ TEST_F(SharpEdges, ConcurrentLocalizeRunsOnOneOutputNeverInterleave) {
     std::istringstream text(read_text(out));
     std::size_t n = 0;
     for (std::string l; std::getline(text, l); ++n)
-      ASSERT_EQ(std::count(l.begin(), l.end(), ','), 12) << "trial " << trial << " line " << n + 1 << ": " << l;
+      ASSERT_EQ(std::count(l.begin(), l.end(), ','), 14) << "trial " << trial << " line " << n + 1 << ": " << l;
     EXPECT_EQ(n, 3001u);
   }
   EXPECT_FALSE(has_temporaries(d_.path()));
