@@ -93,6 +93,19 @@ target_link_libraries(hapticloc_cli PRIVATE hapticloc::hapticloc CLI11::CLI11 Th
 # `bench --matrix` runs the NumPy/SciPy reference from the source tree by default (--baseline-script).
 target_compile_definitions(hapticloc_cli PRIVATE HAPTICLOC_BASELINE_SCRIPT="${PROJECT_SOURCE_DIR}/bench/baseline.py"
                            HAPTICLOC_VERSION="${PROJECT_VERSION}")
+# `report` runs the Python module (python/): from the build tree, else where cmake --install puts it.
+include(GNUInstallDirs)
+set(_hl_pydir "lib/python3/dist-packages")
+execute_process(COMMAND ${HAPTICLOC_PYTHON} -c "import sys; print(f'lib/python{sys.version_info[0]}.{sys.version_info[1]}/dist-packages')"
+                OUTPUT_VARIABLE _hl_pydir OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+set(HAPTICLOC_PYTHON_INSTALL_DIR "${_hl_pydir}" CACHE STRING "Where cmake --install puts the Python package hapticloc")
+if(IS_ABSOLUTE "${HAPTICLOC_PYTHON_INSTALL_DIR}")
+  set(_hl_pyinst "${HAPTICLOC_PYTHON_INSTALL_DIR}")
+else()
+  set(_hl_pyinst "${CMAKE_INSTALL_PREFIX}/${HAPTICLOC_PYTHON_INSTALL_DIR}")
+endif()
+target_compile_definitions(hapticloc_cli PRIVATE HAPTICLOC_PYTHON="${HAPTICLOC_PYTHON}"
+                           HAPTICLOC_PYTHON_DIRS="${PROJECT_BINARY_DIR}/python:${_hl_pyinst}")
 
 if(HAPTICLOC_BUILD_TESTS)
   enable_testing()

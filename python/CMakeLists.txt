@@ -28,9 +28,7 @@ add_custom_target(hapticloc_python_files ALL DEPENDS ${_copied})
 add_dependencies(hapticloc_python hapticloc_python_files)
 
 # Installed under the prefix where Debian's interpreter looks (/usr/local/lib/python3.X/dist-packages for
-# the default prefix), or into HAPTICLOC_PYTHON_INSTALL_DIR (relative to the prefix, or absolute).
-set(HAPTICLOC_PYTHON_INSTALL_DIR "lib/python${Python3_VERSION_MAJOR}.${Python3_VERSION_MINOR}/dist-packages"
-    CACHE STRING "Where cmake --install puts the Python package hapticloc")
+# the default prefix), or into HAPTICLOC_PYTHON_INSTALL_DIR (relative to the prefix, or absolute; set at the top).
 install(TARGETS hapticloc_python LIBRARY DESTINATION ${HAPTICLOC_PYTHON_INSTALL_DIR}/hapticloc)
 install(FILES ${_py} DESTINATION ${HAPTICLOC_PYTHON_INSTALL_DIR}/hapticloc)
 

@@ -14,5 +14,6 @@ void add_query(CLI::App& app);
 void add_analyze(CLI::App& app);
 void add_results(CLI::App& app);
 void add_bench(CLI::App& app);
+void add_report(CLI::App& app);
 
 }  // namespace hapticloc::cli

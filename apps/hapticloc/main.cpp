@@ -44,6 +44,7 @@ int main(int argc, char** argv) {
   add_analyze(app);
   add_results(app);
   add_bench(app);
+  add_report(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::Success& e) {  // --help, --version
