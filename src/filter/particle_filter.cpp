@@ -82,7 +82,7 @@ Estimate ParticleFilter::step(Point2 u, const Measurement& z) {
     // Resample (SIR) n - m particles by weight, then re-draw m uniformly over the prior so the set
     // never collapses onto one mode (Section III-B: 13 % per step).
     const auto m = static_cast<std::size_t>(std::llround(config_.inject_fraction * static_cast<double>(n)));
-    w_ = log_w_.array().exp();
+    // w_ holds the normalized weights of the last step or predict_only: no second exp pass.
     const double u0 = FastRng(step_seed, ~0ULL).uniform();
     systematic_resample(std::span<const double>(w_.data(), n), u0, std::span<std::size_t>(indices_.data(), n - m));
     for (std::size_t i = 0; i < n - m; ++i) {
@@ -103,16 +103,21 @@ Estimate ParticleFilter::step(Point2 u, const Measurement& z) {
   predict(u, step_seed);
   model_->log_likelihood(particles_, z, log_lik_, *ws_);
   log_w_ += log_lik_;  // Eq. 2
-  // Normalize: the model's values are finite or -inf, so no NaN and no +inf reach the weights.
+  // Normalize with one exp pass (w_ is reused by the estimate and the next resampling). The model's
+  // values are finite or -inf, so no NaN and no +inf reach the weights.
   const double mx = log_w_.maxCoeff();
   double evidence = kNegInf;
   if (mx > kNegInf) {
-    evidence = mx + std::log((log_w_.array() - mx).exp().sum());
+    w_ = (log_w_.array() - mx).exp();
+    const double s = w_.sum();  // >= 1: the maximum contributes exp(0)
+    evidence = mx + std::log(s);
     log_w_.array() -= evidence;
+    w_ /= s;
   } else {
     log_w_.setConstant(-std::log(static_cast<double>(n)));
+    w_.setConstant(1.0 / static_cast<double>(n));
   }
-  Estimate e = finish_estimate();
+  Estimate e = estimate_from_weights(particles_, w_);
   e.log_evidence = evidence;
   if (!(evidence > kNegInf)) {
     // Every likelihood underflowed: keep the predicted particles with equal weights rather than

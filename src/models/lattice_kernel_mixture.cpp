@@ -6,6 +6,7 @@
 #include <numeric>
 
 #include "hapticloc/core/error.hpp"
+#include "hapticloc/core/simd.hpp"
 
 namespace hapticloc {
 
@@ -18,6 +19,22 @@ constexpr double kMaxExponent = 740.0;
 constexpr double kUnderflow = 1e-280;
 // |z~| beyond this overflows float squares: the measurement takes the exact path.
 constexpr double kMaxScaled = 1e15;
+
+// dz2[j] = sum_c (zq[c] - zt[c * stride + j])^2 for j < len: channel-major, so the inner loop runs
+// over pairs in SIMD lanes.
+HAPTICLOC_SIMD_CLONES
+void squared_distances(const float* zt, std::size_t stride, const float* zq, std::size_t d, std::size_t len,
+                       float* dz2) {
+  std::fill_n(dz2, len, 0.0f);
+  for (std::size_t c = 0; c < d; ++c) {
+    const float q = zq[c];
+    const float* col = zt + c * stride;
+    for (std::size_t j = 0; j < len; ++j) {
+      const float e = q - col[j];
+      dz2[j] += e * e;
+    }
+  }
+}
 }  // namespace
 
 LatticeKernelMixture::LatticeKernelMixture(ExactKernelMixture exact, StateLattice lattice, long max_half_window)
@@ -25,10 +42,10 @@ LatticeKernelMixture::LatticeKernelMixture(ExactKernelMixture exact, StateLattic
   if (!lattice_.valid()) throw ConfigError("lazy mixture: invalid lattice");
   const double h = lattice_.spacing;
   const double half = std::ceil(exact_.radius() / h);
-  if (!(half <= static_cast<double>(max_half_window)))
+  if (!(half <= static_cast<double>(std::min(max_half_window, kMaxRows))))
     throw ConfigError("lazy mixture: the lattice spacing " + std::to_string(h) + " is too fine for the kernel radius " +
                       std::to_string(exact_.radius()) + " (window half-width " + std::to_string(half) + " > " +
-                      std::to_string(max_half_window) + " nodes)");
+                      std::to_string(std::min(max_half_window, kMaxRows)) + " nodes)");
   half_ = std::max(1L, static_cast<long>(half));
   block_ = half_ + 1;
   nbx_ = (lattice_.nx + block_ - 1) / block_;
@@ -112,8 +129,8 @@ LatticeKernelMixture::Scratch LatticeKernelMixture::make_scratch() const {
   s.cell_psi.assign(lattice_.nodes(), 0.0);
   s.block_ref.assign(static_cast<std::size_t>(nbx_ * nby_), kInf);
   s.block_stamp.assign(static_cast<std::size_t>(nbx_ * nby_), 0);
-  s.row_blur.assign(3 * lattice_.nodes(), 0.0);
-  s.row_stamp.assign(3 * lattice_.nodes(), 0);
+  s.row_blur.assign(lattice_.nodes(), 0.0);
+  s.row_stamp.assign(lattice_.nodes(), 0);
   return s;
 }
 
@@ -146,15 +163,7 @@ void LatticeKernelMixture::compute_block(std::size_t b, Scratch& s) const {
   }
   const std::size_t n = exact_.size(), d = exact_.dim(), len = j1 - j0;
   float* dz2 = s.dz2.data() + j0;
-  std::fill_n(dz2, len, 0.0f);
-  for (std::size_t c = 0; c < d; ++c) {  // channel-major: the inner loop runs over pairs (SIMD)
-    const float q = s.zq[c];
-    const float* col = zt_.data() + c * n + j0;
-    for (std::size_t j = 0; j < len; ++j) {
-      const float e = q - col[j];
-      dz2[j] += e * e;
-    }
-  }
+  squared_distances(zt_.data() + j0, n, s.zq.data(), d, len, dz2);
   const float ref = *std::min_element(dz2, dz2 + len);
   s.block_ref[b] = ref;
   Eigen::Map<Eigen::ArrayXf> t(dz2, static_cast<Eigen::Index>(len));
@@ -162,19 +171,31 @@ void LatticeKernelMixture::compute_block(std::size_t b, Scratch& s) const {
   for (std::size_t j = 0; j < len; ++j) s.cell_psi[pair_node_[j0 + j]] += static_cast<double>(dz2[j]);
 }
 
-double LatticeKernelMixture::row_sum(long y, long xn, int seg, Scratch& s) const {
-  const std::size_t key = 3 * lattice_.index(xn, y) + static_cast<std::size_t>(seg);
-  if (s.row_stamp[key] == s.epoch) return s.row_blur[key];
-  const long bxs = std::max(0L, xn - half_) / block_ + seg;
-  const long lo = std::max({xn - half_, bxs * block_, 0L});
-  const long hi = std::min({xn + half_, bxs * block_ + block_ - 1, lattice_.nx - 1});
-  double acc = 0.0;
-  if (lo <= hi) {
-    const auto b = static_cast<std::size_t>((y / block_) * nbx_ + bxs);
+double LatticeKernelMixture::row_value(long y, long xn, double& row_ref, Scratch& s) const {
+  // The x-blur at (xn, y) over the <= 3 blocks of row y that xn's window meets, relative to the
+  // best of their references (row_ref), cached per (xn, y): it depends on nothing else.
+  const long lo = std::max(0L, xn - half_), hi = std::min(lattice_.nx - 1, xn + half_);
+  const long by = y / block_, bxa = lo / block_, bxb = hi / block_;
+  double ref[3];
+  row_ref = kInf;
+  for (long bx = bxa; bx <= bxb; ++bx) {
+    const auto b = static_cast<std::size_t>(by * nbx_ + bx);
     if (s.block_stamp[b] != s.epoch) compute_block(b, s);
-    const double* row = s.cell_psi.data() + lattice_.index(lo, y);
-    const double* w = weights_.data() + (lo - xn + half_);
-    for (long k = 0; k <= hi - lo; ++k) acc += w[k] * row[k];
+    ref[bx - bxa] = s.block_ref[b];
+    row_ref = std::min(row_ref, s.block_ref[b]);
+  }
+  const std::size_t key = lattice_.index(xn, y);
+  if (s.row_stamp[key] == s.epoch) return s.row_blur[key];
+  double acc = 0.0;
+  for (long bx = bxa; bx <= bxb && row_ref < kInf; ++bx) {
+    const double e = ref[bx - bxa] - row_ref;
+    if (!(e < kMaxExponent)) continue;  // empty block (+inf) or below double range
+    const long a = std::max(lo, bx * block_), c = std::min(hi, bx * block_ + block_ - 1);
+    const double* row = s.cell_psi.data() + lattice_.index(a, y);
+    const double* w = weights_.data() + (a - xn + half_);
+    double part = 0.0;
+    for (long k = 0; k <= c - a; ++k) part += w[k] * row[k];
+    acc += (e == 0.0 ? 1.0 : std::exp(-e)) * part;
   }
   s.row_stamp[key] = s.epoch;
   s.row_blur[key] = acc;
@@ -184,30 +205,25 @@ double LatticeKernelMixture::row_sum(long y, long xn, int seg, Scratch& s) const
 double LatticeKernelMixture::node_value(long xn, long yn, Scratch& s) const {
   const double den = den_[lattice_.index(xn, yn)];
   const long ylo = std::max(0L, yn - half_), yhi = std::min(lattice_.ny - 1, yn + half_);
-  const long xlo = std::max(0L, xn - half_), xhi = std::min(lattice_.nx - 1, xn + half_);
-  const long bya = ylo / block_, byb = yhi / block_, bxa = xlo / block_, bxb = xhi / block_;
-  double ref[3][3], f[3][3];
-  double R = kInf;
-  for (long by = bya; by <= byb; ++by)
-    for (long bx = bxa; bx <= bxb; ++bx) {
-      const auto b = static_cast<std::size_t>(by * nbx_ + bx);
-      if (s.block_stamp[b] != s.epoch) compute_block(b, s);
-      ref[by - bya][bx - bxa] = s.block_ref[b];
-      R = std::min(R, s.block_ref[b]);
-    }
-  double num = 0.0;
-  if (den > 0.0 && R < kInf) {
-    for (long by = 0; by <= byb - bya; ++by)
-      for (long bx = 0; bx <= bxb - bxa; ++bx) {
-        const double e = ref[by][bx] - R;
-        f[by][bx] = e < kMaxExponent ? std::exp(-e) : 0.0;
-      }
+  double num = 0.0, R = kInf;
+  if (den > 0.0) {
+    // Rows of one block row share their reference: rescale once per block row (<= 3), not per row.
+    double vals[2 * kMaxRows + 1], refs[2 * kMaxRows + 1];
     for (long y = ylo; y <= yhi; ++y) {
-      const long by = y / block_ - bya;
-      double acc = 0.0;
-      for (long seg = 0; seg <= bxb - bxa; ++seg)
-        if (f[by][seg] > 0.0) acc += f[by][seg] * row_sum(y, xn, static_cast<int>(seg), s);
-      num += weights_[static_cast<std::size_t>(y - yn + half_)] * acc;
+      vals[y - ylo] = row_value(y, xn, refs[y - ylo], s);
+      R = std::min(R, refs[y - ylo]);
+    }
+    if (R < kInf) {
+      double g = 0.0, gref = kNegInf;
+      for (long y = ylo; y <= yhi; ++y) {
+        const double r = refs[y - ylo];
+        if (r != gref) {
+          const double e = r - R;
+          g = e < kMaxExponent ? (e == 0.0 ? 1.0 : std::exp(-e)) : 0.0;
+          gref = r;
+        }
+        num += weights_[static_cast<std::size_t>(y - yn + half_)] * g * vals[y - ylo];
+      }
     }
   }
   if (!(den > 0.0) || !(num > kUnderflow * den)) return exact_.log_density(lattice_.node(xn, yn), s.z, s.exact);

@@ -28,6 +28,9 @@ namespace hapticloc {
 
 class LatticeKernelMixture {
  public:
+  /// Largest window half-width H (nodes) the lattice path supports.
+  static constexpr long kMaxRows = 256;
+
   struct Scratch {
     ExactKernelMixture::Scratch exact;
     std::vector<float> zq;                    // the measurement, centred and scaled like the pairs
@@ -35,7 +38,7 @@ class LatticeKernelMixture {
     std::vector<double> cell_psi;             // per node: sum of psi / exp(-ref) of its block
     std::vector<double> block_ref;            // per block: min scaled |z - z_i|^2, +inf if empty
     std::vector<std::uint32_t> block_stamp;   // == epoch: block computed this call
-    std::vector<double> row_blur;             // 3 per node: the x-blur of one block's cells
+    std::vector<double> row_blur;             // per node: the x-blur of its row (see row_value)
     std::vector<std::uint32_t> row_stamp;
     std::uint32_t epoch = 0;
     const double* z = nullptr;                // the prepared measurement (double, for fallbacks)
@@ -62,7 +65,7 @@ class LatticeKernelMixture {
 
  private:
   void compute_block(std::size_t b, Scratch& s) const;
-  double row_sum(long y, long xn, int seg, Scratch& s) const;
+  double row_value(long y, long xn, double& row_ref, Scratch& s) const;
   double node_value(long xn, long yn, Scratch& s) const;
 
   ExactKernelMixture exact_;
