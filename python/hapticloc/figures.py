@@ -11,7 +11,7 @@ import numpy as np  # noqa: E402
 
 DPI = 100
 FIGSIZES = {"map": (5.0, 4.2), "triple": (13.0, 4.2), "quad": (14.0, 3.8), "curve": (7.0, 4.2),
-            "curve2": (12.0, 4.2), "strip": (15.0, 3.4), "wide": (8.0, 4.2)}
+            "curve2": (12.0, 4.2), "strip": (12.0, 8.6), "wide": (8.0, 4.2)}
 
 # One colour and line style per model, kept across figures (the paper's line styles where it names them).
 MODEL_STYLE = {
@@ -214,8 +214,9 @@ def fig_curves(series, path, title, keys=("mean_error",), radius=None):
 
 def fig_particle_strip(hmap, channel, run, test, rows, path, title):
     xs, ys, bg = nearest_grid(hmap, channel, step=0.03)
-    fig, axes = plt.subplots(1, len(rows), figsize=FIGSIZES["strip"])
-    axes = np.atleast_1d(axes)
+    cols = (len(rows) + 1) // 2
+    fig, axes = plt.subplots(2, cols, figsize=FIGSIZES["strip"])
+    axes = np.atleast_1d(axes).ravel()
     prow = list(run["particle_rows"])
     t0 = test.t[rows[0]]
     for ax, row in zip(axes, rows):
@@ -235,7 +236,7 @@ def fig_particle_strip(hmap, channel, run, test, rows, path, title):
         ax.set_yticks([])
     axes[0].legend(fontsize=6, loc="lower left")
     fig.suptitle(title, fontsize=10)
-    fig.subplots_adjust(left=0.01, right=0.99, bottom=0.03, top=0.8, wspace=0.05)
+    fig.subplots_adjust(left=0.01, right=0.99, bottom=0.02, top=0.9, wspace=0.05, hspace=0.12)
     return _save(fig, path)
 
 

@@ -263,7 +263,7 @@ def build(out, cfg):
         bgch = tact[0] if tact else hmap.channels[0]
         p = F.fig_particle_strip(hmap, bgch, run, test, frames, rep.path(f"particles_{f}.png"),
                                  f"{f}: test swipe {sw}, particles over the haptic map ({bgch})")
-        rep.add(p, "strip", f"<b>{f}: the particle cloud as one swipe proceeds</b> (six frames, start to end), over the "
+        rep.add(p, "strip", f"<b>{f}: the particle cloud as one swipe proceeds</b> (six frames, start to end, left to right then top to bottom), over the "
                 "nearest-sample map of one tactile channel; marker size is the particle's weight; green × the ground truth, "
                 "red + the estimate. Look for the cloud spreading over the prior, collapsing as the fingers reach the "
                 "feature, and the 13 % re-drawn particles that keep exploring.")

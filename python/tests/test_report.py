@@ -107,3 +107,13 @@ def test_headless_chromium_renders_the_report(report, tmp_path):
     assert shot.is_file(), r.stderr[-2000:]
     assert png_size(shot) == (1280, 2400)
     assert not_blank(shot)
+
+
+def test_bad_report_options_are_usage_errors(tmp_path):
+    r = subprocess.run([cli(), "report", "--out", str(tmp_path / "r"), "--models", "no-such-model", "--quick"],
+                       capture_output=True, text=True)
+    assert r.returncode == 2
+    assert "unknown model 'no-such-model'" in r.stderr
+    assert not (tmp_path / "r" / "index.html").exists()
+    r = subprocess.run([cli(), "report", "--out", str(tmp_path / "r"), "--seeds", "1,x"], capture_output=True, text=True)
+    assert r.returncode == 2 and "--seeds" in r.stderr
