@@ -186,8 +186,8 @@ def test_localize_snapshots_every_kth_particle_set(bump_map, test_log):
     assert r["seed"] == 2 and r["model"] == "proprio"
 
 
-def test_step_releases_the_gil(bump_map, test_log):
-    # Two filters stepped from two threads give what each gives alone (no shared state, no deadlock).
+def test_filters_in_two_threads_give_what_each_gives_alone(bump_map, test_log):
+    # step() drops the GIL; two filters over one map (its model shared) must not disturb each other.
     def run(out):
         f = hapticloc.ParticleFilter(bump_map, seed=11)
         out.append([f.step([0.0, 0.0], test_log.z[i]).mean for i in range(40)])
