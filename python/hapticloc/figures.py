@@ -11,7 +11,7 @@ import numpy as np  # noqa: E402
 
 DPI = 100
 FIGSIZES = {"map": (5.0, 4.2), "triple": (13.0, 4.2), "quad": (14.0, 3.8), "curve": (7.0, 4.2),
-            "curve2": (12.0, 4.2), "strip": (12.0, 8.6), "wide": (8.0, 4.2)}
+            "curve2": (12.0, 4.2), "strip": (12.0, 8.6), "wide": (8.0, 4.2), "gif": (5.0, 4.2)}
 
 # One colour and line style per model, kept across figures (the paper's line styles where it names them).
 MODEL_STYLE = {
@@ -238,6 +238,43 @@ def fig_particle_strip(hmap, channel, run, test, rows, path, title):
     fig.suptitle(title, fontsize=10)
     fig.subplots_adjust(left=0.01, right=0.99, bottom=0.02, top=0.9, wspace=0.05, hspace=0.12)
     return _save(fig, path)
+
+
+def fig_particle_gif(hmap, channel, run, test, rows, path, title, fps=8):
+    """The same as an animated GIF, one frame per given row (Pillow writer, as matplotlib ships it)."""
+    from matplotlib.animation import FuncAnimation, PillowWriter
+    xs, ys, bg = nearest_grid(hmap, channel, step=0.03)
+    fig, ax = plt.subplots(figsize=FIGSIZES["gif"])
+    ax.imshow(bg.reshape(len(ys), len(xs)), origin="lower", extent=_extent(xs, ys), cmap="gray", aspect="equal",
+              interpolation="nearest")
+    b = hmap.bounds
+    ax.set_xlim(b["x_min"] - 0.3, b["x_max"] + 0.3)
+    ax.set_ylim(b["y_min"] - 0.3, b["y_max"] + 0.3)
+    ax.set_xlabel("x (in)")
+    ax.set_ylabel("y (in)")
+    cloud = ax.scatter([], [], s=6, c="tab:orange", alpha=0.7, linewidths=0)
+    truth, = ax.plot([], [], "x", color="lime", ms=9, mew=2, label="truth")
+    est, = ax.plot([], [], "+", color="red", ms=10, mew=2, label="estimate")
+    ax.legend(fontsize=6, loc="lower left")
+    prow = list(run["particle_rows"])
+    t0 = test.t[rows[0]]
+    fig.subplots_adjust(left=0.13, right=0.97, bottom=0.12, top=0.9)
+
+    def frame(k):
+        row = rows[k]
+        j = prow.index(row)
+        w = np.exp(run["log_weights"][j])
+        cloud.set_offsets(run["particles"][j])
+        cloud.set_sizes(3 + 60 * w / w.max())
+        truth.set_data([test.state[row][0]], [test.state[row][1]])
+        est.set_data([run["mean"][row][0]], [run["mean"][row][1]])
+        ax.set_title(f"{title}\nt = {test.t[row] - t0:.2f} s", fontsize=8)
+        return cloud, truth, est
+
+    anim = FuncAnimation(fig, frame, frames=len(rows), blit=False)
+    anim.save(path, writer=PillowWriter(fps=fps), dpi=DPI)
+    plt.close(fig)
+    return path
 
 
 # ---- The log-likelihood field of one measurement

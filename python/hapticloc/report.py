@@ -267,6 +267,11 @@ def build(out, cfg):
                 "nearest-sample map of one tactile channel; marker size is the particle's weight; green × the ground truth, "
                 "red + the estimate. Look for the cloud spreading over the prior, collapsing as the fingers reach the "
                 "feature, and the 13 % re-drawn particles that keep exploring.")
+        step = max(1, len(rows) // 40)
+        p = F.fig_particle_gif(hmap, bgch, run, test, [int(r) for r in rows[::step]], rep.path(f"particles_{f}.gif"),
+                               f"{f}: test swipe {sw}")
+        rep.add(p, "gif", f"<b>{f}: the same swipe animated</b> (every {step}th row). Look for the moment the cloud "
+                "collapses onto the truth, and whether it stays there after the fingers leave the feature.")
         centre = np.array(hmap.meta["feature_center"])
         i = int(rows[np.argmin(np.linalg.norm(test.state[rows] - (centre - np.array([0.3, 0.0])), axis=1))])
         model = hapticloc.make_model(hmap, model_name)

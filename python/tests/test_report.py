@@ -28,6 +28,17 @@ def report(tmp_path_factory):
     return out
 
 
+def gif_info(path):
+    """(width, height, frames) of a GIF: its logical screen, and the frames Pillow counts."""
+    with open(path, "rb") as f:
+        head = f.read(10)
+    assert head[:6] in (b"GIF87a", b"GIF89a"), f"{path} is not a GIF"
+    w, h = struct.unpack("<HH", head[6:10])
+    from PIL import Image
+    with Image.open(path) as im:
+        return w, h, im.n_frames
+
+
 def png_size(path):
     with open(path, "rb") as f:
         head = f.read(33)
@@ -51,11 +62,23 @@ def not_blank(path):
 def test_every_figure_exists_is_a_png_of_its_size_and_not_blank(report):
     manifest = json.loads((report / "figures.json").read_text())
     names = {f["file"] for f in manifest["figures"]}
-    expected = {f"{n}_{feat}.png" for n in PER_FEATURE for feat in FEATURES} | {"fig7.png", "fig11b.png"}
+    expected = ({f"{n}_{feat}.png" for n in PER_FEATURE for feat in FEATURES} | {"fig7.png", "fig11b.png"}
+                | {f"particles_{feat}.gif" for feat in FEATURES})
     assert expected <= names, sorted(expected - names)
     for f in manifest["figures"]:
         p = report / f["file"]
         assert p.is_file(), f["file"]
+        if f["file"].endswith(".gif"):
+            w, h, frames = gif_info(p)
+            assert (w, h) == (f["width"], f["height"]) and frames > 10, f["file"]
+            from PIL import Image
+            with Image.open(p) as im:
+                im.seek(frames - 1)
+                last = report / (f["file"] + ".last.png")
+                im.convert("RGB").save(last)
+            assert not_blank(last), f"{f['file']} is blank"
+            last.unlink()
+            continue
         assert png_size(p) == (f["width"], f["height"]), f["file"]
         assert not_blank(p), f"{f['file']} is blank"
 
