@@ -16,5 +16,6 @@ void add_results(CLI::App& app);
 void add_bench(CLI::App& app);
 void add_task(CLI::App& app);
 void add_task_results(CLI::App& app);
+void add_report(CLI::App& app);
 
 }  // namespace hapticloc::cli
