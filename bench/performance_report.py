@@ -72,6 +72,10 @@ def main():
         cells += [rate(t) if t else "–", met]
         w("| " + " | ".join(cells) + " |")
     w("")
+    if j2 and not j2.get("complete", True):
+        w(f"**The 2-core pass was interrupted after {len(j2['corpora'])} corpora "
+          f"({', '.join(c['name'] for c in j2['corpora'])}): its column is the worst over those only.**")
+        w("")
     if not j2:
         w("No 2-core column: this JSON comes from a run without the 2-core pass (`scripts/performance.sh` adds it,")
         w("running the matrix again with `--filter-threads 2` and without the core pin, when the CLI has that option).")
