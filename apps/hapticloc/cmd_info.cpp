@@ -1,8 +1,10 @@
 // hapticloc info: describe a map file.
+#include <cstdio>
 #include <iomanip>
 #include <iostream>
 
 #include "commands.hpp"
+#include "hapticloc/io/sidecar.hpp"
 #include "hapticloc/map/map_file.hpp"
 
 namespace hapticloc::cli {
@@ -16,7 +18,7 @@ void add_info(CLI::App& app) {
     const Box2 b = map->bounds();
     const MaterialInfo& m = map->meta();
     std::cout << "map:        " << *path << "\n"
-              << "format:     hapticloc map v" << kMapFormatVersion << "\n"
+              << "format:     hapticloc map (this build writes v" << kMapFormatVersion << ")\n"
               << "source:     " << map->source() << "\n"
               << "pairs:      " << map->size() << "\n"
               << "k:          " << map->config().k << " (the default --k of the commands that read the map)\n"
@@ -39,6 +41,31 @@ void add_info(CLI::App& app) {
       std::cout << "not given";
     }
     std::cout << "\n";
+    // The parameters every command uses by default with this map.
+    const auto& fitted = map->config().fitted;
+    if (!fitted) {
+      std::cout << "parameters: the paper's defaults (k = 30, floor 0.05, Sigma_x = 0.0075 in^2, Sigma_t = 0.001, "
+                   "Q = 0.0004 in^2, re-draw 13 %): this map has no fitted values (made by 'train' or an older "
+                   "hapticloc; 'hapticloc fit' chooses them on held-out data)\n";
+      return;
+    }
+    const double s = inches_per_unit(m.unit);
+    std::cout << "parameters: fitted on " << fitted->corpus << ", " << fitted->folds
+              << " (every command uses them for that model unless an option overrides them)\n";
+    std::cout << "  model                      parameter        value (" << m.unit << ")          paper default      "
+                 "criterion: chosen score / default's score\n";
+    for (const auto& v : fitted->values) {
+      // Lengths are shown in the corpus's unit as well (the map stores inches).
+      const bool area = v.name == "gmm_sigma_x" || v.name == "process_var";
+      const double f = area ? 1.0 / (s * s) : 1.0;
+      char buf[512];
+      std::snprintf(buf, sizeof buf, "  %-26s %-16s %-12.6g%-8s %-12.6g%-6s %s: %.6g / %.6g (%zu candidates)\n", v.model.c_str(),
+                    v.name.c_str(), v.value * f, area ? (m.unit + "2").c_str() : "", v.default_value * f,
+                    area ? (m.unit + "2").c_str() : "", v.criterion.c_str(),
+                    v.criterion.find("error") != std::string::npos ? v.score / s : v.score,
+                    v.criterion.find("error") != std::string::npos ? v.default_score / s : v.default_score, v.candidates);
+      std::cout << buf;
+    }
   });
 }
 

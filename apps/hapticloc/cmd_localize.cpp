@@ -73,7 +73,7 @@ void add_localize(CLI::App& app) {
     refuse_outputs_over_inputs({{"--out", args->out}},
                                {{"--map", args->map}, {"--log", args->log}, {"the log's sidecar", sidecar_path(args->log)}});
     const auto map = load_map(args->map);
-    apply_map_defaults(args->filter, *map);
+    apply_map_defaults(args->filter, *map, args->model);
     const std::string note = check_model_limits(args->model, *map, args->filter.model);
     if (!note.empty()) std::cerr << "hapticloc localize: note: " << note << "\n";
     const auto model = make_model(args->model, map, args->filter.model);

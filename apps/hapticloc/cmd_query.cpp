@@ -76,7 +76,7 @@ void add_query(CLI::App& app) {
     refuse_outputs_over_inputs({{"--out", args->out}},
                                {{"--map", args->map}, {"--measurement-row", log_path}, {"the log's sidecar", sidecar_path(log_path)}});
     const auto map = load_map(args->map);
-    apply_map_defaults(args->filter, *map);
+    apply_map_defaults(args->filter, *map, args->model);
     const std::string note = check_model_limits(args->model, *map, args->filter.model);
     if (!note.empty()) std::cerr << "hapticloc query: note: " << note << "\n";
     const auto model = make_model(args->model, map, args->filter.model);

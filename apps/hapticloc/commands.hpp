@@ -7,6 +7,7 @@ namespace hapticloc::cli {
 
 void add_simulate(CLI::App& app);
 void add_train(CLI::App& app);
+void add_fit(CLI::App& app);
 void add_info(CLI::App& app);
 void add_localize(CLI::App& app);
 void add_evaluate(CLI::App& app);

@@ -37,6 +37,7 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", "hapticloc 0.1.0");
   add_simulate(app);
   add_train(app);
+  add_fit(app);
   add_info(app);
   add_localize(app);
   add_evaluate(app);

@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <cctype>
 #include <charconv>
 #include <cmath>
 #include <cstdlib>
@@ -11,6 +12,8 @@
 
 #include "hapticloc/core/error.hpp"
 #include "hapticloc/core/limits.hpp"
+#include "hapticloc/eval/parameter_fit.hpp"
+#include "hapticloc/io/sidecar.hpp"
 #include "hapticloc/models/channel_groups.hpp"
 
 namespace hapticloc::cli {
@@ -75,6 +78,43 @@ double parse_real(const std::string& option, const std::string& text, double lo,
   return v;
 }
 
+double parse_length(const std::string& option, const std::string& text, double lo, double hi, bool lo_open, bool area) {
+  // Split the number from a trailing unit: the unit is the letters (and "2" / "^2" for an area) at the end.
+  std::string t = text;
+  while (!t.empty() && t.back() == ' ') t.pop_back();
+  std::size_t end = t.size();
+  std::string power;
+  if (area) {
+    if (end >= 2 && t.compare(end - 2, 2, "^2") == 0) power = "^2", end -= 2;
+    else if (end >= 1 && t[end - 1] == '2' && end >= 2 && std::isalpha(static_cast<unsigned char>(t[end - 2]))) power = "2", end -= 1;
+  }
+  std::size_t unit_begin = end;
+  while (unit_begin > 0 && std::isalpha(static_cast<unsigned char>(t[unit_begin - 1]))) --unit_begin;
+  // "1e-3" ends in a digit, "inf"/"nan" are letters with no number before them: both go to parse_real.
+  const std::string unit = t.substr(unit_begin, end - unit_begin);
+  if (unit.empty()) {
+    if (!power.empty()) throw CLI::ValidationError(option, "expected a unit before '" + power + "' in " + shown(text));
+    return parse_real(option, t, lo, hi, lo_open);
+  }
+  std::string number = t.substr(0, unit_begin);
+  while (!number.empty() && number.back() == ' ') number.pop_back();
+  double scale = 0;
+  try {
+    scale = inches_per_unit(unit);
+  } catch (const ConfigError&) {
+    throw CLI::ValidationError(option, "unknown length unit '" + unit + "' in " + shown(text) +
+                                           " (valid: in, inch, mm, cm, m" + (area ? ", each followed by 2 or ^2" : "") + ")");
+  }
+  if (area && power.empty())
+    throw CLI::ValidationError(option, shown(text) + " is an area: write the unit squared, e.g. 0.25" + unit + "2");
+  if (area) scale *= scale;
+  const double v = parse_real(option, number, -1e300, 1e300) * scale;
+  if (!std::isfinite(v) || v < lo || v > hi || (lo_open && v == lo))
+    throw CLI::ValidationError(option, shown(text) + " is out of range: expected " + (lo_open ? "(" : "[") + number_text(lo) +
+                                           ", " + number_text(hi) + "] " + (area ? "in^2" : "in") + ", got " + number_text(v));
+  return v;
+}
+
 Point2 parse_state(const std::string& option, const std::string& text) {
   const auto comma = text.find(',');
   if (comma == std::string::npos)
@@ -136,15 +176,27 @@ CLI::Option* add_real(CLI::App* sub, const std::string& name, double& value, dou
       ->check(validator([=](const std::string& s) { parse_real(name, s, lo, hi, lo_open); }, ""));
 }
 
+CLI::Option* add_length(CLI::App* sub, const std::string& name, double& inches, double lo, double hi, bool lo_open,
+                        const std::string& help, bool area) {
+  return sub->add_option(name)
+      ->description(help + (area ? " (an area: bare number in^2, or e.g. 0.25mm2)" : " (bare number: inches, or e.g. 0.5mm)"))
+      ->default_str(number_text(inches))
+      ->type_name(area ? "AREA" : "LENGTH")
+      ->each([&inches, name, lo, hi, lo_open, area](const std::string& s) { inches = parse_length(name, s, lo, hi, lo_open, area); })
+      ->check(validator([=](const std::string& s) { parse_length(name, s, lo, hi, lo_open, area); }, ""));
+}
+
 void add_model_options(CLI::App* sub, FilterOptions& o) {
   auto& m = o.model;
   o.k_option = add_count(sub, "--k", m.k, 1, limits::kMaxK,
                          "Neighbours of the local Gaussians, Eq. 4-7 (default: the k stored in the map)")
                    ->default_str("");  // not ModelConfig's 30: the map's k
-  add_real(sub, "--floor-fraction", m.floor_fraction, 0.0, 1e3, false,
-           "Covariance floor as a fraction of each channel's corpus std");
-  add_real(sub, "--sigma-x", m.gmm_sigma_x, 0.0, 1e6, true, "Sigma_x = diag(s) of Eq. 9, inches^2 (paper: 0.0075)");
-  sub->add_option("--sigma-t", m.gmm_sigma_t,
+  o.fitted_options.push_back({"floor_fraction", add_real(sub, "--floor-fraction", m.floor_fraction, 0.0, 1e3, false,
+           "Covariance floor as a fraction of each channel's corpus std (default: the map's fitted value, else 0.05)")});
+  o.fitted_options.push_back({"gmm_sigma_x", add_length(sub, "--sigma-x", m.gmm_sigma_x, 0.0, 1e6, true,
+                                                         "Sigma_x = diag(s) of Eq. 9 (default: the map's fitted value, else the paper's 0.0075 in^2)", true)});
+  o.fitted_options.push_back({"gmm_sigma_t", nullptr});
+  o.fitted_options.back().second = sub->add_option("--sigma-t", m.gmm_sigma_t,
                   "Sigma_t = diag(s) of Eq. 9, channel units^2 (paper: 0.001), or 'auto' (1% of the mean channel "
                   "variance of the sensor)")
       ->capture_default_str()
@@ -192,16 +244,24 @@ void add_filter_options(CLI::App* sub, FilterOptions& o, bool particles_and_beli
   auto& f = o.localizer.filter;
   add_seed(sub, "--seed", f.seed, "Random seed of the run (each swipe's filter is seeded from it)");
   if (particles_and_belief) add_count(sub, "--particles", f.particles, 1, limits::kMaxParticles, "Particle count (paper: 75)");
-  add_real(sub, "--process-var", f.process_var, 0.0, 1e6, false, "Q = diag(q), inches^2 (paper: 0.0004)");
-  add_real(sub, "--inject-fraction", f.inject_fraction, 0.0, 1.0, false, "Fraction re-drawn uniformly each step (paper: 0.13)");
+  o.fitted_options.push_back({"process_var", add_length(sub, "--process-var", f.process_var, 0.0, 1e6, false,
+                                                         "Q = diag(q) (default: the map's fitted value, else the paper's 0.0004 in^2)", true)});
+  o.fitted_options.push_back({"inject_fraction", add_real(sub, "--inject-fraction", f.inject_fraction, 0.0, 1.0, false,
+                                                          "Fraction re-drawn uniformly each step (default: the map's fitted value, else the paper's 0.13)")});
   add_count(sub, "--filter-threads", f.threads, 1, 256, "Threads of the filter's per-particle loops (results do not depend on it)");
   if (particles_and_belief)
     sub->add_flag("--keep-belief", o.localizer.keep_belief_across_swipes, "Keep the belief across swipes (multi-swipe tasks)");
   add_model_options(sub, o);
 }
 
-void apply_map_defaults(FilterOptions& o, const HapticMap& map) {
+std::vector<std::string> apply_map_defaults(FilterOptions& o, const HapticMap& map, const std::string& model) {
   if (o.k_option == nullptr || o.k_option->count() == 0) o.model.k = map.config().k;
+  if (model.empty() || !map.config().fitted) return {};
+  std::vector<std::string> given;
+  if (o.k_option && o.k_option->count() > 0) given.push_back("k");
+  for (const auto& [name, opt] : o.fitted_options)
+    if (opt && opt->count() > 0) given.push_back(name);
+  return apply_fitted(*map.config().fitted, model, o.model, o.localizer.filter, given);
 }
 
 std::string check_model_limits(const std::string& model, const HapticMap& map, ModelConfig& config) {

@@ -29,6 +29,11 @@ enum ExitCode : int {
 std::uint64_t parse_uint(const std::string& option, const std::string& text, std::uint64_t lo, std::uint64_t hi);
 /// A finite real in [lo, hi] (lo excluded if `lo_open`).
 double parse_real(const std::string& option, const std::string& text, double lo, double hi, bool lo_open = false);
+/// A length with an optional unit suffix, returned in inches (the library's unit): "0.5mm", "0.02in",
+/// "1.2 cm", "0.001m"; a bare number is inches. With `area`, the suffix is squared: "0.25mm2" (also
+/// "mm^2"), a bare number in^2. Range [lo, hi] applies to the value in inches (or in^2).
+double parse_length(const std::string& option, const std::string& text, double lo, double hi, bool lo_open,
+                    bool area = false);
 /// "X,Y" in inches (query --state).
 Point2 parse_state(const std::string& option, const std::string& text);
 /// "LOG:ROW", split at the last ':' so paths may contain colons.
@@ -47,10 +52,16 @@ CLI::Option* add_seed(CLI::App* sub, const std::string& name, std::uint64_t& val
 CLI::Option* add_real(CLI::App* sub, const std::string& name, double& value, double lo, double hi, bool lo_open,
                       const std::string& help);
 
+/// An option taking a length (or an area) with an optional unit (parse_length), stored in inches.
+CLI::Option* add_length(CLI::App* sub, const std::string& name, double& inches, double lo, double hi, bool lo_open,
+                        const std::string& help, bool area = false);
+
 struct FilterOptions {
   LocalizerOptions localizer;
   ModelConfig model;
   CLI::Option* k_option = nullptr;  ///< to tell a given --k from the default (the map's k)
+  /// Options that override a fitted value when given: (fitted parameter name, option).
+  std::vector<std::pair<std::string, CLI::Option*>> fitted_options;
 };
 
 /// --k, --floor-fraction, --sigma-x, --sigma-t, --proprio-channels, --tactile-channels, --state-grid.
@@ -59,8 +70,10 @@ void add_model_options(CLI::App* sub, FilterOptions& o);
 /// filter of a chosen size over swipes, --particles and --keep-belief. Defaults are the paper's.
 void add_filter_options(CLI::App* sub, FilterOptions& o, bool particles_and_belief = true);
 
-/// Parameters the map stores are the defaults of every command that reads it: today its k.
-void apply_map_defaults(FilterOptions& o, const HapticMap& map);
+/// Parameters the map stores are the defaults of every command that reads it: its k, and the values
+/// `hapticloc fit` stored for `model` (none for an empty name or a map without fitted values).
+/// Options given on the command line win. Returns the names of the fitted values applied.
+std::vector<std::string> apply_map_defaults(FilterOptions& o, const HapticMap& map, const std::string& model = "");
 
 /// Checks a model's size limits before it is built: at most limits::kMaxChannelsPerGroup channels per
 /// group (ConfigError naming the group and the limit), k within the map. The lattice's nodes and

@@ -75,8 +75,35 @@ nlohmann::json evaluation_summary_json(const Evaluation& ev) {
   j["test_swipes"] = ev.test_swipes;
   j["wall_s"] = ev.wall_s;
   j["seed"] = ev.seed;
-  j["feature_center"] = {ev.feature_center.x, ev.feature_center.y};
-  j["feature_radius"] = ev.feature_radius;
+  if (ev.has_feature) {
+    j["feature_center"] = {ev.feature_center.x, ev.feature_center.y};
+    j["feature_radius"] = ev.feature_radius;
+  } else {
+    j["feature_center"] = nullptr;
+    j["feature_radius"] = nullptr;
+  }
+  j["length_unit"] = "inch";
+  j["after_steps"] = ev.after_steps;
+  j["converge_threshold"] = ev.converge_threshold;
+  // Which figures this summary holds, and why the others are absent (docs/evaluation.md).
+  nlohmann::json held = {"step_curve", "distance_curve", "final_mean_error", "swipe_final_mean_error",
+                         "error_after_steps", "converged_fraction", "mean_steps_to_converge",
+                         "mean_distance_to_converge", "step_mean_error", "step_mean_variance", "prior_mean_error"};
+  nlohmann::json absent = nlohmann::json::object();
+  if (ev.has_feature) {
+    for (const char* f : {"position_curve", "min_mean_error", "window_mean_error", "window_mean_variance",
+                          "pre_contact_mean_error", "pre_contact_mean_variance", "post_contact_mean_error",
+                          "pre_contact_prior_error", "window_prior_error"})
+      held.push_back(f);
+  } else {
+    const std::string why = "no feature centre and radius in the log's or the map's sidecar";
+    for (const char* f : {"position_curve", "min_mean_error", "min_at", "window_mean_error", "window_mean_variance",
+                          "pre_contact_mean_error", "pre_contact_mean_variance", "post_contact_mean_error",
+                          "pre_contact_prior_error", "window_prior_error"})
+      absent[f] = why;
+  }
+  j["figures"] = {{"held", held}, {"absent", absent},
+                  {"final_mean_error_from", ev.has_feature ? "position_curve" : "step_curve"}};
   j["models"] = nlohmann::json::object();
   for (const auto& m : ev.models) {
     nlohmann::json jm = nlohmann::json::object();
@@ -89,11 +116,12 @@ nlohmann::json evaluation_summary_json(const Evaluation& ev) {
   return j;
 }
 
-std::string evaluation_curve_csv(const Evaluation& ev) {
-  std::string out = "model,position,mean_error,mean_variance,prior_error,steps,swipes\n";
+std::string evaluation_curve_csv(const Evaluation& ev, CurveKind kind) {
+  const char* axis = kind == CurveKind::kPosition ? "position" : kind == CurveKind::kStep ? "step" : "distance";
+  std::string out = std::string("model,") + axis + ",mean_error,mean_variance,prior_error,steps,swipes\n";
   char buf[256];
   for (const auto& m : ev.models)
-    for (const auto& b : m.curve) {
+    for (const auto& b : kind == CurveKind::kPosition ? m.curve : kind == CurveKind::kStep ? m.step_curve : m.distance_curve) {
       std::snprintf(buf, sizeof buf, ",%.4f,%.6g,%.6g,%.6g,%zu,%zu\n", b.position, b.mean_error, b.mean_variance,
                     b.mean_prior_error, b.count, b.swipes);
       out += m.model;

@@ -145,6 +145,8 @@ void save_map(const HapticMap& map, const std::string& path) {
   meta["data_unit"] = map.meta().unit;  // the corpus CSV's unit: the default unit of the logs read against the map
   w.str(meta.dump());
   w.str(map.source());
+  // Version 2: the fitted parameters as JSON text ("" = none).
+  w.str(map.config().fitted ? fitted_to_json(*map.config().fitted).dump() : std::string());
   w.u64(n);
   w.f64s(map.states().data(), n * 2);
   w.f64s(map.measurements().data(), n * m);
@@ -231,6 +233,16 @@ std::shared_ptr<const HapticMap> load_map(const std::string& path) {
   for (std::uint64_t i = 0; i < m; ++i) names.push_back(r.str("channel name"));
   const std::string sidecar_text = r.str("sidecar");
   const std::string source = r.str("source name");
+  if (version >= 2) {
+    const std::string fitted = r.str("fitted parameters");
+    if (!fitted.empty()) {
+      try {
+        config.fitted = fitted_from_json(nlohmann::json::parse(fitted));
+      } catch (const std::exception& e) {
+        r.corrupt(std::string("fitted parameters: ") + e.what());
+      }
+    }
+  }
   const std::uint64_t n = r.u64("row count");
   // Each row holds 2 states, m measurements and a swipe id, 8 bytes each.
   if (n > r.remaining() / 8 / (3 + m)) r.corrupt("row count " + std::to_string(n) + " does not fit in the file");

@@ -93,6 +93,34 @@ TEST(MapFile, StoresTheCorpusUnitAndDenseSwipeIds) {
   EXPECT_EQ(back->meta().feature_center, map->meta().feature_center);  // lengths stay in inches
 }
 
+// Issue 10: format version 2 stores the fitted parameters; a map without them stores none.
+TEST(MapFile, FittedParametersRoundTrip) {
+  TempDir dir;
+  MapConfig cfg{5};
+  FittedParameters f;
+  f.folds = "4 folds by scan";
+  f.corpus = "train.csv";
+  f.values.push_back({"tactile-gmm", "gmm_sigma_x", 1e-4, 0.0075, "held-out log-likelihood", 12.5, -3.25, 9});
+  f.values.push_back({"tactile", "k", 12, 30, "held-out log-likelihood", 4.0, std::nan(""), 8});
+  cfg.fitted = f;
+  const auto map = HapticMap::build(make_corpus(40, 3), cfg);
+  save_map(*map, dir.file("f.hlmap"));
+  const auto back = load_map(dir.file("f.hlmap"));
+  ASSERT_TRUE(back->config().fitted.has_value());
+  EXPECT_EQ(back->config().fitted->folds, "4 folds by scan");
+  const auto* sx = back->config().fitted->find("tactile-gmm", "gmm_sigma_x");
+  ASSERT_NE(sx, nullptr);
+  EXPECT_EQ(sx->value, 1e-4);
+  EXPECT_EQ(sx->default_value, 0.0075);
+  EXPECT_EQ(sx->score, 12.5);
+  EXPECT_EQ(sx->candidates, 9u);
+  EXPECT_TRUE(std::isnan(back->config().fitted->find("tactile", "k")->default_score));
+  EXPECT_EQ(back->config().fitted->find("tactile", "gmm_sigma_x"), nullptr);
+
+  save_map(*HapticMap::build(make_corpus(40, 3), MapConfig{5}), dir.file("p.hlmap"));
+  EXPECT_FALSE(load_map(dir.file("p.hlmap"))->config().fitted.has_value());
+}
+
 TEST(Fnv1a64, KnownVectors) {
   EXPECT_EQ(fnv1a64("", 0), 0xcbf29ce484222325ULL);
   EXPECT_EQ(fnv1a64("a", 1), 0xaf63dc4c8601ec8cULL);
@@ -158,11 +186,11 @@ TEST_F(MapFileTest, FlippedBitInPayloadIsCorrupt) {
 
 TEST_F(MapFileTest, FutureVersionIsRejected) {
   std::string b = bytes();
-  b[8] = 2;
+  b[8] = 3;
   rewrite(b);
   const auto e = load_error(path);
-  EXPECT_EQ(e.reason(), "written by a newer hapticloc, format version 2; this build reads <=1");
-  EXPECT_STREQ(e.what(), (path + ": written by a newer hapticloc, format version 2; this build reads <=1").c_str());
+  EXPECT_EQ(e.reason(), "written by a newer hapticloc, format version 3; this build reads <=2");
+  EXPECT_STREQ(e.what(), (path + ": written by a newer hapticloc, format version 3; this build reads <=2").c_str());
 }
 
 TEST_F(MapFileTest, TrailingBytesAreRejected) {
@@ -187,7 +215,7 @@ std::string with_payload(const std::string& payload) {
   auto put = [&](std::uint64_t v, int bytes) {
     for (int i = 0; i < bytes; ++i) b += static_cast<char>(v >> (8 * i) & 0xff);
   };
-  put(kMapFormatVersion, 4);
+  put(1, 4);  // the version 1 layout (no fitted parameters): older maps still load
   put(payload.size(), 8);
   b += payload;
   put(fnv1a64(payload.data(), payload.size()), 8);
@@ -214,6 +242,24 @@ TEST_F(MapFileTest, AbsurdSizesInsideThePayloadAreRejectedBeforeAllocating) {
   // Row count consistent with nothing: 2 rows announced, 1 row of bytes present.
   rewrite(with_payload(head + u64(2) + std::string(32, '\0')));
   EXPECT_THAT(load_error(path).reason(), HasSubstr("inconsistent"));
+}
+
+// A version 1 file (no fitted-parameters field) still loads, without fitted parameters.
+TEST_F(MapFileTest, Version1FileLoads) {
+  auto str = [](const std::string& t) { return u64(t.size()) + t; };
+  auto f64 = [](double v) {
+    std::uint64_t b;
+    std::memcpy(&b, &v, 8);
+    return u64(b);
+  };
+  const std::string payload = u64(1) + u64(1) + str("prop.a") + str("{}") + str("old.csv") + u64(2) + f64(0.0) + f64(0.0) +
+                              f64(1.0) + f64(0.0) + f64(0.5) + f64(0.7) + u64(0) + u64(0);
+  rewrite(with_payload(payload));
+  const auto m = load_map(path);
+  EXPECT_EQ(m->size(), 2u);
+  EXPECT_EQ(m->source(), "old.csv");
+  EXPECT_EQ(m->measurements()(1, 0), 0.7);
+  EXPECT_FALSE(m->config().fitted.has_value());
 }
 
 TEST_F(MapFileTest, ValidatesLikeBuild) {

@@ -30,9 +30,13 @@ std::vector<SvdAggregate> aggregate_svd(const std::vector<ExperimentRun>& runs);
 /// swipes, and per model its summary_figures (NaN as null) with its step counters.
 nlohmann::json evaluation_summary_json(const Evaluation& ev);
 
-/// `hapticloc evaluate`'s curve.csv (docs/evaluation.md): header
-/// "model,position,mean_error,mean_variance,prior_error,steps,swipes", one row per model and bin.
-std::string evaluation_curve_csv(const Evaluation& ev);
+/// Which curve of an evaluation: by position along the feature (curve.csv), by step within the swipe
+/// (step_curve.csv), by hand travel since the swipe's start (distance_curve.csv).
+enum class CurveKind { kPosition, kStep, kDistance };
+
+/// `hapticloc evaluate`'s curve files (docs/evaluation.md): header
+/// "model,<position|step|distance>,mean_error,mean_variance,prior_error,steps,swipes", one row per model and bin.
+std::string evaluation_curve_csv(const Evaluation& ev, CurveKind kind = CurveKind::kPosition);
 
 /// What the report says about where and how it was made (not measured by the experiment itself).
 struct ReportContext {

@@ -2,18 +2,25 @@
 // The haptic map of Section III-A: the training corpus (state, measurement pairs) with a neighbour
 // index over states and tables the models reuse. Built once, then shared const (thread-safe).
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "hapticloc/core/channels.hpp"
 #include "hapticloc/core/material_info.hpp"
 #include "hapticloc/core/types.hpp"
 #include "hapticloc/io/corpus.hpp"
+#include "hapticloc/map/fitted_parameters.hpp"
 #include "hapticloc/map/neighbor_index.hpp"
 
 namespace hapticloc {
 
 struct MapConfig {
+  MapConfig() = default;
+  MapConfig(std::size_t k_) : k(k_) {}  // NOLINT: MapConfig{k} as before the fitted parameters
   std::size_t k = 30;  ///< neighbourhood size of Eq. 4-7 (validated against the corpus size)
+  /// Parameters fitted to the corpus (`hapticloc fit`); absent in a map from `train` or format version 1:
+  /// then the paper's defaults apply.
+  std::optional<FittedParameters> fitted;
 };
 
 class HapticMap {

@@ -11,7 +11,8 @@
 
 namespace hapticloc {
 
-inline constexpr std::uint32_t kMapFormatVersion = 1;
+/// 2: adds the fitted parameters (MapConfig::fitted). Version 1 files still load (no fitted parameters).
+inline constexpr std::uint32_t kMapFormatVersion = 2;
 
 /// Writes atomically (temporary + rename).
 void save_map(const HapticMap& map, const std::string& path);

@@ -1,0 +1,460 @@
+#include "hapticloc/eval/parameter_fit.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <mutex>
+#include <numbers>
+#include <span>
+#include <set>
+#include <thread>
+
+#include "hapticloc/core/error.hpp"
+#include "hapticloc/core/log_math.hpp"
+#include "hapticloc/eval/evaluation.hpp"
+#include "hapticloc/models/channel_groups.hpp"
+#include "hapticloc/models/model_registry.hpp"
+
+namespace hapticloc {
+
+namespace {
+
+constexpr double kRowFloor = -1e4;  // a held-out row scored -inf counts as this (nats), so means stay finite
+
+const ModelRecipe& recipe_of(const std::string& name) {
+  for (const auto& r : model_recipes())
+    if (r.name == name) return r;
+  std::string list;
+  for (const auto& n : model_names()) list += (list.empty() ? "" : ", ") + n;
+  throw ConfigError("fit: unknown model '" + name + "'; valid models: " + list);
+}
+
+bool has_part(const ModelRecipe& r, PartKind k) { return std::find(r.parts.begin(), r.parts.end(), k) != r.parts.end(); }
+
+Corpus subset(const Corpus& c, const std::vector<std::size_t>& rows) {
+  Corpus out;
+  out.source = c.source;
+  out.channels = c.channels;
+  out.sidecar = c.sidecar;
+  std::vector<LogRow> r;
+  r.reserve(rows.size());
+  for (std::size_t i : rows) r.push_back(c.row(i));
+  out.append(r);
+  return out;
+}
+
+// Parallel for over [0, n) with `threads` workers, each with its own state made by `init`.
+template <class Init, class Body>
+void parallel_for(std::size_t n, std::size_t threads, Init init, Body body) {
+  std::atomic<std::size_t> next{0};
+  std::exception_ptr failure;
+  std::mutex m;
+  auto worker = [&] {
+    try {
+      auto state = init();
+      for (std::size_t i; (i = next++) < n;) body(i, state);
+    } catch (...) {
+      std::lock_guard lock(m);
+      if (!failure) failure = std::current_exception();
+      next = n;
+    }
+  };
+  threads = std::max<std::size_t>(1, std::min(threads, n));
+  std::vector<std::thread> pool;
+  for (std::size_t t = 1; t < threads; ++t) pool.emplace_back(worker);
+  worker();
+  for (auto& t : pool) t.join();
+  if (failure) std::rethrow_exception(failure);
+}
+
+struct Fold {
+  std::shared_ptr<const HapticMap> map;  // the other folds
+  std::vector<std::size_t> scored;       // held-out rows scored by log-likelihood (a stride subsample)
+  Corpus held_out;                       // held-out swipes filtered for Q and the re-draw fraction
+};
+
+struct Search {
+  const FitConfig& cfg;
+  std::vector<Fold> folds;
+  const Corpus& corpus;
+  std::size_t threads;
+  std::size_t done = 0, total = 0;
+  std::string what;
+
+  void tick() {
+    ++done;
+    if (cfg.progress) cfg.progress(what, done, std::max(done, total));
+  }
+
+  // Mean held-out log p(z_i | x_i) over every fold's scored rows (exact path: no lattice).
+  double log_likelihood(const std::string& model, ModelConfig mc) {
+    mc.state_grid = 0.0;
+    double sum = 0;
+    std::size_t n = 0;
+    for (const auto& f : folds) {
+      mc.k = std::min(mc.k, f.map->size());
+      const auto m = make_model(model, f.map, mc);
+      std::vector<double> ll(f.scored.size());
+      parallel_for(
+          f.scored.size(), threads, [&] { return m->make_workspace(); },
+          [&](std::size_t j, std::unique_ptr<ModelWorkspace>& ws) {
+            const std::size_t i = f.scored[j];
+            StateMatrix x(1, 2);
+            x << corpus.state(static_cast<Eigen::Index>(i), 0), corpus.state(static_cast<Eigen::Index>(i), 1);
+            Eigen::VectorXd out(1);
+            m->log_likelihood(x, corpus.z.row(static_cast<Eigen::Index>(i)).transpose(), out, *ws);
+            ll[j] = std::isfinite(out[0]) ? std::max(out[0], kRowFloor) : kRowFloor;
+          });
+      for (double v : ll) sum += v;
+      n += ll.size();
+    }
+    tick();
+    return n ? sum / static_cast<double>(n) : -std::numeric_limits<double>::infinity();
+  }
+
+  // Mean L2 error of the filter over every step of every fold's held-out swipes (lower is better).
+  double filter_error(const std::vector<MeasurementModelPtr>& models, const FilterConfig& fc) {
+    double sum = 0;
+    std::size_t n = 0;
+    for (std::size_t fi = 0; fi < folds.size(); ++fi) {
+      const auto& f = folds[fi];
+      const auto ranges = swipe_ranges(f.held_out);
+      std::vector<std::pair<double, std::size_t>> per(ranges.size());
+      parallel_for(
+          ranges.size(), threads, [] { return 0; },
+          [&](std::size_t s, int&) {
+            LocalizerOptions lo;
+            lo.filter = fc;
+            lo.filter.threads = 1;
+            Localizer loc(models[fi], f.map->bounds(), lo);
+            // Scored over the swipe's second half: the first steps measure mostly the prior's width,
+            // the second the accuracy the filter holds once it can have converged (docs/models.md).
+            double e = 0;
+            const std::size_t half = ranges[s].first + (ranges[s].second - ranges[s].first) / 2;
+            for (std::size_t i = ranges[s].first; i < ranges[s].second; ++i) {
+              const LogRow row = f.held_out.row(i);
+              const auto out = loc.process(row);
+              if (i >= half) e += norm(out.estimate.mean - *row.state);
+            }
+            per[s] = {e, ranges[s].second - half};
+          });
+      for (const auto& [e, k] : per) sum += e, n += k;
+    }
+    tick();
+    return n ? sum / static_cast<double>(n) : std::numeric_limits<double>::infinity();
+  }
+};
+
+struct Candidate {
+  double value;
+  bool is_default;
+};
+
+std::vector<Candidate> candidates(double paper, std::vector<double> others) {
+  std::vector<Candidate> out{{paper, true}};
+  std::sort(others.begin(), others.end());
+  for (double v : others)
+    if (v > 0 && std::isfinite(v) && std::abs(v - paper) > 1e-12 * std::abs(paper)) out.push_back({v, false});
+  std::sort(out.begin(), out.end(), [](const Candidate& a, const Candidate& b) { return a.value < b.value; });
+  return out;
+}
+
+// Median step length of the hand between rows of a swipe (the scale of Q's candidates).
+double median_step(const Corpus& c) {
+  std::vector<double> d;
+  for (std::size_t i = 1; i < c.size(); ++i)
+    if (c.scan[i] == c.scan[i - 1] && c.swipe[i] == c.swipe[i - 1]) {
+      const double s = std::hypot(c.hand(static_cast<Eigen::Index>(i), 0) - c.hand(static_cast<Eigen::Index>(i - 1), 0),
+                                  c.hand(static_cast<Eigen::Index>(i), 1) - c.hand(static_cast<Eigen::Index>(i - 1), 1));
+      if (s > 0) d.push_back(s);
+    }
+  if (d.empty()) return 0.0;
+  std::nth_element(d.begin(), d.begin() + static_cast<std::ptrdiff_t>(d.size() / 2), d.end());
+  return d[d.size() / 2];
+}
+
+}  // namespace
+
+std::vector<double> mixture_log_likelihoods(const HapticMap& map, const std::vector<std::vector<std::size_t>>& groups,
+                                            Point2 x, const Eigen::Ref<const Eigen::VectorXd>& z, double sigma_x,
+                                            const std::vector<double>& sigma_ts, double cutoff_sigmas,
+                                            std::size_t fallback_k) {
+  std::vector<std::uint32_t> idx;
+  map.index().radius(x, cutoff_sigmas * std::sqrt(sigma_x), idx);
+  if (idx.empty()) {
+    std::vector<double> dist;
+    map.index().knn(x, std::clamp<std::size_t>(fallback_k, 1, map.size()), idx, dist);
+  }
+  const std::size_t n = idx.size();
+  std::vector<double> log_phi(n), terms(n);
+  for (std::size_t j = 0; j < n; ++j) {
+    const double dx = map.states()(idx[j], 0) - x.x, dy = map.states()(idx[j], 1) - x.y;
+    log_phi[j] = -(dx * dx + dy * dy) / (2.0 * sigma_x);  // Eq. 9's phi; its constant cancels with eta
+  }
+  const double log_eta = -log_sum_exp(std::span<const double>(log_phi));
+  std::vector<double> out(sigma_ts.size(), 0.0);
+  std::vector<double> d2(n);
+  for (const auto& g : groups) {
+    for (std::size_t j = 0; j < n; ++j) {
+      double s = 0;
+      for (std::size_t c : g) {
+        const double e = z[static_cast<Eigen::Index>(c)] - map.measurements()(idx[j], static_cast<Eigen::Index>(c));
+        s += e * e;
+      }
+      d2[j] = s;
+    }
+    const double d = static_cast<double>(g.size());
+    for (std::size_t t = 0; t < sigma_ts.size(); ++t) {
+      const double st = sigma_ts[t];
+      for (std::size_t j = 0; j < n; ++j) terms[j] = log_phi[j] - d2[j] / (2.0 * st);
+      out[t] += log_sum_exp(std::span<const double>(terms)) + log_eta - 0.5 * d * std::log(2.0 * std::numbers::pi * st);
+    }
+  }
+  return out;
+}
+
+FitResult fit_parameters(const Corpus& corpus, const FitConfig& cfg) {
+  if (!corpus.has_state()) throw InputError(corpus.source, 0, "x", "fitting needs the state columns 'x' and 'y'");
+  if (cfg.models.empty()) throw ConfigError("fit: no model named");
+  for (const auto& m : cfg.models) (void)recipe_of(m);
+  if (cfg.folds < 2) throw ConfigError("fit: at least 2 folds are needed");
+
+  // Folds by scan when there are enough scans, else by swipe; never by row.
+  const auto ranges = swipe_ranges(corpus);
+  std::set<long> scans(corpus.scan.begin(), corpus.scan.end());
+  const bool by_scan = scans.size() >= 3;
+  const std::size_t units = by_scan ? scans.size() : ranges.size();
+  const std::size_t nf = std::min(cfg.folds, units);
+  if (nf < 2) throw ConfigError("fit: " + corpus.source + " has " + std::to_string(ranges.size()) +
+                                " swipe(s); held-out fitting needs at least 2 swipes (folds are never split within a swipe)");
+  std::vector<std::size_t> fold_of_row(corpus.size());
+  {
+    std::map<long, std::size_t> scan_index;
+    for (long s : scans) scan_index.emplace(s, scan_index.size());
+    for (std::size_t r = 0; r < ranges.size(); ++r)
+      for (std::size_t i = ranges[r].first; i < ranges[r].second; ++i)
+        fold_of_row[i] = (by_scan ? scan_index[corpus.scan[i]] : r) % nf;
+  }
+  FitResult result;
+  result.fitted.corpus = corpus.source;
+  result.fitted.folds = std::to_string(nf) + " folds by " + (by_scan ? "scan" : "swipe");
+
+  const std::size_t threads = cfg.threads ? cfg.threads : std::max(1u, std::thread::hardware_concurrency());
+  Search search{cfg, {}, corpus, threads, 0, 0, {}};
+  for (std::size_t f = 0; f < nf; ++f) {
+    std::vector<std::size_t> train, held;
+    for (std::size_t i = 0; i < corpus.size(); ++i) (fold_of_row[i] == f ? held : train).push_back(i);
+    Fold fold;
+    fold.map = HapticMap::build(subset(corpus, train), MapConfig{std::min<std::size_t>(30, train.size())});
+    const std::size_t stride = std::max<std::size_t>(1, held.size() / std::max<std::size_t>(1, cfg.max_rows_per_fold));
+    for (std::size_t j = 0; j < held.size(); j += stride) fold.scored.push_back(held[j]);
+    // Whole held-out swipes, an even stride of them.
+    std::vector<std::pair<std::size_t, std::size_t>> hs;
+    for (const auto& r : ranges)
+      if (fold_of_row[r.first] == f) hs.push_back(r);
+    const std::size_t sstride = std::max<std::size_t>(1, hs.size() / std::max<std::size_t>(1, cfg.max_swipes_per_fold));
+    std::vector<std::size_t> rows;
+    for (std::size_t j = 0; j < hs.size(); j += sstride)
+      for (std::size_t i = hs[j].first; i < hs[j].second; ++i) rows.push_back(i);
+    fold.held_out = subset(corpus, rows);
+    search.folds.push_back(std::move(fold));
+  }
+
+  const auto full = HapticMap::build(corpus, MapConfig{std::min<std::size_t>(30, corpus.size())});
+  const double r_k = neighbourhood_radius(*full, 30);
+  const double step = median_step(corpus);
+  const ModelConfig paper_model = cfg.model;
+  const FilterConfig paper_filter = cfg.filter;
+
+  // Candidate sets: the paper's value plus a geometric grid on the data's own scale.
+  std::vector<double> ks{3, 5, 8, 12, 20, 45, 70, 100}, floors{0.005, 0.01, 0.02, 0.1, 0.2, 0.5};
+  std::vector<double> sx, q, inject{0.01, 0.03, 0.3};
+  for (int j = -10; j <= 2; ++j) sx.push_back(r_k * r_k * std::pow(2.0, j));
+  for (int j = -4; j <= 1; ++j) q.push_back(step * step * std::pow(4.0, j));
+  std::size_t min_fold = corpus.size();
+  for (const auto& f : search.folds) min_fold = std::min(min_fold, f.map->size());
+
+  for (const auto& name : cfg.models) {
+    const ModelRecipe& rec = recipe_of(name);
+    const bool gauss = has_part(rec, PartKind::kProprioGaussian) || has_part(rec, PartKind::kTactileGaussians);
+    const bool mix = has_part(rec, PartKind::kTactileMixtures) || has_part(rec, PartKind::kOnOffMixture);
+    const bool floor_used = gauss || has_part(rec, PartKind::kOnOffMixture);
+    // Sigma_t's scale: the mean corpus variance of the tactile channels the model reads.
+    double var = 0;
+    std::size_t nch = 0;
+    if (mix)
+      for (const auto& g : tactile_groups(full->channels(), cfg.model.tactile_channels, name))
+        for (std::size_t c : g.channels) var += std::pow(full->channel_std()[static_cast<Eigen::Index>(c)], 2), ++nch;
+    var = nch ? var / static_cast<double>(nch) : 1.0;
+    std::vector<double> st;
+    for (int j = -12; j <= 0; ++j) st.push_back(var * std::pow(10.0, 0.5 * j));
+
+    ModelConfig mc = paper_model;
+    struct Sweep {
+      std::string param;
+      std::vector<Candidate> cands;
+    };
+    std::vector<Sweep> sweeps;
+    std::vector<Candidate> kc;
+    for (const auto& c : candidates(static_cast<double>(paper_model.k), ks))
+      if (c.value <= static_cast<double>(min_fold)) kc.push_back(c);
+    if (gauss) sweeps.push_back({"k", kc});
+    if (floor_used) sweeps.push_back({"floor_fraction", candidates(paper_model.floor_fraction, floors)});
+    const bool joint = has_part(rec, PartKind::kTactileMixtures);
+    if (mix && !joint) {
+      // Sigma_t first: the paper's value is in normalized units and can be far off for raw channels,
+      // which would make the Sigma_x curve meaningless; then Sigma_x, then Sigma_t again.
+      sweeps.push_back({"gmm_sigma_t", candidates(paper_model.gmm_sigma_t, st)});
+      sweeps.push_back({"gmm_sigma_x", candidates(paper_model.gmm_sigma_x, sx)});
+      sweeps.push_back({"gmm_sigma_t", candidates(paper_model.gmm_sigma_t, st)});
+    }
+    for (const auto& s : sweeps) search.total += s.cands.size();
+    if (cfg.fit_filter) search.total += q.size() + 1 + inject.size() + 1;
+
+    auto set = [](ModelConfig& m, const std::string& p, double v) {
+      if (p == "k") m.k = static_cast<std::size_t>(v);
+      else if (p == "floor_fraction") m.floor_fraction = v;
+      else if (p == "gmm_sigma_x") m.gmm_sigma_x = v;
+      else if (p == "gmm_sigma_t") m.gmm_sigma_t = v;
+    };
+    std::map<std::string, FittedParameter> chosen;
+    for (std::size_t si = 0; si < sweeps.size(); ++si) {
+      const auto& s = sweeps[si];
+      search.what = name + ": " + s.param;
+      double best = -std::numeric_limits<double>::infinity(), best_v = 0, def_score = std::nan("");
+      std::vector<ValidationPoint> pts;
+      for (const auto& c : s.cands) {
+        ModelConfig trial = mc;
+        set(trial, s.param, c.value);
+        const double score = search.log_likelihood(name, trial);
+        pts.push_back({name, s.param, "held-out log-likelihood", c.value, score, c.is_default, false});
+        if (c.is_default) def_score = score;
+        // Ties go to the default (first strictly better wins; the default is scored in order).
+        if (score > best + 1e-12 || (c.is_default && score >= best - 1e-12)) best = score, best_v = c.value;
+      }
+      for (auto& p : pts) p.chosen = p.value == best_v;
+      result.curves.insert(result.curves.end(), pts.begin(), pts.end());
+      set(mc, s.param, best_v);
+      double paper_v = s.param == "k" ? static_cast<double>(paper_model.k)
+                       : s.param == "floor_fraction" ? paper_model.floor_fraction
+                       : s.param == "gmm_sigma_x" ? paper_model.gmm_sigma_x : paper_model.gmm_sigma_t;
+      chosen[s.param] = {name, s.param, best_v, paper_v, "held-out log-likelihood", best, def_score, s.cands.size()};
+    }
+    if (joint) {
+      // Sigma_x and Sigma_t jointly (they trade off: a wide kernel in state needs a wide one in z): for
+      // each Sigma_x the pairs and distances are found once and every Sigma_t scored on them.
+      const auto sxc = candidates(paper_model.gmm_sigma_x, sx), stc = candidates(paper_model.gmm_sigma_t, st);
+      std::vector<std::vector<std::size_t>> groups;
+      for (auto& g : tactile_groups(full->channels(), cfg.model.tactile_channels, name)) groups.push_back(g.channels);
+      std::vector<double> sts;
+      for (const auto& c : stc) sts.push_back(c.value);
+      search.what = name + ": Sigma_x x Sigma_t";
+      search.total += sxc.size();
+      std::vector<std::vector<double>> score(sxc.size(), std::vector<double>(stc.size(), 0.0));
+      std::size_t rows = 0;
+      for (std::size_t a = 0; a < sxc.size(); ++a) {
+        for (const auto& f : search.folds) {
+          std::vector<std::vector<double>> per(f.scored.size());
+          parallel_for(
+              f.scored.size(), threads, [] { return 0; },
+              [&](std::size_t j, int&) {
+                const auto i = static_cast<Eigen::Index>(f.scored[j]);
+                per[j] = mixture_log_likelihoods(*f.map, groups, {corpus.state(i, 0), corpus.state(i, 1)},
+                                                 corpus.z.row(i).transpose(), sxc[a].value, sts,
+                                                 paper_model.gmm_cutoff_sigmas, std::min(mc.k, f.map->size()));
+              });
+          for (const auto& v : per)
+            for (std::size_t t = 0; t < sts.size(); ++t) score[a][t] += std::isfinite(v[t]) ? std::max(v[t], kRowFloor) : kRowFloor;
+          if (a == 0) rows += per.size();
+        }
+        search.tick();
+      }
+      std::size_t ba = 0, bt = 0, da = 0, dt = 0;
+      for (std::size_t a = 0; a < sxc.size(); ++a)
+        for (std::size_t t = 0; t < stc.size(); ++t) {
+          score[a][t] /= static_cast<double>(std::max<std::size_t>(rows, 1));
+          if (sxc[a].is_default && stc[t].is_default) da = a, dt = t;
+        }
+      ba = da, bt = dt;  // ties go to the defaults
+      for (std::size_t a = 0; a < sxc.size(); ++a)
+        for (std::size_t t = 0; t < stc.size(); ++t)
+          if (score[a][t] > score[ba][bt] + 1e-12) ba = a, bt = t;
+      // Curves: each parameter at the other's chosen value.
+      for (std::size_t a = 0; a < sxc.size(); ++a)
+        result.curves.push_back({name, "gmm_sigma_x", "held-out log-likelihood", sxc[a].value, score[a][bt], sxc[a].is_default, a == ba});
+      for (std::size_t t = 0; t < stc.size(); ++t)
+        result.curves.push_back({name, "gmm_sigma_t", "held-out log-likelihood", stc[t].value, score[ba][t], stc[t].is_default, t == bt});
+      mc.gmm_sigma_x = sxc[ba].value;
+      mc.gmm_sigma_t = stc[bt].value;
+      chosen["gmm_sigma_x"] = {name, "gmm_sigma_x", mc.gmm_sigma_x, paper_model.gmm_sigma_x, "held-out log-likelihood",
+                               score[ba][bt], score[da][dt], sxc.size() * stc.size()};
+      chosen["gmm_sigma_t"] = {name, "gmm_sigma_t", mc.gmm_sigma_t, paper_model.gmm_sigma_t, "held-out log-likelihood",
+                               score[ba][bt], score[da][dt], sxc.size() * stc.size()};
+    }
+    for (auto& [p, v] : chosen) result.fitted.values.push_back(v);
+
+    if (cfg.fit_filter) {
+      // Q and the re-draw fraction: the filter's own error on held-out swipes, with the fitted model.
+      std::vector<MeasurementModelPtr> models;
+      for (const auto& f : search.folds) {
+        ModelConfig m = mc;
+        m.k = std::min(m.k, f.map->size());
+        models.push_back(make_model(name, f.map, m));
+      }
+      FilterConfig fc = paper_filter;
+      for (const std::string param : {"process_var", "inject_fraction"}) {
+        search.what = name + ": " + param;
+        const bool is_q = param == "process_var";
+        const auto cands = is_q ? candidates(paper_filter.process_var, q) : candidates(paper_filter.inject_fraction, inject);
+        double best = std::numeric_limits<double>::infinity(), best_v = 0, def_score = std::nan("");
+        std::vector<ValidationPoint> pts;
+        for (const auto& c : cands) {
+          FilterConfig trial = fc;
+          (is_q ? trial.process_var : trial.inject_fraction) = c.value;
+          const double score = search.filter_error(models, trial);
+          pts.push_back({name, param, "held-out filter error, second half of swipes", c.value, score, c.is_default, false});
+          if (c.is_default) def_score = score;
+          if (score < best - 1e-12 || (c.is_default && score <= best + 1e-12)) best = score, best_v = c.value;
+        }
+        for (auto& p : pts) p.chosen = p.value == best_v;
+        result.curves.insert(result.curves.end(), pts.begin(), pts.end());
+        (is_q ? fc.process_var : fc.inject_fraction) = best_v;
+        result.fitted.values.push_back({name, param, best_v, is_q ? paper_filter.process_var : paper_filter.inject_fraction,
+                                        "held-out filter error, second half of swipes", best, def_score, cands.size()});
+      }
+    }
+  }
+  return result;
+}
+
+std::string validation_curves_csv(const FitResult& r) {
+  std::string out = "model,parameter,criterion,value,score,default,chosen\n";
+  char buf[128];
+  for (const auto& p : r.curves) {
+    std::snprintf(buf, sizeof buf, ",%.17g,%.10g,%d,%d\n", p.value, p.score, p.is_default ? 1 : 0, p.chosen ? 1 : 0);
+    out += p.model + "," + p.parameter + "," + p.criterion + buf;
+  }
+  return out;
+}
+
+std::vector<std::string> apply_fitted(const FittedParameters& fitted, const std::string& model, ModelConfig& mc,
+                                      FilterConfig& fc, const std::vector<std::string>& overridden) {
+  std::vector<std::string> applied;
+  auto given = [&](const std::string& n) { return std::find(overridden.begin(), overridden.end(), n) != overridden.end(); };
+  for (const auto& v : fitted.values) {
+    if (v.model != model || given(v.name)) continue;
+    if (v.name == "k") mc.k = static_cast<std::size_t>(v.value);
+    else if (v.name == "floor_fraction") mc.floor_fraction = v.value;
+    else if (v.name == "gmm_sigma_x") mc.gmm_sigma_x = v.value;
+    else if (v.name == "gmm_sigma_t") mc.gmm_sigma_t = v.value;
+    else if (v.name == "process_var") fc.process_var = v.value;
+    else if (v.name == "inject_fraction") fc.inject_fraction = v.value;
+    else continue;  // a value this build does not know: ignored
+    applied.push_back(v.name);
+  }
+  return applied;
+}
+
+}  // namespace hapticloc
