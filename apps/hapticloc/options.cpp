@@ -106,7 +106,7 @@ double parse_length(const std::string& option, const std::string& text, double l
                                            " (valid: in, inch, mm, cm, m" + (area ? ", each followed by 2 or ^2" : "") + ")");
   }
   if (area && power.empty())
-    throw CLI::ValidationError(option, shown(text) + " is an area: write the unit squared, e.g. 0.25" + unit + "2");
+    throw CLI::ValidationError(option, shown(text) + " is an area: write the unit squared, e.g. " + number + unit + "2");
   if (area) scale *= scale;
   const double v = parse_real(option, number, -1e300, 1e300) * scale;
   if (!std::isfinite(v) || v < lo || v > hi || (lo_open && v == lo))

@@ -122,13 +122,15 @@ struct Search {
       const auto& f = folds[fi];
       const auto ranges = swipe_ranges(f.held_out);
       std::vector<std::pair<double, std::size_t>> per(ranges.size());
+      LocalizerOptions lo;
+      lo.filter = fc;
+      lo.filter.threads = 1;
+      // One localizer per worker: it restarts from a seed of the swipe at every new swipe, so the
+      // result does not depend on which worker runs a swipe, and its workspace is made once.
       parallel_for(
-          ranges.size(), threads, [] { return 0; },
-          [&](std::size_t s, int&) {
-            LocalizerOptions lo;
-            lo.filter = fc;
-            lo.filter.threads = 1;
-            Localizer loc(models[fi], f.map->bounds(), lo);
+          ranges.size(), threads, [&] { return std::make_unique<Localizer>(models[fi], f.map->bounds(), lo); },
+          [&](std::size_t s, std::unique_ptr<Localizer>& lp) {
+            Localizer& loc = *lp;
             // Scored over the swipe's second half: the first steps measure mostly the prior's width,
             // the second the accuracy the filter holds once it can have converged (docs/models.md).
             double e = 0;
@@ -272,7 +274,7 @@ FitResult fit_parameters(const Corpus& corpus, const FitConfig& cfg) {
   std::vector<double> ks{3, 5, 8, 12, 20, 45, 70, 100}, floors{0.005, 0.01, 0.02, 0.1, 0.2, 0.5};
   std::vector<double> sx, q, inject{0.01, 0.03, 0.3};
   for (int j = -10; j <= 2; ++j) sx.push_back(r_k * r_k * std::pow(2.0, j));
-  for (int j = -4; j <= 1; ++j) q.push_back(step * step * std::pow(4.0, j));
+  for (int j = -8; j <= 2; ++j) q.push_back(step * step * std::pow(2.0, j));
   std::size_t min_fold = corpus.size();
   for (const auto& f : search.folds) min_fold = std::min(min_fold, f.map->size());
 
@@ -289,7 +291,7 @@ FitResult fit_parameters(const Corpus& corpus, const FitConfig& cfg) {
         for (std::size_t c : g.channels) var += std::pow(full->channel_std()[static_cast<Eigen::Index>(c)], 2), ++nch;
     var = nch ? var / static_cast<double>(nch) : 1.0;
     std::vector<double> st;
-    for (int j = -12; j <= 0; ++j) st.push_back(var * std::pow(10.0, 0.5 * j));
+    for (int j = -24; j <= 0; ++j) st.push_back(var * std::pow(10.0, 0.25 * j));
 
     ModelConfig mc = paper_model;
     struct Sweep {

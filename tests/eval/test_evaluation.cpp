@@ -153,13 +153,6 @@ TEST(Evaluate, GeometryComesFromTheMapWhenTheTestSidecarHasNone) {
 
 TEST(Evaluate, ErrorsNameWhatIsMissing) {
   const auto map = grid_map(false);
-  // No feature centre anywhere.
-  try {
-    evaluate(map, test_scan(false), config(1));
-    FAIL();
-  } catch (const ConfigError& e) {
-    EXPECT_NE(std::string(e.what()).find("feature_center"), std::string::npos) << e.what();
-  }
   // No ground truth.
   Corpus no_truth = test_scan(true);
   no_truth.state.resize(0, 2);
@@ -172,6 +165,57 @@ TEST(Evaluate, ErrorsNameWhatIsMissing) {
   auto cfg = config(1);
   cfg.models = {"nope"};
   EXPECT_THROW(evaluate(map, test_scan(true), cfg), ConfigError);
+}
+
+// Issue 10: a log without a feature (no centre or radius in either sidecar) is evaluated by step and
+// by distance travelled; the position figures are absent (NaN), the step figures follow their definitions.
+TEST(Evaluate, WithoutAFeatureGivesStepAndDistanceFigures) {
+  const auto map = grid_map(false);
+  auto cfg = config(1);
+  cfg.after_steps = 5;
+  cfg.converge_threshold = 0.05;
+  const Evaluation ev = evaluate(map, test_scan(false), cfg);
+  EXPECT_FALSE(ev.has_feature);
+  const ModelEvaluation& m = ev.models[0];
+  EXPECT_TRUE(m.curve.empty());
+  // 81 steps per swipe, all four swipes in every step bin; step numbers 1..81.
+  ASSERT_EQ(m.step_curve.size(), 81u);
+  EXPECT_DOUBLE_EQ(m.step_curve.front().position, 1.0);
+  EXPECT_DOUBLE_EQ(m.step_curve.back().position, 81.0);
+  for (const auto& b : m.step_curve) EXPECT_EQ(b.swipes, 4u);
+  // Distance: the hand moves 0.02 in per row, 1.6 in per swipe: bins of 0.1 from 0 to 1.6.
+  ASSERT_EQ(m.distance_curve.size(), 17u);
+  EXPECT_NEAR(m.distance_curve.back().position, 1.6, 1e-9);
+  const auto f = summary_figures(ev, m);
+  EXPECT_TRUE(std::isnan(f.at("window_mean_error")));
+  EXPECT_TRUE(std::isnan(f.at("pre_contact_mean_error")));
+  EXPECT_DOUBLE_EQ(f.at("final_mean_error"), m.step_curve.back().mean_error);  // the step curve's last bin
+  EXPECT_DOUBLE_EQ(f.at("swipe_final_mean_error"), m.step_curve.back().mean_error);  // equal-length swipes
+  EXPECT_DOUBLE_EQ(f.at("error_after_steps"), m.step_curve[4].mean_error);
+  // The channels observe the state: every swipe converges, and far below the prior's error.
+  EXPECT_DOUBLE_EQ(f.at("converged_fraction"), 1.0);
+  EXPECT_LT(f.at("final_mean_error"), 0.05);
+  EXPECT_GT(f.at("prior_mean_error"), 0.3);
+  // With a feature the same swipes give the same step curve (figures are added, not changed).
+  const Evaluation with = evaluate(map, test_scan(true), cfg);
+  EXPECT_EQ(with.models[0].step_curve.back().mean_error, m.step_curve.back().mean_error);
+  EXPECT_FALSE(with.models[0].curve.empty());
+}
+
+TEST(Evaluate, StepSummaryFollowsItsDefinitions) {
+  // Swipe A converges at step 3 (errors 0.5 0.3 0.04 0.03), B at step 2 then leaves and returns at
+  // step 4 (0.2 0.01 0.2 0.01), C never (0.3 0.3), D is too short for N = 3 (0.02 0.02, converged at 1).
+  std::vector<SwipeSteps> sw{{{0.5, 0.3, 0.04, 0.03}, {0, 1, 2, 3}},
+                             {{0.2, 0.01, 0.2, 0.01}, {0, 2, 4, 6}},
+                             {{0.3, 0.3}, {0, 1}},
+                             {{0.02, 0.02}, {0, 5}}};
+  const StepSummary t = summarize_steps(sw, {}, 3, 0.05);
+  EXPECT_DOUBLE_EQ(t.swipe_final_mean_error, (0.03 + 0.01 + 0.3 + 0.02) / 4);
+  EXPECT_DOUBLE_EQ(t.error_after_steps, (0.04 + 0.2) / 2);
+  EXPECT_EQ(t.swipes_with_n_steps, 2u);
+  EXPECT_DOUBLE_EQ(t.converged_fraction, 0.75);
+  EXPECT_DOUBLE_EQ(t.mean_steps_to_converge, (3.0 + 4.0 + 1.0) / 3);
+  EXPECT_DOUBLE_EQ(t.mean_distance_to_converge, (2.0 + 6.0 + 0.0) / 3);
 }
 
 TEST(Evaluate, SwipeRangesSplitOnSwipeAndScan) {
