@@ -17,7 +17,7 @@ namespace hapticloc::cli {
 void add_fit(CLI::App& app) {
   struct Args {
     std::string corpus, out, curves, models = "tactile,tactile-gmm";
-    std::size_t k = 30, folds = 4, rows = 400, swipes = 16, threads = 0, particles = 75;
+    std::size_t k = 30, folds = 4, rows = 400, swipes = 16, steps = 400, threads = 0, particles = 75;
     std::uint64_t seed = 1;
     bool no_filter = false;
   };
@@ -35,6 +35,8 @@ void add_fit(CLI::App& app) {
   add_count(sub, "--folds", args->folds, 2, 100, "Folds (by scan with >= 3 scans, else by swipe; never by row)");
   add_count(sub, "--rows-per-fold", args->rows, 1, 1000000, "Held-out rows scored per fold and candidate (an even stride)");
   add_count(sub, "--swipes-per-fold", args->swipes, 1, 100000, "Held-out swipes filtered per fold and candidate (Q, re-draw)");
+  add_count(sub, "--steps-per-fold", args->steps, 1, 100000000,
+            "Held-out filter steps per fold and candidate: whole swipes are added until this is reached");
   add_count(sub, "--particles", args->particles, 1, limits::kMaxParticles, "Particles of the held-out filter runs (paper: 75)");
   add_seed(sub, "--seed", args->seed, "Seed of the held-out filter runs");
   add_count(sub, "--threads", args->threads, 0, 1024, "Worker threads (0: all cores); results do not depend on it");
@@ -60,6 +62,7 @@ void add_fit(CLI::App& app) {
     cfg.folds = args->folds;
     cfg.max_rows_per_fold = args->rows;
     cfg.max_swipes_per_fold = args->swipes;
+    cfg.max_steps_per_fold = args->steps;
     cfg.fit_filter = !args->no_filter;
     cfg.threads = args->threads;
     cfg.filter.particles = args->particles;

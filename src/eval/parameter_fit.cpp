@@ -258,7 +258,7 @@ FitResult fit_parameters(const Corpus& corpus, const FitConfig& cfg) {
       if (fold_of_row[r.first] == f) hs.push_back(r);
     const std::size_t sstride = std::max<std::size_t>(1, hs.size() / std::max<std::size_t>(1, cfg.max_swipes_per_fold));
     std::vector<std::size_t> rows;
-    for (std::size_t j = 0; j < hs.size(); j += sstride)
+    for (std::size_t j = 0; j < hs.size() && (rows.empty() || rows.size() < cfg.max_steps_per_fold); j += sstride)
       for (std::size_t i = hs[j].first; i < hs[j].second; ++i) rows.push_back(i);
     fold.held_out = subset(corpus, rows);
     search.folds.push_back(std::move(fold));
@@ -273,8 +273,8 @@ FitResult fit_parameters(const Corpus& corpus, const FitConfig& cfg) {
   // Candidate sets: the paper's value plus a geometric grid on the data's own scale.
   std::vector<double> ks{3, 5, 8, 12, 20, 45, 70, 100}, floors{0.005, 0.01, 0.02, 0.1, 0.2, 0.5};
   std::vector<double> sx, q, inject{0.01, 0.03, 0.3};
-  for (int j = -10; j <= 2; ++j) sx.push_back(r_k * r_k * std::pow(2.0, j));
-  for (int j = -8; j <= 2; ++j) q.push_back(step * step * std::pow(2.0, j));
+  for (int j = -10; j <= 0; ++j) sx.push_back(r_k * r_k * std::pow(2.0, j));
+  for (int j = -6; j <= 1; ++j) q.push_back(step * step * std::pow(2.0, j));
   std::size_t min_fold = corpus.size();
   for (const auto& f : search.folds) min_fold = std::min(min_fold, f.map->size());
 

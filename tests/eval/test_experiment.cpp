@@ -88,7 +88,11 @@ TEST(SummaryFigures, CurveSummaryFieldsPlusPriorErrorsOverTheSameBinsAndRates) {
   for (const char* k : {"window_mean_variance", "final_mean_error", "prior_mean_error", "pre_contact_mean_error",
                         "pre_contact_mean_variance"})
     EXPECT_TRUE(f.count(k)) << k;
-  EXPECT_EQ(f.size(), 13u);
+  // Plus the 7 figures that need no feature (issue 10: StepSummary).
+  for (const char* k : {"swipe_final_mean_error", "error_after_steps", "converged_fraction", "mean_steps_to_converge",
+                        "mean_distance_to_converge", "step_mean_error", "step_mean_variance"})
+    EXPECT_TRUE(f.count(k)) << k;
+  EXPECT_EQ(f.size(), 20u);
   m.wall_s = 0.0;
   EXPECT_TRUE(std::isnan(summary_figures(ev, m).at("updates_per_s")));  // not measured, not 0
 }

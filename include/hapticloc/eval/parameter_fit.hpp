@@ -27,6 +27,8 @@ struct FitConfig {
   std::vector<std::string> models{"tactile", "tactile-gmm"};
   std::size_t folds = 4;              ///< at most; by scan when the corpus has >= 3 scans, else by swipe
   std::size_t max_rows_per_fold = 400;  ///< held-out rows scored per fold and candidate (an even stride)
+  /// Filter steps per fold and candidate: whole swipes are added until this is reached (the budget).
+  std::size_t max_steps_per_fold = 400;
   std::size_t max_swipes_per_fold = 16; ///< held-out swipes filtered per fold and candidate (Q, re-draw)
   bool fit_filter = true;             ///< also Q and the re-draw fraction
   ModelConfig model;                  ///< channel selectors, cutoff; the paper's values are the defaults
