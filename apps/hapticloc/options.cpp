@@ -182,8 +182,9 @@ CLI::Option* add_length(CLI::App* sub, const std::string& name, double& inches, 
       ->description(help + (area ? " (an area: bare number in^2, or e.g. 0.25mm2)" : " (bare number: inches, or e.g. 0.5mm)"))
       ->default_str(number_text(inches))
       ->type_name(area ? "AREA" : "LENGTH")
-      ->each([&inches, name, lo, hi, lo_open, area](const std::string& s) { inches = parse_length(name, s, lo, hi, lo_open, area); })
-      ->check(validator([=](const std::string& s) { parse_length(name, s, lo, hi, lo_open, area); }, ""));
+      // The check first: it reports a bad value once, named by CLI11; then the value is stored.
+      ->check(validator([=](const std::string& s) { parse_length(name, s, lo, hi, lo_open, area); }, ""))
+      ->each([&inches, name, lo, hi, lo_open, area](const std::string& s) { inches = parse_length(name, s, lo, hi, lo_open, area); });
 }
 
 void add_model_options(CLI::App* sub, FilterOptions& o) {
@@ -219,8 +220,8 @@ void add_model_options(CLI::App* sub, FilterOptions& o) {
   sub->add_option("--proprio-channels", m.proprio_channels, "Channel selector of the proprioceptive part")->capture_default_str();
   sub->add_option("--tactile-channels", m.tactile_channels, "Channel selector of the tactile part")->capture_default_str();
   sub->add_option("--state-grid", m.state_grid,
-                  "Lattice spacing the models are evaluated on, inches: 'auto' (from the data, coarsened within the "
-                  "lattice's node and memory limits), 0 exact, or a spacing")
+                  "Lattice spacing the models are evaluated on: 'auto' (from the data, coarsened within the "
+                  "lattice's node and memory limits), 0 exact, or a spacing (bare number: inches, or e.g. 0.1mm)")
       ->default_str("auto")
       ->type_name("REAL|auto")
       ->transform(CLI::Validator(
@@ -230,7 +231,9 @@ void add_model_options(CLI::App* sub, FilterOptions& o) {
               return {};
             }
             try {
-              parse_real("--state-grid", s, 0.0, 1e6, false);
+              char buf[40];
+              std::snprintf(buf, sizeof buf, "%.17g", parse_length("--state-grid", s, 0.0, 1e6, false));
+              s = buf;  // in inches, with a unit suffix accepted (parse_length)
             } catch (const CLI::ValidationError& e) {
               const std::string w = e.what();
               return w.substr(w.find(": ") + 2) + " or 'auto'";
