@@ -29,24 +29,25 @@ class RealSensor : public ::testing::Test {
     const std::string cmd = py + " '" + src + "/examples/eflesh/import_eflesh.py' --data '" + src +
                             "/data/eflesh-spatial-resolution' --out '" + d + "' > '" + d + "/import.txt' 2>&1";
     ASSERT_EQ(std::system(cmd.c_str()), 0) << read_text(d + "/import.txt");
+    auto r = run_cli("train --corpus '" + d + "/train.csv' --out '" + d + "/plain.hlmap'");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+  }
+  // ctest runs each test in its own process: the fit (seconds) is done only by the tests that need it.
+  static nlohmann::json fit_and_evaluate() {
+    const std::string d = dir_->path().string();
     // Fewer held-out rows and swipes than the defaults keep this test at seconds (docs/real-data.md
     // gives the numbers with the defaults).
     auto r = run_cli("fit --corpus '" + d + "/train.csv' --out '" + d + "/fit.hlmap' --rows-per-fold 100 --swipes-per-fold 4");
-    ASSERT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_EQ(r.exit_code, 0) << r.err;
     r = run_cli("evaluate --map '" + d + "/fit.hlmap' --log '" + d + "/test.csv' --out '" + d +
                 "/ev' --models tactile,tactile-gmm --converge-threshold 0.5mm --quiet");
-    ASSERT_EQ(r.exit_code, 0) << r.err;
-    summary_ = new nlohmann::json(nlohmann::json::parse(read_text(d + "/ev/summary.json")));
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    return nlohmann::json::parse(read_text(d + "/ev/summary.json"));
   }
-  static void TearDownTestSuite() {
-    delete summary_;
-    delete dir_;
-  }
+  static void TearDownTestSuite() { delete dir_; }
   static TempDir* dir_;
-  static nlohmann::json* summary_;
 };
 TempDir* RealSensor::dir_ = nullptr;
-nlohmann::json* RealSensor::summary_ = nullptr;
 
 TEST_F(RealSensor, ImporterSplitsPassesIntoTrainAndTest) {
   const std::string out = read_text(dir_->file("import.txt"));
@@ -56,7 +57,11 @@ TEST_F(RealSensor, ImporterSplitsPassesIntoTrainAndTest) {
   EXPECT_EQ(read_text(dir_->file("test.csv.json")).find("\"unit\": \"mm\""), 1u);
 }
 
+// The real-data path on every run: fit on passes 1-4, evaluate pass 5 without a feature, and the
+// evidence info and the curves show; an option overrides a fitted value.
 TEST_F(RealSensor, FittedParametersLocalizeWithinOneMillimetre) {
+  const nlohmann::json summary = fit_and_evaluate();
+  const nlohmann::json* summary_ = &summary;
   ASSERT_EQ((*summary_)["test_swipes"], 31);
   for (const char* m : {"tactile", "tactile-gmm"}) {
     const auto& f = (*summary_)["models"][m];
@@ -64,9 +69,8 @@ TEST_F(RealSensor, FittedParametersLocalizeWithinOneMillimetre) {
     EXPECT_LT(f["final_mean_error"].get<double>(), 1.0 * kMm) << m;  // the grid pitch
     EXPECT_LT(f["final_mean_error"].get<double>(), f["prior_mean_error"].get<double>()) << m;
   }
-}
 
-TEST_F(RealSensor, SummarySaysWhichFiguresItHolds) {
+  // summary.json says which figures it holds.
   const auto& fig = (*summary_)["figures"];
   EXPECT_EQ(fig["final_mean_error_from"], "step_curve");
   EXPECT_TRUE(fig["absent"].contains("position_curve"));
@@ -77,10 +81,9 @@ TEST_F(RealSensor, SummarySaysWhichFiguresItHolds) {
   EXPECT_TRUE(std::filesystem::exists(dir_->file("ev/step_curve.csv")));
   EXPECT_TRUE(std::filesystem::exists(dir_->file("ev/distance_curve.csv")));
   EXPECT_FALSE(std::filesystem::exists(dir_->file("ev/curve.csv")));
-}
 
-TEST_F(RealSensor, InfoShowsTheFittedValuesAndTheirEvidence) {
-  const auto r = run_cli("info '" + dir_->file("fit.hlmap") + "'");
+  // info shows the fitted values and their evidence; fit wrote the validation curves.
+  auto r = run_cli("info '" + dir_->file("fit.hlmap") + "'");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("parameters: fitted on"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("4 folds by scan"), std::string::npos) << r.out;
@@ -90,13 +93,11 @@ TEST_F(RealSensor, InfoShowsTheFittedValuesAndTheirEvidence) {
   const std::string curves = read_text(dir_->file("fit.hlmap.curves.csv"));
   EXPECT_EQ(curves.rfind("model,parameter,criterion,value,score,default,chosen\n", 0), 0u);
   EXPECT_NE(curves.find("tactile-gmm,gmm_sigma_x,held-out log-likelihood"), std::string::npos);
-}
 
-TEST_F(RealSensor, AnOptionOverridesTheFittedValue) {
   // A huge Q given on the command line must change the result the fitted map gives.
   const std::string d = dir_->path().string();
-  const auto r = run_cli("evaluate --map '" + d + "/fit.hlmap' --log '" + d + "/test.csv' --out '" + d +
-                         "/ev_q' --models tactile --process-var 100mm2 --quiet");
+  r = run_cli("evaluate --map '" + d + "/fit.hlmap' --log '" + d + "/test.csv' --out '" + d +
+              "/ev_q' --models tactile --process-var 100mm2 --quiet");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto s = nlohmann::json::parse(read_text(d + "/ev_q/summary.json"));
   EXPECT_GT(s["models"]["tactile"]["final_mean_error"].get<double>(),
@@ -105,16 +106,14 @@ TEST_F(RealSensor, AnOptionOverridesTheFittedValue) {
 
 TEST_F(RealSensor, TrainedMapSaysItUsesThePapersDefaults) {
   const std::string d = dir_->path().string();
-  auto r = run_cli("train --corpus '" + d + "/train.csv' --out '" + d + "/plain.hlmap'");
-  ASSERT_EQ(r.exit_code, 0) << r.err;
-  r = run_cli("info '" + d + "/plain.hlmap'");
+  const auto r = run_cli("info '" + d + "/plain.hlmap'");
   EXPECT_NE(r.out.find("parameters: the paper's defaults"), std::string::npos) << r.out;
 }
 
 // Lengths take a unit suffix; a bare number is inches; an area needs a squared unit.
 TEST_F(RealSensor, LengthsAndAreasTakeAUnit) {
   const std::string d = dir_->path().string();
-  const std::string base = "evaluate --map '" + d + "/fit.hlmap' --log '" + d + "/test.csv' --models tactile --quiet ";
+  const std::string base = "evaluate --map '" + d + "/plain.hlmap' --log '" + d + "/test.csv' --models tactile --quiet ";
   auto a = run_cli(base + "--out '" + d + "/u1' --converge-threshold 25.4mm --bin-width 2.54cm");
   auto b = run_cli(base + "--out '" + d + "/u2' --converge-threshold 1 --bin-width 1in");
   ASSERT_EQ(a.exit_code, 0) << a.err;
