@@ -13,6 +13,8 @@ option(HAPTICLOC_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(HAPTICLOC_BUILD_BENCH "Build Google Benchmark targets" ON)
 option(HAPTICLOC_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
 option(HAPTICLOC_FUZZ "Build libFuzzer targets (needs clang)" OFF)
+option(HAPTICLOC_BUILD_PYTHON "Build the Python module hapticloc into <build>/python (docs/python.md)" ON)
+set(HAPTICLOC_PYTHON "/usr/bin/python3" CACHE FILEPATH "Interpreter the Python module is built for (Debian's, with numpy)")
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(nanoflann REQUIRED)
@@ -89,7 +91,21 @@ add_executable(hapticloc_cli ${_app_srcs})
 set_target_properties(hapticloc_cli PROPERTIES OUTPUT_NAME hapticloc)
 target_link_libraries(hapticloc_cli PRIVATE hapticloc::hapticloc CLI11::CLI11 Threads::Threads hapticloc_options)
 # `bench --matrix` runs the NumPy/SciPy reference from the source tree by default (--baseline-script).
-target_compile_definitions(hapticloc_cli PRIVATE HAPTICLOC_BASELINE_SCRIPT="${PROJECT_SOURCE_DIR}/bench/baseline.py")
+target_compile_definitions(hapticloc_cli PRIVATE HAPTICLOC_BASELINE_SCRIPT="${PROJECT_SOURCE_DIR}/bench/baseline.py"
+                           HAPTICLOC_VERSION="${PROJECT_VERSION}")
+# `report` runs the Python module (python/): from the build tree, else where cmake --install puts it.
+include(GNUInstallDirs)
+set(_hl_pydir "lib/python3/dist-packages")
+execute_process(COMMAND ${HAPTICLOC_PYTHON} -c "import sys; print(f'lib/python{sys.version_info[0]}.{sys.version_info[1]}/dist-packages')"
+                OUTPUT_VARIABLE _hl_pydir OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+set(HAPTICLOC_PYTHON_INSTALL_DIR "${_hl_pydir}" CACHE STRING "Where cmake --install puts the Python package hapticloc")
+if(IS_ABSOLUTE "${HAPTICLOC_PYTHON_INSTALL_DIR}")
+  set(_hl_pyinst "${HAPTICLOC_PYTHON_INSTALL_DIR}")
+else()
+  set(_hl_pyinst "${CMAKE_INSTALL_PREFIX}/${HAPTICLOC_PYTHON_INSTALL_DIR}")
+endif()
+target_compile_definitions(hapticloc_cli PRIVATE HAPTICLOC_PYTHON="${HAPTICLOC_PYTHON}"
+                           HAPTICLOC_PYTHON_DIRS="${PROJECT_BINARY_DIR}/python:${_hl_pyinst}")
 
 if(HAPTICLOC_BUILD_TESTS)
   enable_testing()
@@ -103,6 +119,9 @@ if(HAPTICLOC_BUILD_BENCH)
 endif()
 if(HAPTICLOC_FUZZ)
   add_subdirectory(fuzz)
+endif()
+if(HAPTICLOC_BUILD_PYTHON AND NOT HAPTICLOC_FUZZ AND NOT HAPTICLOC_SANITIZE)
+  add_subdirectory(python)
 endif()
 
 include(GNUInstallDirs)
