@@ -106,6 +106,9 @@ else()
 endif()
 target_compile_definitions(hapticloc_cli PRIVATE HAPTICLOC_PYTHON="${HAPTICLOC_PYTHON}"
                            HAPTICLOC_PYTHON_DIRS="${PROJECT_BINARY_DIR}/python:${_hl_pyinst}")
+# The report's real-data section reads the recording and its importer from the source tree.
+set_source_files_properties(${PROJECT_SOURCE_DIR}/apps/hapticloc/cmd_report.cpp PROPERTIES
+                            COMPILE_DEFINITIONS "HAPTICLOC_SOURCE_DIR=\"${PROJECT_SOURCE_DIR}\"")
 
 if(HAPTICLOC_BUILD_TESTS)
   enable_testing()

@@ -21,6 +21,9 @@
 #ifndef HAPTICLOC_PYTHON
 #define HAPTICLOC_PYTHON "/usr/bin/python3"
 #endif
+#ifndef HAPTICLOC_SOURCE_DIR
+#define HAPTICLOC_SOURCE_DIR ""
+#endif
 #ifndef HAPTICLOC_PYTHON_DIRS
 #define HAPTICLOC_PYTHON_DIRS ""
 #endif
@@ -62,6 +65,14 @@ void add_report(CLI::App& app) {
     if (pid == 0) {
       ::setenv("PYTHONPATH", path.c_str(), 1);
       ::setenv("MPLBACKEND", "Agg", 1);
+      // The tasks and the real-data example run through this CLI and the source tree's data (unless set).
+      char self[4096];
+      const ssize_t len = ::readlink("/proc/self/exe", self, sizeof self - 1);
+      if (len > 0) {
+        self[len] = '\0';
+        ::setenv("HAPTICLOC_CLI", self, 0);
+      }
+      ::setenv("HAPTICLOC_SOURCE_DIR", HAPTICLOC_SOURCE_DIR, 0);
       ::execv(cargv[0], cargv.data());
       std::fprintf(stderr, "hapticloc: error: cannot run %s (install python3: bash scripts/setup.sh)\n", cargv[0]);
       ::_exit(127);

@@ -295,3 +295,48 @@ def fig_loglik_field(model, z, truth, path, title, step=0.02):
     ax.set_ylabel("y (in)")
     fig.subplots_adjust(left=0.12, right=0.9, bottom=0.12, top=0.9)
     return _save(fig, path)
+
+
+def fig_task_tradeoff(sweeps, path, title):
+    """Section IV-B: success rate (Wilson 95 % interval) and median time to act against the stopping threshold.
+    `sweeps`: [(task name, rows of sweep.csv as dicts)]."""
+    def num(v):  # sweep.csv leaves a figure empty where no trial acted
+        return float(v) if v not in (None, "") else float("nan")
+
+    fig, (a, b) = plt.subplots(1, 2, figsize=FIGSIZES["curve2"])
+    for (name, rows), colour in zip(sweeps, ("tab:blue", "tab:red", "tab:green", "tab:purple")):
+        rows = sorted({num(r["threshold"]): r for r in rows}.values(), key=lambda r: num(r["threshold"]))
+        t = np.array([num(r["threshold"]) for r in rows])
+        s = np.array([num(r["success_rate"]) for r in rows])
+        lo = np.array([num(r["ci95_lo"]) for r in rows])
+        hi = np.array([num(r["ci95_hi"]) for r in rows])
+        sec = np.array([num(r["seconds_median"]) for r in rows])
+        a.errorbar(t, 100 * s, yerr=[100 * (s - lo), 100 * (hi - s)], marker="o", capsize=3, color=colour, label=name)
+        b.plot(t, sec, marker="o", color=colour, label=name)
+    for ax in (a, b):
+        ax.set_xscale("log")
+        ax.set_xlabel("stopping threshold: trace of the particle covariance (in²)")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    a.set_ylabel("success (%), Wilson 95 % interval")
+    a.set_ylim(0, 105)
+    b.set_ylabel("median simulated time to act (s)")
+    fig.suptitle(title)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def fig_step_curves(series, path, title, unit):
+    """Mean error against the step within the swipe (evaluation without a feature). `series`: [(label, steps,
+    mean errors, colour, linestyle)]."""
+    fig, ax = plt.subplots(figsize=FIGSIZES["wide"])
+    for label, steps, err, colour, ls in series:
+        ax.plot(steps, err, color=colour, linestyle=ls, label=label)
+    ax.set_xlabel("step within the swipe")
+    ax.set_ylabel(f"mean error ({unit})")
+    ax.set_yscale("log")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title(title)
+    fig.tight_layout()
+    return _save(fig, path)

@@ -5,11 +5,14 @@ beside index.html, no script, no network.
 
 --quick runs a small configuration (fewer training scans, test swipes, particles and seeds) for tests."""
 import argparse
+import csv
 import datetime
 import html
 import json
 import math
 import os
+import shutil
+import subprocess
 import sys
 import time
 
@@ -281,11 +284,109 @@ def build(out, cfg):
                 "centre; red × its true state). Look for how many separate regions explain the measurement equally well: "
                 "that ambiguity is what the particle filter carries until later measurements resolve it.")
 
+    run_tasks(rep, cfg)
+    run_real_data(rep, cfg)
+
     write_html(rep, results, agg, svd_rows, cfg, time.time() - t0)
     with open(rep.path("figures.json"), "w") as fh:
         json.dump({"figures": rep.files, "config": {k: v for k, v in cfg.items()}}, fh, indent=1)
     progress("")
     return rep.path("index.html")
+
+
+def _cli():
+    """The hapticloc CLI that runs the tasks and the real-data example (`hapticloc report` sets it)."""
+    cli = os.environ.get("HAPTICLOC_CLI") or shutil.which("hapticloc")
+    return cli if cli and os.access(cli, os.X_OK) else None
+
+
+def _run(argv):
+    r = subprocess.run(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    if r.returncode != 0:
+        raise ValueError(f"{' '.join(argv)} failed ({r.returncode}): {r.stderr.strip()[-400:]}")
+    return r.stdout
+
+
+def _read_csv(path):
+    with open(path, newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+def run_tasks(rep, cfg):
+    """Section IV-B: both insertion tasks in closed loop (hapticloc task), success against the stopping threshold."""
+    cli = _cli()
+    rep.section("Section IV-B — the insertion tasks",
+                "Each trial places the material anywhere in a 2 × 2 in square, swipes, and acts at the estimate once the "
+                "particle covariance trace is below the threshold (docs/tasks.md). " +
+                ("" if cli else "Not run: the hapticloc CLI was not found (HAPTICLOC_CLI)."))
+    if not cli:
+        return
+    trials = 6 if cfg["quick"] else 40
+    sweeps, rows = [], []
+    for task, thresholds in (("thumb-in-bump", "0.004,0.01,0.03"), ("grommet", "0.0015,0.004,0.01")):
+        progress(f"task {task}: {trials} trials")
+        d = rep.path(os.path.join("tasks", task))
+        os.makedirs(os.path.dirname(d), exist_ok=True)
+        argv = [cli, "task", "--task", task, "--trials", str(trials), "--seed", str(cfg["seeds"][0]), "--out", d,
+                "--thresholds", thresholds]
+        if cfg["quick"]:
+            argv += ["--particles", "600"]
+        _run(argv)
+        sweeps.append((task, _read_csv(os.path.join(d, "sweep.csv"))))
+        with open(os.path.join(d, "summary.json")) as fh:
+            rows.append((task, json.load(fh)))
+    rep.task_rows = rows
+    p = F.fig_task_tradeoff(sweeps, rep.path("tasks_tradeoff.png"),
+                            f"insertion tasks: {trials} trials each, seed {cfg['seeds'][0]}")
+    rep.add(p, "curve2", "<b>The tasks' trade-off.</b> Left: success rate with its Wilson 95 % interval at each stopping "
+            "threshold; right: the median simulated time until the hand acts. Look for the threshold below which "
+            "success no longer improves while the time to act keeps growing: the paper's stopping rule at work "
+            "(thumb-in-bump tolerance 0.35 in, grommet 0.2 in).")
+
+
+def run_real_data(rep, cfg):
+    """The real sensor (docs/real-data.md): import, train with the paper's defaults, fit, evaluate pass 5."""
+    cli = _cli()
+    src = os.environ.get("HAPTICLOC_SOURCE_DIR", "")
+    data = os.path.join(src, "data", "eflesh-spatial-resolution")
+    importer = os.path.join(src, "examples", "eflesh", "import_eflesh.py")
+    ok = cli and os.path.isdir(data) and os.path.isfile(importer)
+    rep.section("A real sensor — the eFlesh indentation grid",
+                "A soft magnetic skin pressed on a 1 mm grid (data/eflesh-spatial-resolution, MIT licence): passes 1–4 "
+                "train, pass 5 is the test log; no feature, so the curves are indexed by step (docs/real-data.md). " +
+                ("" if ok else "Not run: the recording or the hapticloc CLI was not found (HAPTICLOC_SOURCE_DIR, "
+                               "HAPTICLOC_CLI)."))
+    if not ok:
+        return
+    progress("real data: import, train, fit, evaluate")
+    d = rep.path("real-data")
+    os.makedirs(d, exist_ok=True)
+    _run([sys.executable, importer, "--data", data, "--out", d, "--channels", "baseline"])
+    _run([cli, "train", "--corpus", os.path.join(d, "train.csv"), "--out", os.path.join(d, "default.hlmap")])
+    fit = [cli, "fit", "--corpus", os.path.join(d, "train.csv"), "--out", os.path.join(d, "fitted.hlmap")]
+    if cfg["quick"]:
+        fit += ["--rows-per-fold", "100", "--swipes-per-fold", "4"]
+    _run(fit)
+    models = ["tactile", "tactile-gmm"]
+    series, finals = [], []
+    for which, ls in (("default", "--"), ("fitted", "-")):
+        out = os.path.join(d, "eval-" + which)
+        _run([cli, "evaluate", "--map", os.path.join(d, which + ".hlmap"), "--log", os.path.join(d, "test.csv"),
+              "--out", out, "--models", ",".join(models), "--seed", str(cfg["seeds"][0])])
+        with open(os.path.join(out, "summary.json")) as fh:
+            summary = json.load(fh)
+        scale = 25.4 if summary.get("length_unit", "inch") in ("inch", "in") else 1.0
+        curve = _read_csv(os.path.join(out, "step_curve.csv"))
+        for m, colour in zip(models, ("tab:blue", "tab:red")):
+            pts = [(float(r["step"]), scale * float(r["mean_error"])) for r in curve if r["model"] == m]
+            series.append((f"{m}, {which} parameters", [a for a, _ in pts], [b for _, b in pts], colour, ls))
+            finals.append((m, which, scale * summary["models"][m]["final_mean_error"]))
+    rep.real_rows = finals
+    p = F.fig_step_curves(series, rep.path("real_data_steps.png"), "eFlesh pass 5: mean error against the step", "mm")
+    rep.add(p, "wide", "<b>The real sensor, default vs fitted parameters.</b> Mean error over pass 5's 31 sweeps against "
+            "the step within the sweep, for the paper's parameters (dashed) and those `hapticloc fit` chose on passes "
+            "1–4 (solid). Look for the fitted curves ending lower: the paper's values were tuned for another robot, "
+            "material and sensor. The grid pitch is 1 mm.")
 
 
 def write_html(rep, results, agg, svd_rows, cfg, wall):
@@ -333,6 +434,25 @@ def write_html(rep, results, agg, svd_rows, cfg, wall):
         for f, sensor, values, rank in svd_rows:
             parts.append(f"<tr><td>{e(f)}</td><td>{e(sensor)}</td><td>{e(', '.join(f'{v:.4g}' for v in values))}</td>"
                          f"<td>{rank}</td></tr>")
+        parts.append("</table>")
+    if getattr(rep, "task_rows", None):
+        def pct(v):
+            return "–" if v is None else f"{100 * v:.1f} %"
+
+        parts.append("<h3>Insertion tasks (Section IV-B)</h3><table><tr><th>task</th><th>threshold (in²)</th><th>trials</th>"
+                     "<th>success</th><th>95 % CI</th><th>coverage95</th><th>median time to act (s)</th></tr>")
+        for task, sj in rep.task_rows:
+            lo, hi = (sj.get("ci95") or [None, None])[:2]
+            sec = (sj.get("seconds_to_stop") or {}).get("median")
+            parts.append(f"<tr><td>{e(task)}</td><td>{sj.get('threshold')}</td><td>{sj.get('trials')}</td>"
+                         f"<td>{pct(sj.get('success_rate'))}</td><td>[{pct(lo)}, {pct(hi)}]</td>"
+                         f"<td>{pct(sj.get('coverage95'))}</td><td>{'–' if sec is None else f'{sec:.2f}'}</td></tr>")
+        parts.append("</table>")
+    if getattr(rep, "real_rows", None):
+        parts.append("<h3>Real sensor (eFlesh, pass 5): final mean error</h3><table><tr><th>model</th><th>parameters</th>"
+                     "<th>final mean error (mm)</th></tr>")
+        for m, which, v in rep.real_rows:
+            parts.append(f"<tr><td>{e(m)}</td><td>{e(which)}</td><td>{v:.3f}</td></tr>")
         parts.append("</table>")
     # Figures.
     for title, intro, figs in rep.sections:
