@@ -11,6 +11,7 @@ endif()
 
 option(HAPTICLOC_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(HAPTICLOC_BUILD_BENCH "Build Google Benchmark targets" ON)
+option(HAPTICLOC_CLI_TESTS "Build the tests that run the CLI as a process (tests/cli, tests/robustness_cli)" ON)
 option(HAPTICLOC_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
 option(HAPTICLOC_FUZZ "Build libFuzzer targets (needs clang)" OFF)
 option(HAPTICLOC_BUILD_PYTHON "Build the Python module hapticloc into <build>/python (docs/python.md)" ON)

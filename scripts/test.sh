@@ -1,9 +1,11 @@
 #!/usr/bin/env bash
 # The whole test suite (the command .ci/run calls), in three stages:
 #   1. setup.sh + Release build + ctest (build/ or $HAPTICLOC_BUILD_DIR)
-#   2. the same suite under AddressSanitizer + UndefinedBehaviorSanitizer (build-asan/), failing on any
-#      report; tests labelled "slow" are left out there, and the Python module and its tests (label
-#      "python": an uninstrumented interpreter cannot load an ASan module) are not built
+#   2. the library's tests under AddressSanitizer + UndefinedBehaviorSanitizer (build-asan/), failing on
+#      any report. Left out there: tests labelled "slow" (the paper's experiments), the tests that run the
+#      CLI as a process (tests/cli, tests/robustness_cli: the CLI is a thin shell over the library, whose
+#      parsers the fuzz stage covers under the same sanitizers), and the Python module and its tests
+#      (label "python": an uninstrumented interpreter cannot load an ASan module)
 #   3. clang libFuzzer targets of every parser (build-fuzz/), each run briefly from its committed seeds
 #      in fuzz/corpus/<target>; new inputs go to a temporary directory, never into the repository
 # Knobs: HAPTICLOC_SKIP_ASAN=1, HAPTICLOC_SKIP_FUZZ=1, HAPTICLOC_FUZZ_SECONDS (default 48 per target: 5 targets,
@@ -35,7 +37,8 @@ if [ "${HAPTICLOC_SKIP_ASAN:-0}" != "1" ]; then
   # -O1 -g1 (line tables: symbolized reports) as the sanitizer docs advise; compiles ~30-50 % faster
   # than -O2 -g, which is most of this stage.
   cmake -S "$here" -B "$asan" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DHAPTICLOC_SANITIZE=ON \
-        -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" -DHAPTICLOC_BUILD_BENCH=OFF -DHAPTICLOC_BUILD_PYTHON=OFF >/dev/null
+        -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" -DHAPTICLOC_BUILD_BENCH=OFF -DHAPTICLOC_BUILD_PYTHON=OFF \
+        -DHAPTICLOC_CLI_TESTS=OFF >/dev/null
   cmake --build "$asan" -j "$jobs"
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
     ctest --test-dir "$asan" --output-on-failure -j "$jobs" -LE "slow|python"
