@@ -40,6 +40,20 @@ double mahalanobis2(const Estimate& e, Point2 truth) {
   if (!(det > 0)) return (dx == 0 && dy == 0) ? 0.0 : std::numeric_limits<double>::infinity();
   return (e.cov_yy * dx * dx - 2 * e.cov_xy * dx * dy + e.cov_xx * dy * dy) / det;
 }
+
+// The filter's state at the act (or, for a trial that never acted, at its end).
+void record_state(TrialAct& a, int swipes, std::size_t steps, double seconds, const Estimate& est, Point2 truth) {
+  a.swipes = swipes;
+  a.steps = steps;
+  a.seconds = seconds;
+  a.estimate = est.mean;
+  a.truth = truth;
+  a.error = norm(est.mean - truth);
+  a.trace = est.trace();
+  a.ess = est.ess;
+  a.mahalanobis2 = mahalanobis2(est, truth);
+  a.inside95 = a.mahalanobis2 <= kChi2_2_95;
+}
 }  // namespace
 
 FilterConfig task_filter_defaults() {
@@ -228,16 +242,7 @@ TrialResult run_trial(const MeasurementModelPtr& model, const TaskGeometry& g, c
             est.ess < cfg.min_ess_fraction * static_cast<double>(cfg.filter.particles))
           continue;
         a.acted = true;
-        a.swipes = s + 1;
-        a.steps = steps;
-        a.seconds = t_now - t_first;
-        a.estimate = est.mean;
-        a.truth = truth;
-        a.error = norm(est.mean - truth);
-        a.trace = est.trace();
-        a.ess = est.ess;
-        a.mahalanobis2 = mahalanobis2(est, truth);
-        a.inside95 = a.mahalanobis2 <= kChi2_2_95;
+        record_state(a, s + 1, steps, t_now - t_first, est, truth);
         a.outcome = a.error < cfg.task.tolerance ? TrialOutcome::kSuccess : TrialOutcome::kConfidentWrong;
         ++fired;
       }
@@ -277,16 +282,7 @@ TrialResult run_trial(const MeasurementModelPtr& model, const TaskGeometry& g, c
   for (auto& a : res.acts)
     if (!a.acted) {
       a.outcome = TrialOutcome::kOutOfSwipes;
-      a.swipes = cfg.max_swipes;
-      a.steps = steps;
-      a.seconds = t_now - t_first;
-      a.estimate = est.mean;
-      a.truth = truth;
-      a.error = norm(est.mean - truth);
-      a.trace = est.trace();
-      a.ess = est.ess;
-      a.mahalanobis2 = mahalanobis2(est, truth);
-      a.inside95 = a.mahalanobis2 <= kChi2_2_95;
+      record_state(a, cfg.max_swipes, steps, t_now - t_first, est, truth);
     }
   return res;
 }
