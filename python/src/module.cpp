@@ -21,6 +21,7 @@
 #include "hapticloc/core/limits.hpp"
 #include "hapticloc/eval/evaluation.hpp"
 #include "hapticloc/eval/map_query.hpp"
+#include "hapticloc/eval/parameter_fit.hpp"
 #include "hapticloc/eval/report.hpp"
 #include "hapticloc/eval/tactile_svd.hpp"
 #include "hapticloc/filter/localizer.hpp"
@@ -173,6 +174,22 @@ ModelConfig model_config(const HapticMap& map, py::dict& kw) {
     throw ConfigError("k = " + std::to_string(c.k) + " is larger than the map (" + std::to_string(map.size()) +
                       " training pairs)");
   return c;
+}
+
+// The parameters a caller passed among those `hapticloc fit` stores: they override the map's values, as
+// the CLI's options do. Read before model_config / filter_config take them out of `kw`.
+std::vector<std::string> given_fit_params(const py::dict& kw) {
+  std::vector<std::string> given;
+  for (const char* n : {"k", "floor_fraction", "gmm_sigma_x", "gmm_sigma_t", "process_var", "inject_fraction"})
+    if (kw.contains(n)) given.push_back(n);
+  return given;
+}
+
+// The map's fitted values for `model` (format v2, docs/models.md "Fitting") over the defaults, except `given`.
+std::vector<std::string> apply_map_fit(const HapticMap& map, const std::string& model,
+                                       const std::vector<std::string>& given, ModelConfig& mc, FilterConfig& fc) {
+  if (!map.config().fitted) return {};
+  return apply_fitted(*map.config().fitted, model, mc, fc, given);
 }
 
 void no_more(const py::dict& kw, const std::string& where, const std::string& valid) {
@@ -671,8 +688,11 @@ PYBIND11_MODULE(_hapticloc, m) {
 
   m.def("make_model", [](const PyMap& map, const std::string& name, py::kwargs kwargs) {
     py::dict kw(kwargs);
-    const ModelConfig c = model_config(*map.map, kw);
+    const auto given = given_fit_params(kw);
+    ModelConfig c = model_config(*map.map, kw);
     no_more(kw, "make_model", kModelParams);
+    FilterConfig unused;
+    apply_map_fit(*map.map, name, given, c, unused);
     return build_model(map, name, c);
   }, py::arg("map"), py::arg("name") = "proprio",
         "A measurement model by name (model_names()); keyword parameters as the CLI's model options: k (default: "
@@ -703,16 +723,21 @@ PYBIND11_MODULE(_hapticloc, m) {
   py::class_<PyFilter>(m, "ParticleFilter", "The SIR particle filter of Section III-B (Eq. 1-3), stepped one row at a time")
       .def(py::init([](const PyMap& map, py::object model, std::optional<py::dict> prior, py::kwargs kwargs) {
              py::dict kw(kwargs);
-             const FilterConfig fc = filter_config(kw);
+             const auto given = given_fit_params(kw);
+             FilterConfig fc = filter_config(kw);
              auto f = std::make_unique<PyFilter>();
              if (py::isinstance<PyModel>(model)) {
                no_more(kw, "ParticleFilter (model given as a Model)", kFilterParams);
                f->model = model.cast<std::shared_ptr<PyModel>>();
                if (f->model->map != map.map) throw ConfigError("ParticleFilter: the model was made over another map");
+               ModelConfig unused = f->model->config;  // the model is built: only the filter's values apply
+               apply_map_fit(*map.map, f->model->model->name(), given, unused, fc);
              } else {
-               const ModelConfig c = model_config(*map.map, kw);
+               ModelConfig c = model_config(*map.map, kw);
                no_more(kw, "ParticleFilter", std::string(kFilterParams) + ", " + kModelParams);
-               f->model = build_model(map, py::str(model).cast<std::string>(), c);
+               const std::string name = py::str(model).cast<std::string>();
+               apply_map_fit(*map.map, name, given, c, fc);
+               f->model = build_model(map, name, c);
              }
              const Box2 b = prior ? box_of(*prior) : map.map->bounds();
              f->pf = std::make_unique<ParticleFilter>(f->model->model, b, fc);
@@ -760,6 +785,7 @@ PYBIND11_MODULE(_hapticloc, m) {
   m.def("localize", [](const PyMap& map, py::object log, py::object model, bool keep_belief, std::size_t particles_every,
                        py::kwargs kwargs) {
     py::dict kw(kwargs);
+    const auto given = given_fit_params(kw);
     LocalizerOptions lo;
     lo.filter = filter_config(kw);
     lo.keep_belief_across_swipes = keep_belief;
@@ -767,10 +793,14 @@ PYBIND11_MODULE(_hapticloc, m) {
     if (py::isinstance<PyModel>(model)) {
       no_more(kw, "localize (model given as a Model)", kFilterParams);
       pm = model.cast<std::shared_ptr<PyModel>>();
+      ModelConfig unused = pm->config;
+      apply_map_fit(*map.map, pm->model->name(), given, unused, lo.filter);
     } else {
-      const ModelConfig c = model_config(*map.map, kw);
+      ModelConfig c = model_config(*map.map, kw);
       no_more(kw, "localize", std::string(kFilterParams) + ", " + kModelParams);
-      pm = build_model(map, py::str(model).cast<std::string>(), c);
+      const std::string name = py::str(model).cast<std::string>();
+      apply_map_fit(*map.map, name, given, c, lo.filter);
+      pm = build_model(map, name, c);
     }
     const auto corpus = log_for(log, *map.map, false);
     const std::size_t n = corpus->size(), np = lo.filter.particles;
@@ -848,12 +878,18 @@ PYBIND11_MODULE(_hapticloc, m) {
   m.def("evaluate", [](const PyMap& map, py::object log, std::vector<std::string> models, double bin_width,
                        std::size_t threads, bool keep_belief, py::kwargs kwargs) {
     py::dict kw(kwargs);
+    const auto given = given_fit_params(kw);
     EvaluationConfig cfg;
     cfg.localizer.filter = filter_config(kw);
     cfg.localizer.keep_belief_across_swipes = keep_belief;
     cfg.model = model_config(*map.map, kw);
     no_more(kw, "evaluate", std::string(kFilterParams) + ", " + kModelParams);
     if (models.empty()) throw ConfigError("evaluate: models names no model");
+    for (const auto& name : models) {  // each model with its own fitted values, as `hapticloc evaluate`
+      ModelConfig mc = cfg.model;
+      LocalizerOptions lo = cfg.localizer;
+      if (!apply_map_fit(*map.map, name, given, mc, lo.filter).empty()) cfg.per_model[name] = {mc, lo};
+    }
     if (!(bin_width > 0) || !std::isfinite(bin_width)) throw ConfigError("bin_width must be > 0");
     for (const auto& name : models) check_groups(name, *map.map, cfg.model);
     cfg.models = models;

@@ -2,6 +2,7 @@
 (never a crash) on bad input."""
 import csv
 import json
+import re
 import math
 import os
 import threading
@@ -222,6 +223,24 @@ def test_evaluate_gives_summary_json_and_curves_as_the_cli(run_dir, bump_map, te
     # The same from a Corpus object.
     again = hapticloc.evaluate(bump_map, test_log, models=["proprio"], seed=3)
     assert again["models"]["proprio"]["min_mean_error"] == py["models"]["proprio"]["min_mean_error"]
+
+
+def test_a_fitted_map_s_values_are_used_as_by_the_cli(run_dir, test_log):
+    # `hapticloc fit` (a small search) stores values in the map; the bindings use them unless given, as the CLI.
+    fitted = run_dir / "fitted.hlmap"
+    run_cli("fit", "--corpus", run_dir / "train.csv", "--out", fitted, "--models", "proprio",
+            "--rows-per-fold", 60, "--swipes-per-fold", 2, "--steps-per-fold", 200)
+    fmap = hapticloc.load_map(str(fitted))
+    info = run_cli("info", fitted).stdout
+    k = int(re.search(r"^\s*proprio\s+k\s+(\d+)\s", info, re.M).group(1))  # the k `fit` chose
+    assert hapticloc.make_model(fmap, "proprio").params["k"] == k
+    assert hapticloc.make_model(fmap, "proprio", k=7).params["k"] == 7  # a given value overrides the map's
+    run_cli("evaluate", "--map", fitted, "--log", run_dir / "test.csv", "--out", run_dir / "eval-fitted",
+            "--models", "proprio", "--seed", 3, "--quiet")
+    cli = json.loads((run_dir / "eval-fitted" / "summary.json").read_text())
+    py = hapticloc.evaluate(fmap, test_log, models=["proprio"], seed=3)
+    for key in ("final_mean_error", "min_mean_error", "window_mean_error"):
+        assert py["models"]["proprio"][key] == pytest.approx(cli["models"]["proprio"][key], rel=1e-9), key
 
 
 def test_tactile_svd_gives_images(bump_map):
