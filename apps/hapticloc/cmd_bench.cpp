@@ -188,18 +188,33 @@ void add_bench(CLI::App& app) {
     FilterBenchConfig cfg;
     cfg.models = split_list(args->models);
     cfg.particles = counts;
-    for (const auto& name : cfg.models) {
-      const std::string note = check_model_limits(name, *map, args->filter.model);
-      if (!note.empty()) std::cerr << "hapticloc bench: note: " << note << "\n";
-    }
     cfg.steps = args->steps;
     cfg.max_seconds = args->max_seconds;
     cfg.exact_baseline = !args->no_baseline;
+    // Each model with the values `hapticloc fit` stored for it (unless an option gives them), as localize runs it.
+    std::vector<FilterOptions> per_model;
+    for (const auto& name : cfg.models) {
+      FilterOptions o = args->filter;
+      apply_map_defaults(o, *map, name);
+      const std::string note = check_model_limits(name, *map, o.model);
+      if (!note.empty()) std::cerr << "hapticloc bench: note: " << note << "\n";
+      per_model.push_back(std::move(o));
+    }
     cfg.localizer = args->filter.localizer;
     cfg.model = args->filter.model;
     Progress progress("bench");
-    const FilterBenchResult r =
-        bench_filter(map, log, cfg, [&](std::size_t done, std::size_t total) { progress.update(done, total); });
+    FilterBenchResult r;
+    for (std::size_t m = 0; m < cfg.models.size(); ++m) {
+      FilterBenchConfig one = cfg;
+      one.models = {cfg.models[m]};
+      one.localizer = per_model[m].localizer;
+      one.model = per_model[m].model;
+      const FilterBenchResult part = bench_filter(map, log, one, [&](std::size_t done, std::size_t total) {
+        progress.update(m * total + done, cfg.models.size() * total);
+      });
+      r.rows.insert(r.rows.end(), part.rows.begin(), part.rows.end());
+      r.log_rows_per_s = part.log_rows_per_s;
+    }
     const double rate = r.log_rows_per_s;
     std::printf("log %s: %zu rows, %.1f rows/s recorded; updates/s (wall) of the whole filter step\n", args->log.c_str(),
                 log.size(), rate);
