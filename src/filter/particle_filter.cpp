@@ -32,7 +32,6 @@ ParticleFilter::ParticleFilter(MeasurementModelPtr model, Box2 prior, FilterConf
   log_w_.resize(n);
   log_lik_.resize(n);
   w_.resize(n);
-  indices_.resize(config_.particles);
   noise_.resize(2 * config_.particles);
   reset();
 }
@@ -88,13 +87,10 @@ Estimate ParticleFilter::step(Point2 u, const Measurement& z) {
     // Resample (SIR) n - m particles by weight, then re-draw m uniformly over the prior so the set
     // never collapses onto one mode (Section III-B: 13 % per step).
     const auto m = static_cast<std::size_t>(std::llround(config_.inject_fraction * static_cast<double>(n)));
-    // w_ holds the normalized weights of the last step or predict_only: no second exp pass.
+    // w_ holds the last step's (or predict_only's) weights, summing to w_sum_: no second exp pass.
     const double u0 = FastRng(step_seed, ~0ULL).uniform();
-    systematic_resample(std::span<const double>(w_.data(), n), u0, std::span<std::size_t>(indices_.data(), n - m));
-    for (std::size_t i = 0; i < n - m; ++i) {
-      scratch_(static_cast<Eigen::Index>(i), 0) = particles_(static_cast<Eigen::Index>(indices_[i]), 0);
-      scratch_(static_cast<Eigen::Index>(i), 1) = particles_(static_cast<Eigen::Index>(indices_[i]), 1);
-    }
+    systematic_resample_rows(std::span<const double>(w_.data(), n), w_sum_, u0, particles_.data(), scratch_.data(),
+                             n - m);
     const std::size_t blocks = (n + kBlock - 1) / kBlock;
     for (std::size_t b = 0; b < blocks; ++b) {  // injected particles: [n - m, n), per block stream
       const std::size_t lo = std::max(b * kBlock, n - m), hi = std::min((b + 1) * kBlock, n);
@@ -103,25 +99,26 @@ Estimate ParticleFilter::step(Point2 u, const Measurement& z) {
       draw_uniform(scratch_.data() + 2 * lo, hi - lo, r);
     }
     particles_.swap(scratch_);
-    log_w_.setConstant(-std::log(static_cast<double>(n)));
   }
   fresh_ = false;
   predict(u, step_seed);
   model_->log_likelihood(particles_, z, log_lik_, *ws_);
-  log_w_ += log_lik_;  // Eq. 2
-  // Normalize with one exp pass (w_ is reused by the estimate and the next resampling). The model's
-  // values are finite or -inf, so no NaN and no +inf reach the weights.
-  const double mx = log_w_.maxCoeff();
+  // Eq. 2. Before this measurement every weight is 1/n (a reset or a resampling came first), so the
+  // posterior log weights are log_lik - logsumexp(log_lik) and the evidence is logsumexp - log n. One
+  // exp pass; w_ (unnormalized, summing to w_sum_) is reused by the estimate and the next
+  // resampling. The model's values are finite or -inf, so no NaN and no +inf reach the weights.
+  const double mx = log_lik_.maxCoeff();
   double evidence = kNegInf;
   if (mx > kNegInf) {
-    w_ = (log_w_.array() - mx).exp();
-    const double s = w_.sum();  // >= 1: the maximum contributes exp(0)
-    evidence = mx + std::log(s);
-    log_w_.array() -= evidence;
-    w_ /= s;
+    w_ = (log_lik_.array() - mx).exp();
+    w_sum_ = w_.sum();  // >= 1: the maximum contributes exp(0)
+    const double lse = mx + std::log(w_sum_);
+    log_w_ = log_lik_.array() - lse;
+    evidence = lse - std::log(static_cast<double>(n));
   } else {
     log_w_.setConstant(-std::log(static_cast<double>(n)));
-    w_.setConstant(1.0 / static_cast<double>(n));
+    w_.setConstant(1.0);
+    w_sum_ = static_cast<double>(n);
   }
   Estimate e = estimate_from_weights(particles_, w_);
   e.log_evidence = evidence;
@@ -143,6 +140,7 @@ Estimate ParticleFilter::predict_only(Point2 u) {
 
 Estimate ParticleFilter::finish_estimate() {
   w_ = log_w_.array().exp();
+  w_sum_ = w_.sum();
   return estimate_from_weights(particles_, w_);
 }
 

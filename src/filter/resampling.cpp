@@ -46,6 +46,21 @@ void systematic_resample(std::span<const double> w, double u, std::span<std::siz
   }
 }
 
+void systematic_resample_rows(std::span<const double> w, double total, double u, const double* src, double* dst,
+                              std::size_t count) {
+  const std::size_t n_in = w.size();
+  if (count == 0 || n_in == 0) return;
+  const double step = total / static_cast<double>(count);
+  std::size_t j = 0;
+  double cum = w[0];
+  for (std::size_t i = 0; i < count; ++i) {
+    const double target = (u + static_cast<double>(i)) * step;
+    while (target > cum && j + 1 < n_in) cum += w[++j];
+    dst[2 * i] = src[2 * j];
+    dst[2 * i + 1] = src[2 * j + 1];
+  }
+}
+
 void systematic_resample(const Eigen::Ref<const Eigen::VectorXd>& normalized_log_w, Rng& rng,
                          std::vector<std::size_t>& out) {
   const Eigen::VectorXd w = normalized_log_w.array().exp();

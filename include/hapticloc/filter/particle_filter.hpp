@@ -72,7 +72,7 @@ class ParticleFilter {
   FastRng rng_;
   StateMatrix particles_, scratch_;
   Eigen::VectorXd log_w_, log_lik_, w_;
-  std::vector<std::size_t> indices_;
+  double w_sum_ = 1.0;  ///< sum of w_
   std::vector<double> noise_;
   std::size_t underflows_ = 0;
   bool fresh_ = true, resampled_ = false;

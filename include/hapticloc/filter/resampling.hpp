@@ -22,6 +22,12 @@ double effective_sample_size(const Eigen::Ref<const Eigen::VectorXd>& normalized
 /// last bin takes every pointer beyond the round-off of the cumulative sum.
 void systematic_resample(std::span<const double> w, double u, std::span<std::size_t> out);
 
+/// systematic_resample fused with the copy of the chosen states: `count` rows of the interleaved
+/// (x, y) states `src` (w.size() of them) into `dst`, pointers at (u + i) * total / count, where
+/// `total` is the sum of the (unnormalized, non-negative) weights w. The filter's resampling.
+void systematic_resample_rows(std::span<const double> w, double total, double u, const double* src, double* dst,
+                              std::size_t count);
+
 /// The same from normalized log weights, u drawn from rng (out.size() indices).
 void systematic_resample(const Eigen::Ref<const Eigen::VectorXd>& normalized_log_w, Rng& rng,
                          std::vector<std::size_t>& out);
