@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <limits>
+#include <vector>
 
 namespace hapticloc {
 namespace {
@@ -95,6 +96,27 @@ TEST(SystematicResample, IsUnbiasedOverManyDraws) {
     for (auto i : out) freq[i] += 1.0 / (trials * n);
   }
   for (int i = 0; i < 3; ++i) EXPECT_NEAR(freq[i], w[i], 0.01);
+}
+
+// The filter's fused form picks the same states as the index form, from unnormalized weights.
+TEST(SystematicResample, RowsFormCopiesTheStatesTheIndexFormPicks) {
+  const std::vector<double> w = {0.5, 0.0, 3.0, 1.5, 0.0, 5.0};  // sum 10, zeros never drawn
+  std::vector<double> wn(w.size());
+  for (std::size_t i = 0; i < w.size(); ++i) wn[i] = w[i] / 10.0;
+  std::vector<double> xy(2 * w.size());
+  for (std::size_t i = 0; i < w.size(); ++i) xy[2 * i] = static_cast<double>(i), xy[2 * i + 1] = -static_cast<double>(i);
+  for (double u : {0.123, 0.37, 0.999}) {  // off the ties, where the two forms round differently
+    std::vector<std::size_t> idx(20);
+    systematic_resample(wn, u, idx);
+    std::vector<double> dst(2 * idx.size(), -1.0);
+    systematic_resample_rows(w, 10.0, u, xy.data(), dst.data(), idx.size());
+    for (std::size_t i = 0; i < idx.size(); ++i) {
+      EXPECT_EQ(dst[2 * i], static_cast<double>(idx[i])) << "u " << u << " i " << i;
+      EXPECT_EQ(dst[2 * i + 1], -static_cast<double>(idx[i]));
+      EXPECT_NE(idx[i], 1u);
+      EXPECT_NE(idx[i], 4u);
+    }
+  }
 }
 
 }  // namespace
