@@ -53,16 +53,18 @@ void knn_moments(const HapticMap& map, const MeasurementMatrix& zc, const Eigen:
   w.cov.diagonal() += floor;
 }
 
-// log N(z; mean, L L^T), L packed row by row, log_c = -(log|L L^T| + d log 2 pi) / 2.
-double packed_log_density(const double* z, const double* mean, const double* L, std::size_t d, double log_c,
-                          double* y) {
+// log N(z; mean, Sigma) with W = L^-1 (Sigma = L L^T) packed row by row and log_c = -(log|Sigma| +
+// d log 2 pi) / 2: maha = |W (z - mean)|^2. Each row of W (z - mean) is an independent dot product
+// (no division, no chain through earlier rows as in a triangular solve), so the rows overlap.
+double packed_log_density(const double* z, const double* mean, const double* W, std::size_t d, double log_c,
+                          double* dz) {
+  for (std::size_t r = 0; r < d; ++r) dz[r] = z[r] - mean[r];
   double maha = 0.0;
   for (std::size_t r = 0; r < d; ++r) {
-    const double* Lr = L + r * (r + 1) / 2;
-    double v = z[r] - mean[r];
-    for (std::size_t q = 0; q < r; ++q) v -= Lr[q] * y[q];
-    y[r] = v / Lr[r];
-    maha += y[r] * y[r];
+    const double* Wr = W + r * (r + 1) / 2;
+    double y = 0.0;
+    for (std::size_t q = 0; q <= r; ++q) y += Wr[q] * dz[q];
+    maha += y * y;
   }
   const double v = log_c - 0.5 * maha;
   return std::isfinite(v) ? v : kNegInf;
@@ -106,11 +108,13 @@ LocalGaussianModel::LocalGaussianModel(std::shared_ptr<const HapticMap> map, std
       if (!w.gauss.compute(w.cov)) continue;  // log_c stays -inf
       double* rec = nodes_.data() + static_cast<std::size_t>(c) * stride_;
       rec[0] = -0.5 * (w.gauss.log_det() + static_cast<double>(d) * log2pi);
-      const Eigen::MatrixXd& L = w.gauss.factor();
+      // W = L^-1, lower triangular (see packed_log_density).
+      w.cov = w.gauss.factor().triangularView<Eigen::Lower>().solve(Eigen::MatrixXd::Identity(
+          static_cast<Eigen::Index>(d), static_cast<Eigen::Index>(d)));
       double* dst = rec + 1 + d;
       for (std::size_t r = 0; r < d; ++r) {
         rec[1 + r] = w.mean(static_cast<Eigen::Index>(r));
-        for (std::size_t q = 0; q <= r; ++q) *dst++ = L(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(q));
+        for (std::size_t q = 0; q <= r; ++q) *dst++ = w.cov(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(q));
       }
     }
   }

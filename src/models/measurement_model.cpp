@@ -91,13 +91,9 @@ void MeasurementModel::evaluate_prepared(const double* xy, std::size_t n, double
   ws.new_nodes.clear();
   ws.off_rows.clear();
   const auto nx = static_cast<std::uint32_t>(lat->nx);
-  auto touch = [&](std::uint32_t node) {
-    if (ws.node[node].stamp != epoch) {
-      ws.node[node].stamp = epoch;
-      ws.new_nodes.push_back(node);
-    }
-  };
-  // 1. Locate every state; collect the nodes of their cells not yet known this call.
+  // 1. Locate every state: its cell's lower-left node and fractions, and the cells' bounding box.
+  const Point2 lo = lat->node(0, 0), hi = lat->node(lat->nx - 1, lat->ny - 1);
+  long i0 = lat->nx, i1 = -1, j0 = lat->ny, j1 = -1;
   for (std::size_t r = 0; r < n; ++r) {
     long i = 0, j = 0;
     double fx = 0.0, fy = 0.0;
@@ -106,7 +102,6 @@ void MeasurementModel::evaluate_prepared(const double* xy, std::size_t n, double
       // Beyond the lattice (a quarter of the map's extent past its training states, see
       // choose_lattice) a state takes the value at the nearest point of the lattice: the model there
       // is already the map edge's nearest neighbourhood. Keeps the per-step cost bounded by nodes.
-      const Point2 lo = lat->node(0, 0), hi = lat->node(lat->nx - 1, lat->ny - 1);
       x = {std::clamp(x.x, lo.x, hi.x), std::clamp(x.y, lo.y, hi.y)};
     }
     if (!lat->locate(x, i, j, fx, fy)) {
@@ -114,32 +109,67 @@ void MeasurementModel::evaluate_prepared(const double* xy, std::size_t n, double
       ws.off_rows.push_back(static_cast<std::uint32_t>(r));
       continue;
     }
-    const auto c = static_cast<std::uint32_t>(lat->index(i, j));
-    ws.cell[r] = c;
+    ws.cell[r] = (static_cast<std::int64_t>(j) << 32) | static_cast<std::int64_t>(i);
     ws.frac[2 * r] = fx;
     ws.frac[2 * r + 1] = fy;
-    touch(c);
-    touch(c + 1);
-    touch(c + nx);
-    touch(c + nx + 1);
+    i0 = std::min(i0, i), i1 = std::max(i1, i), j0 = std::min(j0, j), j1 = std::max(j1, j);
   }
-  // 2. The model at the new nodes, once each.
-  if (!ws.new_nodes.empty()) {
+  const std::size_t located = n - ws.off_rows.size();
+  // 2. The model at the nodes the cells use, once each. Two ways to find them:
+  //  - dense, when particles outnumber the nodes of their cells' bounding box (many particles): every
+  //    node of the box, row by row, its values in a box-sized array (cache-resident, no stamps);
+  //  - sparse otherwise (few particles spread out): only the nodes of occupied cells, found by the
+  //    lattice-sized stamps.
+  const long bw = i1 - i0 + 2, bh = j1 - j0 + 2;
+  const bool dense = located > 0 && static_cast<double>(bw) * static_cast<double>(bh) <= 2.0 * static_cast<double>(located);
+  if (dense) {
+    for (long j = j0; j < j0 + bh; ++j)
+      for (long i = i0; i < i0 + bw; ++i) ws.new_nodes.push_back(static_cast<std::uint32_t>(lat->index(i, j)));
     ws.new_values.resize(ws.new_nodes.size());
     node_log_likelihood(ws.new_nodes, ws.new_values.data(), ws);
-    for (std::size_t k = 0; k < ws.new_nodes.size(); ++k) {
-      const double v = ws.new_values[k];
-      ws.node[ws.new_nodes[k]].value = std::isnan(v) ? kNegInf : v;
+    double* v = ws.new_values.data();
+    for (std::size_t k = 0; k < ws.new_values.size(); ++k)
+      if (std::isnan(v[k])) v[k] = kNegInf;
+    const auto row = static_cast<std::size_t>(bw);
+    for (std::size_t r = 0; r < n; ++r) {
+      const std::int64_t c = ws.cell[r];
+      if (c < 0) continue;
+      const std::size_t u = static_cast<std::size_t>((c >> 32) - j0) * row + static_cast<std::size_t>((c & 0xFFFFFFFF) - i0);
+      out[r] = bilinear(v[u], v[u + 1], v[u + row], v[u + row + 1], ws.frac[2 * r], ws.frac[2 * r + 1]);
     }
-  }
-  // 3. Each state: bilinear interpolation of its cell's log values.
-  const ModelWorkspace::NodeSlot* nv = ws.node.data();
-  for (std::size_t r = 0; r < n; ++r) {
-    const std::int64_t c = ws.cell[r];
-    if (c < 0) continue;
-    const auto u = static_cast<std::size_t>(c);
-    out[r] = bilinear(nv[u].value, nv[u + 1].value, nv[u + nx].value, nv[u + nx + 1].value, ws.frac[2 * r],
-                      ws.frac[2 * r + 1]);
+  } else {
+    auto touch = [&](std::uint32_t node) {
+      if (ws.node[node].stamp != epoch) {
+        ws.node[node].stamp = epoch;
+        ws.new_nodes.push_back(node);
+      }
+    };
+    for (std::size_t r = 0; r < n; ++r) {
+      const std::int64_t c = ws.cell[r];
+      if (c < 0) continue;
+      const auto u = static_cast<std::uint32_t>(lat->index(c & 0xFFFFFFFF, c >> 32));
+      touch(u);
+      touch(u + 1);
+      touch(u + nx);
+      touch(u + nx + 1);
+    }
+    if (!ws.new_nodes.empty()) {
+      ws.new_values.resize(ws.new_nodes.size());
+      node_log_likelihood(ws.new_nodes, ws.new_values.data(), ws);
+      for (std::size_t k = 0; k < ws.new_nodes.size(); ++k) {
+        const double v = ws.new_values[k];
+        ws.node[ws.new_nodes[k]].value = std::isnan(v) ? kNegInf : v;
+      }
+    }
+    // 3. Each state: bilinear interpolation of its cell's log values.
+    const ModelWorkspace::NodeSlot* nv = ws.node.data();
+    for (std::size_t r = 0; r < n; ++r) {
+      const std::int64_t c = ws.cell[r];
+      if (c < 0) continue;
+      const std::size_t u = lat->index(c & 0xFFFFFFFF, c >> 32);
+      out[r] = bilinear(nv[u].value, nv[u + 1].value, nv[u + nx].value, nv[u + nx + 1].value, ws.frac[2 * r],
+                        ws.frac[2 * r + 1]);
+    }
   }
   // 4. States off the lattice: exactly.
   if (!ws.off_rows.empty()) {

@@ -118,6 +118,32 @@ TEST_P(ModelLattice, StatesBeyondTheLatticeTakeTheNearestLatticePointsValue) {
   EXPECT_EQ(b(1), -std::numeric_limits<double>::infinity());
 }
 
+// Many states in a small box take the engine's dense path (every node of their cells' box), a
+// single state the sparse one (stamped nodes): the same values, whichever path ran.
+TEST_P(ModelLattice, DenseAndSparseEvaluationAgree) {
+  const auto m = make_model(GetParam(), map());
+  const double h = m->lattice()->spacing;
+  Rng rng(12);
+  const Measurement z = testing::synthetic_measurement(testing::true_state(), rng);
+  // 400 states over a box of ~6 x 6 cells: particles outnumber the box's nodes; a NaN state rides
+  // along (off the lattice: -inf).
+  StateMatrix s = random_states(rng, 400, 1.0, 1.0 + 6.0 * h);
+  s.row(9) << std::nan(""), 1.0;
+  auto ws = m->make_workspace();
+  Eigen::VectorXd dense(s.rows());
+  m->log_likelihood(s, z, dense, *ws);
+  for (Eigen::Index r = 0; r < s.rows(); ++r) {
+    StateMatrix one = s.row(r);
+    Eigen::VectorXd v(1);
+    m->log_likelihood(one, z, v, *ws);
+    if (std::isinf(v(0)))
+      EXPECT_EQ(dense(r), v(0)) << "state " << r;
+    else
+      EXPECT_NEAR(dense(r), v(0), 1e-12 * std::max(1.0, std::abs(v(0)))) << "state " << r;
+  }
+  EXPECT_EQ(dense(9), -std::numeric_limits<double>::infinity());
+}
+
 std::string test_name(const ::testing::TestParamInfo<std::string>& info) {
   std::string s = info.param;
   std::replace_if(s.begin(), s.end(), [](char c) { return !std::isalnum(static_cast<unsigned char>(c)); }, '_');

@@ -9,7 +9,7 @@
 // so channels in any unit get a floor of the same relative size. LLT with a jitter fallback handles
 // the rest.
 //
-// With a lattice, the moments and Cholesky factors are precomputed at its nodes (construction) and
+// With a lattice, the moments and inverse Cholesky factors are precomputed at its nodes (construction) and
 // the engine interpolates the log-likelihood between nodes (measurement_model.hpp). Off the map the
 // k nearest samples are still the map's edge: the model extends the map by its nearest
 // neighbourhood, so results stay finite. Immutable; const calls are thread-safe.
@@ -67,9 +67,9 @@ class LocalGaussianModel final : public MeasurementModel {
   MeasurementMatrix zc_;     // training measurements of channels_, contiguous (n x d)
   Eigen::VectorXd floor_;
   std::optional<StateLattice> lattice_;
-  // Per node, one contiguous record (one or two cache lines for small d: nodes are visited in
-  // random order, so memory latency, not arithmetic, is the cost): log_c = -(log|Sigma| + d log 2 pi)
-  // / 2 (or -inf if the factorization failed), the mean (d), the packed lower Cholesky factor.
+  // Per node, one contiguous record (one or two cache lines for small d: sparse evaluation visits
+  // nodes in random order): log_c = -(log|Sigma| + d log 2 pi) / 2 (or -inf if the factorization
+  // failed), the mean (d), and the inverse W = L^-1 of the lower Cholesky factor, packed by rows.
   std::vector<double> nodes_;
   std::size_t stride_ = 0;
 };

@@ -10,7 +10,9 @@
 // that has a lattice() is then evaluated once per lattice node that some particle's bilinear cell
 // touches (node_log_likelihood), and each particle's value is the bilinear interpolation of the log
 // likelihood of its cell's four nodes; so the per-step cost is bounded by the nodes the particles
-// occupy, not by their number. A finite state beyond the lattice takes the value at the nearest
+// occupy, not by their number. When the particles outnumber the nodes of their cells' bounding
+// box, every node of the box is evaluated, row by row, into a box-sized array (no stamps, no
+// lattice-sized access); otherwise only the touched nodes, found by stamps. A finite state beyond the lattice takes the value at the nearest
 // lattice point (the lattice extends well past the map, where every model already is the map edge's
 // nearest neighbourhood); non-finite states get exact_log_likelihood (-inf). A model without a
 // lattice is evaluated exactly at every state.
@@ -39,7 +41,7 @@ class ModelWorkspace {
   std::vector<NodeSlot> node;             ///< lattice-sized (stamp beside value: one cache miss per node)
   std::vector<std::uint32_t> new_nodes;   ///< nodes first touched this call
   std::vector<double> new_values;
-  std::vector<std::int64_t> cell;         ///< per state: lower-left node, or -1 (off the lattice)
+  std::vector<std::int64_t> cell;         ///< per state: lower-left node (j << 32 | i), or -1 (off the lattice)
   std::vector<double> frac;               ///< per state: fx, fy
   std::vector<std::uint32_t> off_rows;    ///< states off the lattice
   std::vector<double> off_xy, off_out;
