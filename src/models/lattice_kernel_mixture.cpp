@@ -130,6 +130,7 @@ LatticeKernelMixture::Scratch LatticeKernelMixture::make_scratch() const {
   s.block_ref.assign(static_cast<std::size_t>(nbx_ * nby_), kInf);
   s.block_stamp.assign(static_cast<std::size_t>(nbx_ * nby_), 0);
   s.row_blur.assign(lattice_.nodes(), 0.0);
+  s.row_ref.assign(lattice_.nodes(), kInf);
   s.row_stamp.assign(lattice_.nodes(), 0);
   return s;
 }
@@ -173,7 +174,12 @@ void LatticeKernelMixture::compute_block(std::size_t b, Scratch& s) const {
 
 double LatticeKernelMixture::row_value(long y, long xn, double& row_ref, Scratch& s) const {
   // The x-blur at (xn, y) over the <= 3 blocks of row y that xn's window meets, relative to the
-  // best of their references (row_ref), cached per (xn, y): it depends on nothing else.
+  // best of their references (row_ref), cached with row_ref per (xn, y): it depends on nothing else.
+  const std::size_t key = lattice_.index(xn, y);
+  if (s.row_stamp[key] == s.epoch) {
+    row_ref = s.row_ref[key];
+    return s.row_blur[key];
+  }
   const long lo = std::max(0L, xn - half_), hi = std::min(lattice_.nx - 1, xn + half_);
   const long by = y / block_, bxa = lo / block_, bxb = hi / block_;
   double ref[3];
@@ -184,8 +190,6 @@ double LatticeKernelMixture::row_value(long y, long xn, double& row_ref, Scratch
     ref[bx - bxa] = s.block_ref[b];
     row_ref = std::min(row_ref, s.block_ref[b]);
   }
-  const std::size_t key = lattice_.index(xn, y);
-  if (s.row_stamp[key] == s.epoch) return s.row_blur[key];
   double acc = 0.0;
   for (long bx = bxa; bx <= bxb && row_ref < kInf; ++bx) {
     const double e = ref[bx - bxa] - row_ref;
@@ -199,6 +203,7 @@ double LatticeKernelMixture::row_value(long y, long xn, double& row_ref, Scratch
   }
   s.row_stamp[key] = s.epoch;
   s.row_blur[key] = acc;
+  s.row_ref[key] = row_ref;
   return acc;
 }
 

@@ -39,6 +39,7 @@ class LatticeKernelMixture {
     std::vector<double> block_ref;            // per block: min scaled |z - z_i|^2, +inf if empty
     std::vector<std::uint32_t> block_stamp;   // == epoch: block computed this call
     std::vector<double> row_blur;             // per node: the x-blur of its row (see row_value)
+    std::vector<double> row_ref;              // per node: the reference row_blur is relative to
     std::vector<std::uint32_t> row_stamp;
     std::uint32_t epoch = 0;
     const double* z = nullptr;                // the prepared measurement (double, for fallbacks)
