@@ -131,6 +131,7 @@ LatticeKernelMixture::Scratch LatticeKernelMixture::make_scratch() const {
   s.block_stamp.assign(static_cast<std::size_t>(nbx_ * nby_), 0);
   s.row_blur.assign(lattice_.nodes(), 0.0);
   s.row_ref.assign(lattice_.nodes(), kInf);
+  s.run_acc.assign(3 * static_cast<std::size_t>(lattice_.nx), 0.0);
   s.row_stamp.assign(lattice_.nodes(), 0);
   return s;
 }
@@ -236,11 +237,69 @@ double LatticeKernelMixture::node_value(long xn, long yn, Scratch& s) const {
   return std::isfinite(v) ? v : kNegInf;
 }
 
+void LatticeKernelMixture::row_run(long xa, long yn, long len, double* out, Scratch& s) const {
+  // node_value for the nodes (xa .. xa + len - 1, yn) of one lattice row at once: each window row's
+  // x-blurs are made sure of in one pass, then the y-blur runs across the row's nodes (contiguous, so
+  // it vectorizes), summed per block row (<= 3: a window of 2H + 1 rows meets at most three blocks of
+  // H + 1), each block row rescaled once per node. The same sums as node_value, in another order.
+  const long ylo = std::max(0L, yn - half_), yhi = std::min(lattice_.ny - 1, yn + half_);
+  const long bya = ylo / block_, byb = yhi / block_;
+  const auto L = static_cast<std::size_t>(len);
+  double* acc = s.run_acc.data();
+  std::fill_n(acc, 3 * L, 0.0);
+  for (long y = ylo; y <= yhi; ++y) {
+    const std::size_t key0 = lattice_.index(xa, y);
+    for (long x = 0; x < len; ++x)
+      if (s.row_stamp[key0 + static_cast<std::size_t>(x)] != s.epoch) {
+        double r = 0.0;
+        row_value(y, xa + x, r, s);
+      }
+    const double w = weights_[static_cast<std::size_t>(y - yn + half_)];
+    double* a = acc + static_cast<std::size_t>(y / block_ - bya) * L;
+    const double* rb = s.row_blur.data() + key0;
+    for (std::size_t x = 0; x < L; ++x) a[x] += w * rb[x];
+  }
+  for (std::size_t x = 0; x < L; ++x) {
+    const long xn = xa + static_cast<long>(x);
+    const double den = den_[lattice_.index(xn, yn)];
+    double refs[3], R = kInf, num = 0.0;
+    for (long b = 0; b <= byb - bya; ++b) {
+      refs[b] = s.row_ref[lattice_.index(xn, std::max(ylo, (bya + b) * block_))];
+      R = std::min(R, refs[b]);
+    }
+    if (den > 0.0 && R < kInf)
+      for (long b = 0; b <= byb - bya; ++b) {
+        const double e = refs[b] - R;
+        if (e < kMaxExponent) num += (e == 0.0 ? 1.0 : std::exp(-e)) * acc[static_cast<std::size_t>(b) * L + x];
+      }
+    if (!(den > 0.0) || !(num > kUnderflow * den)) {
+      out[x] = exact_.log_density(lattice_.node(xn, yn), s.z, s.exact);
+      continue;
+    }
+    const double v = exact_.log_norm() - R + std::log(num) - std::log(den);
+    out[x] = std::isfinite(v) ? v : kNegInf;
+  }
+}
+
 void LatticeKernelMixture::at_nodes(std::span<const std::uint32_t> nodes, double* out, Scratch& s) const {
   const auto nx = static_cast<std::uint32_t>(lattice_.nx);
-  for (std::size_t k = 0; k < nodes.size(); ++k) {
-    const long xn = static_cast<long>(nodes[k] % nx), yn = static_cast<long>(nodes[k] / nx);
-    out[k] = s.exact_only ? exact_.log_density(lattice_.node(xn, yn), s.z, s.exact) : node_value(xn, yn, s);
+  // Runs of consecutive nodes along a row (the engine's dense box, an on-feature rectangle) share
+  // their window rows: row_run; scattered nodes one at a time.
+  constexpr std::size_t kMinRun = 4;
+  std::size_t k = 0;
+  while (k < nodes.size()) {
+    const std::uint32_t first = nodes[k], x0 = first % nx;
+    std::size_t len = 1;
+    while (k + len < nodes.size() && nodes[k + len] == first + len && x0 + len < nx) ++len;
+    if (s.exact_only || len < kMinRun) {
+      for (std::size_t q = k; q < k + len; ++q) {
+        const long xn = static_cast<long>(nodes[q] % nx), yn = static_cast<long>(nodes[q] / nx);
+        out[q] = s.exact_only ? exact_.log_density(lattice_.node(xn, yn), s.z, s.exact) : node_value(xn, yn, s);
+      }
+    } else {
+      row_run(static_cast<long>(x0), static_cast<long>(first / nx), static_cast<long>(len), out + k, s);
+    }
+    k += len;
   }
 }
 

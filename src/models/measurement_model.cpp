@@ -92,26 +92,26 @@ void MeasurementModel::evaluate_prepared(const double* xy, std::size_t n, double
   ws.off_rows.clear();
   const auto nx = static_cast<std::uint32_t>(lat->nx);
   // 1. Locate every state: its cell's lower-left node and fractions, and the cells' bounding box.
-  const Point2 lo = lat->node(0, 0), hi = lat->node(lat->nx - 1, lat->ny - 1);
+  // Beyond the lattice (a quarter of the map's extent past its training states, see choose_lattice)
+  // a finite state takes the value at the nearest point of the lattice: the model there is already
+  // the map edge's nearest neighbourhood. Keeps the per-step cost bounded by nodes. Lattice
+  // coordinates by one multiply (not StateLattice::locate's division), clamped, so truncation is floor.
+  const double inv_h = 1.0 / lat->spacing, ox = static_cast<double>(lat->ix0), oy = static_cast<double>(lat->iy0);
+  const double gx_max = static_cast<double>(lat->nx - 1), gy_max = static_cast<double>(lat->ny - 1);
+  const long cx_max = lat->nx - 2, cy_max = lat->ny - 2;
   long i0 = lat->nx, i1 = -1, j0 = lat->ny, j1 = -1;
   for (std::size_t r = 0; r < n; ++r) {
-    long i = 0, j = 0;
-    double fx = 0.0, fy = 0.0;
-    Point2 x{xy[2 * r], xy[2 * r + 1]};
-    if (std::isfinite(x.x) && std::isfinite(x.y)) {
-      // Beyond the lattice (a quarter of the map's extent past its training states, see
-      // choose_lattice) a state takes the value at the nearest point of the lattice: the model there
-      // is already the map edge's nearest neighbourhood. Keeps the per-step cost bounded by nodes.
-      x = {std::clamp(x.x, lo.x, hi.x), std::clamp(x.y, lo.y, hi.y)};
-    }
-    if (!lat->locate(x, i, j, fx, fy)) {
+    const double x = xy[2 * r], y = xy[2 * r + 1];
+    if (!(std::isfinite(x) && std::isfinite(y)) || cx_max < 0 || cy_max < 0) {
       ws.cell[r] = -1;
       ws.off_rows.push_back(static_cast<std::uint32_t>(r));
       continue;
     }
+    const double gx = std::clamp(x * inv_h - ox, 0.0, gx_max), gy = std::clamp(y * inv_h - oy, 0.0, gy_max);
+    const long i = std::min(static_cast<long>(gx), cx_max), j = std::min(static_cast<long>(gy), cy_max);
     ws.cell[r] = (static_cast<std::int64_t>(j) << 32) | static_cast<std::int64_t>(i);
-    ws.frac[2 * r] = fx;
-    ws.frac[2 * r + 1] = fy;
+    ws.frac[2 * r] = gx - static_cast<double>(i);
+    ws.frac[2 * r + 1] = gy - static_cast<double>(j);
     i0 = std::min(i0, i), i1 = std::max(i1, i), j0 = std::min(j0, j), j1 = std::max(j1, j);
   }
   const std::size_t located = n - ws.off_rows.size();

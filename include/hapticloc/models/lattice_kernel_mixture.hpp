@@ -40,6 +40,7 @@ class LatticeKernelMixture {
     std::vector<std::uint32_t> block_stamp;   // == epoch: block computed this call
     std::vector<double> row_blur;             // per node: the x-blur of its row (see row_value)
     std::vector<double> row_ref;              // per node: the reference row_blur is relative to
+    std::vector<double> run_acc;              // 3 x nx: per block row, the y-blur of a run of nodes
     std::vector<std::uint32_t> row_stamp;
     std::uint32_t epoch = 0;
     const double* z = nullptr;                // the prepared measurement (double, for fallbacks)
@@ -68,6 +69,7 @@ class LatticeKernelMixture {
   void compute_block(std::size_t b, Scratch& s) const;
   double row_value(long y, long xn, double& row_ref, Scratch& s) const;
   double node_value(long xn, long yn, Scratch& s) const;
+  void row_run(long xa, long yn, long len, double* out, Scratch& s) const;
 
   ExactKernelMixture exact_;
   StateLattice lattice_;
