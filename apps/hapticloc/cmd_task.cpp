@@ -18,7 +18,8 @@ namespace hapticloc::cli {
 void add_task(CLI::App& app) {
   struct Args {
     std::string task = "thumb-in-bump", out, model = "proprio+tactile-gmm-onoff", thresholds, compensate = "none";
-    double drift = 0, power = TaskConfig{}.likelihood_power, min_ess = TaskConfig{}.min_ess_fraction;
+    double drift = 0, power = TaskConfig{}.likelihood_power, min_ess = TaskConfig{}.min_ess_fraction,
+           confidence = TaskConfig{}.act_confidence;
     std::size_t trials = 100, jobs = 0, particles = 0;
     std::uint64_t seed = 1;
     int max_swipes = 4;
@@ -34,7 +35,11 @@ void add_task(CLI::App& app) {
   for (const auto& n : model_names()) names += (names.empty() ? "" : ", ") + n;
   sub->add_option("--model", args->model, "Measurement model: " + names)->capture_default_str();
   add_real(sub, "--threshold", args->threshold, 0.0, 1e6, true,
-           "Stopping threshold on the particle covariance trace, in^2 (default: the task's)");
+           "Stopping threshold on the particle covariance trace, in^2 (default: from the tolerance and --act-confidence)");
+  add_real(sub, "--act-confidence", args->confidence, 0.0, 1.0, true,
+           "Default threshold: act once P(error < tolerance) reaches this under the filter's covariance "
+           "(trace < tolerance^2 / ln(1 / (1 - c)); docs/tasks.md)")
+      ->capture_default_str();
   sub->add_option("--thresholds", args->thresholds, "Comma-separated thresholds for the sweep (sweep.csv)");
   add_count(sub, "--jobs", args->jobs, 0, 1024, "Parallel trials (0: all cores); results do not depend on it");
   add_count(sub, "--particles", args->particles, 0, 1000000, "Particles per filter (0: the tasks' default, 3000)");
@@ -58,8 +63,9 @@ void add_task(CLI::App& app) {
     cfg.compensate = compensation_by_name(args->compensate);
     cfg.likelihood_power = args->power;
     cfg.min_ess_fraction = args->min_ess;
+    cfg.act_confidence = args->confidence;
     if (args->particles > 0) cfg.filter.particles = args->particles;
-    cfg.thresholds.push_back(args->threshold > 0 ? args->threshold : cfg.task.threshold);
+    cfg.thresholds.push_back(args->threshold > 0 ? args->threshold : stopping_threshold(cfg.task.tolerance, cfg.act_confidence));
     for (const auto& t : split_list(args->thresholds)) cfg.thresholds.push_back(parse_real("--thresholds", t, 0.0, 1e6, true));
     check_output_directory(args->out);
     Progress progress("task " + cfg.task.name);

@@ -21,7 +21,6 @@ constexpr std::uint64_t kStreamPlacement = 0x7441534b01ULL;
 constexpr std::uint64_t kStreamFilter = 0x7441534b02ULL;
 constexpr std::uint64_t kStreamSwipe = 0x7441534b03ULL;
 constexpr std::uint64_t kStreamCalibration = 0x7441534b04ULL;
-constexpr double kChi2_2_95 = 5.991464547107979;  // chi-square, 2 dof, 95 %
 
 double quantile(std::vector<double> v, double q) {
   if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
@@ -34,13 +33,6 @@ double quantile(std::vector<double> v, double q) {
 
 Box2 box_around(Point2 c, double h) { return {c.x - h, c.y - h, c.x + h, c.y + h}; }
 
-double mahalanobis2(const Estimate& e, Point2 truth) {
-  const double dx = truth.x - e.mean.x, dy = truth.y - e.mean.y;
-  const double det = e.cov_xx * e.cov_yy - e.cov_xy * e.cov_xy;
-  if (!(det > 0)) return (dx == 0 && dy == 0) ? 0.0 : std::numeric_limits<double>::infinity();
-  return (e.cov_yy * dx * dx - 2 * e.cov_xy * dx * dy + e.cov_xx * dy * dy) / det;
-}
-
 // The filter's state at the act (or, for a trial that never acted, at its end).
 void record_state(TrialAct& a, int swipes, std::size_t steps, double seconds, const Estimate& est, Point2 truth) {
   a.swipes = swipes;
@@ -51,10 +43,17 @@ void record_state(TrialAct& a, int swipes, std::size_t steps, double seconds, co
   a.error = norm(est.mean - truth);
   a.trace = est.trace();
   a.ess = est.ess;
-  a.mahalanobis2 = mahalanobis2(est, truth);
+  a.mahalanobis2 = ellipse_mahalanobis2(est, truth);
   a.inside95 = a.mahalanobis2 <= kChi2_2_95;
 }
 }  // namespace
+
+double ellipse_mahalanobis2(const Estimate& e, Point2 truth) {
+  const double dx = truth.x - e.mean.x, dy = truth.y - e.mean.y;
+  const double det = e.cov_xx * e.cov_yy - e.cov_xy * e.cov_xy;
+  if (!(det > 0)) return (dx == 0 && dy == 0) ? 0.0 : std::numeric_limits<double>::infinity();
+  return (e.cov_yy * dx * dx - 2 * e.cov_xy * dx * dy + e.cov_xx * dy * dy) / det;
+}
 
 FilterConfig task_filter_defaults() {
   FilterConfig f;
@@ -65,10 +64,15 @@ FilterConfig task_filter_defaults() {
 std::vector<std::string> task_names() { return {"thumb-in-bump", "grommet"}; }
 
 TaskSpec task_by_name(const std::string& name) {
-  // Thresholds: chosen by the sweep in docs/results.md (the largest trace whose acts still succeed).
-  if (name == "thumb-in-bump") return {name, "bump", 0.35, 0.01};
-  if (name == "grommet") return {name, "grommet", 0.2, 0.004};
+  if (name == "thumb-in-bump") return {name, "bump", 0.35};
+  if (name == "grommet") return {name, "grommet", 0.2};
   throw ConfigError("unknown task '" + name + "' (valid: thumb-in-bump, grommet)");
+}
+
+double stopping_threshold(double tolerance, double confidence) {
+  if (!(tolerance > 0) || !std::isfinite(tolerance)) throw ConfigError("task: the tolerance must be a positive length");
+  if (!(confidence > 0 && confidence < 1)) throw ConfigError("task: the act confidence must lie in (0, 1)");
+  return tolerance * tolerance / -std::log1p(-confidence);
 }
 
 const char* outcome_name(TrialOutcome o) {
@@ -330,7 +334,7 @@ TaskResult run_trials(const std::shared_ptr<const HapticMap>& map, const sim::Sw
   if (cfg.max_swipes < 1) throw ConfigError("task: at least one swipe per trial");
   if (!(cfg.prior_half_width > 0) || !std::isfinite(cfg.prior_half_width))
     throw ConfigError("task: the prior half-width must be a positive number of inches");
-  if (cfg.thresholds.empty()) cfg.thresholds.push_back(cfg.task.threshold);
+  if (cfg.thresholds.empty()) cfg.thresholds.push_back(stopping_threshold(cfg.task.tolerance, cfg.act_confidence));
   for (double t : cfg.thresholds)
     if (!(t > 0) || !std::isfinite(t)) throw ConfigError("task: a stopping threshold must be a positive trace (in^2)");
   if (world.channels() != map->channels())

@@ -41,6 +41,9 @@ nlohmann::json task_result_json(const TaskResult& r, const nlohmann::json& extra
   j["particles"] = r.config.filter.particles;
   j["max_swipes"] = r.config.max_swipes;
   j["prior_half_width"] = r.config.prior_half_width;
+  j["likelihood_power"] = r.config.likelihood_power;
+  j["act_confidence"] = r.config.act_confidence;
+  j["min_ess_fraction"] = r.config.min_ess_fraction;
   j["wall_s"] = r.wall_s;
   j["sweep"] = nlohmann::json::array();
   for (const auto& s : r.summaries) j["sweep"].push_back(task_summary_json(s));

@@ -5,6 +5,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <random>
+
 #include "hapticloc/core/error.hpp"
 #include "hapticloc/eval/task_report.hpp"
 #include "hapticloc/models/model_registry.hpp"
@@ -58,6 +61,79 @@ TEST(InsertionTask, WilsonInterval) {
   std::tie(lo, hi) = wilson95(10, 10);
   EXPECT_NEAR(lo, 0.7225, 1e-4);
   EXPECT_NEAR(hi, 1.0, 1e-12);
+}
+
+TEST(InsertionTask, MahalanobisOfTheEllipse) {
+  Estimate e;
+  e.mean = {1.0, 2.0};
+  e.cov_xx = 0.04;
+  e.cov_yy = 0.01;
+  EXPECT_NEAR(ellipse_mahalanobis2(e, {1.2, 2.0}), 1.0, 1e-12);  // one sigma along x
+  EXPECT_NEAR(ellipse_mahalanobis2(e, {1.0, 2.3}), 9.0, 1e-12);  // three sigmas along y
+  e.cov_xy = 0.01;  // correlated: (dx, dy) = (0.1, 0.1), Sigma^-1 = [0.01 -0.01; -0.01 0.04] / 3e-4
+  EXPECT_NEAR(ellipse_mahalanobis2(e, {1.1, 2.1}), (0.01 * 0.01 - 2 * 0.01 * 0.01 + 0.04 * 0.01) / 3e-4, 1e-9);
+  Estimate point;  // a collapsed covariance: 0 at its mean, infinite elsewhere
+  point.mean = {1, 1};
+  EXPECT_EQ(ellipse_mahalanobis2(point, {1, 1}), 0.0);
+  EXPECT_TRUE(std::isinf(ellipse_mahalanobis2(point, {1, 1.001})));
+}
+
+// coverage95 on a case with a known answer: truths drawn from N(mean, c * Sigma) around estimates
+// of covariance Sigma lie inside the 95 % ellipse with probability 1 - exp(-5.991 / (2 c)): 95 % for
+// an honest covariance (c = 1), 77.6 % for one that is half the truth's (c = 2).
+TEST(InsertionTask, CoverageOfTheEllipseHasTheKnownAnswer) {
+  Rng rng(7);
+  std::normal_distribution<double> n01;
+  TaskConfig cfg;
+  cfg.thresholds = {0.01};
+  for (double c : {1.0, 2.0}) {
+    std::vector<TrialResult> trials(20000);
+    for (auto& t : trials) {
+      Estimate e;
+      e.mean = {0.3, -0.2};
+      e.cov_xx = 0.0030;
+      e.cov_yy = 0.0012;
+      e.cov_xy = 0.0010;
+      // truth = mean + sqrt(c) L n with L L' = Sigma (Cholesky).
+      const double l11 = std::sqrt(e.cov_xx), l21 = e.cov_xy / l11, l22 = std::sqrt(e.cov_yy - l21 * l21);
+      const double a = n01(rng), b = n01(rng), s = std::sqrt(c);
+      const Point2 truth{e.mean.x + s * l11 * a, e.mean.y + s * (l21 * a + l22 * b)};
+      TrialAct act;
+      act.acted = true;
+      act.outcome = TrialOutcome::kSuccess;
+      act.mahalanobis2 = ellipse_mahalanobis2(e, truth);
+      act.inside95 = act.mahalanobis2 <= kChi2_2_95;
+      t.acts = {act};
+    }
+    const auto s = summarize_trials(trials, cfg);
+    const double expected = 1 - std::exp(-kChi2_2_95 / (2 * c));
+    EXPECT_NEAR(s[0].coverage95, expected, 0.01) << "c = " << c;  // binomial sd <= 0.003
+  }
+}
+
+// The default threshold: P(|error| < tol) = confidence for an isotropic Gaussian of that trace.
+TEST(InsertionTask, ThresholdFromTheToleranceHasTheRequestedConfidence) {
+  EXPECT_NEAR(stopping_threshold(0.2, 0.99), 0.04 / std::log(100.0), 1e-15);
+  EXPECT_NEAR(stopping_threshold(0.35, 0.99), 0.1225 / std::log(100.0), 1e-15);
+  Rng rng(11);
+  std::normal_distribution<double> n01;
+  for (double conf : {0.9, 0.99}) {
+    const double tol = 0.2, sigma = std::sqrt(stopping_threshold(tol, conf) / 2);
+    std::size_t within = 0, n = 200000;
+    for (std::size_t i = 0; i < n; ++i) within += std::hypot(sigma * n01(rng), sigma * n01(rng)) < tol;
+    EXPECT_NEAR(static_cast<double>(within) / static_cast<double>(n), conf, 0.003);
+  }
+  EXPECT_THROW(stopping_threshold(0.2, 1.0), ConfigError);
+  EXPECT_THROW(stopping_threshold(0.2, 0.0), ConfigError);
+  EXPECT_THROW(stopping_threshold(0.0, 0.99), ConfigError);
+  // run_trials fills the primary threshold from the task's tolerance.
+  const auto& d = bump_day();
+  TaskConfig c = bump_config(1);
+  c.max_swipes = 1;
+  const TaskResult r = run_trials(d.map, *d.world, c);
+  EXPECT_NEAR(r.config.thresholds.at(0), stopping_threshold(0.35, c.act_confidence), 1e-15);
+  EXPECT_EQ(task_result_json(r)["act_confidence"], c.act_confidence);
+  EXPECT_EQ(task_result_json(r)["likelihood_power"], c.likelihood_power);
 }
 
 TEST(InsertionTask, GeometryFromTheMap) {

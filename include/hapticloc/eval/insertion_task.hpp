@@ -27,8 +27,13 @@ struct TaskSpec {
   std::string name;       ///< "thumb-in-bump", "grommet"
   std::string feature;    ///< simulator feature
   double tolerance = 0;   ///< success: error of the state at the act below this (inches)
-  double threshold = 0;   ///< default stopping threshold on the particle covariance trace (inches^2)
 };
+
+/// The stopping threshold that follows from the tolerance when the covariance is honest: for an
+/// isotropic Gaussian posterior of trace T the error's square over T/2 is chi-square(2), so
+/// P(|error| < tol) = 1 - exp(-tol^2 / T); acting once that reaches `confidence` means
+/// T < tol^2 / ln(1 / (1 - confidence)). ConfigError unless tol > 0 and 0 < confidence < 1.
+double stopping_threshold(double tolerance, double confidence);
 
 /// "thumb-in-bump" (bump; success below 0.35 in: the compliant thumb tip, 0.65 in, still enters the
 /// 0.85 in recess) or "grommet" (grommet; below 0.2 in, the paper's tolerance). ConfigError listing
@@ -56,6 +61,8 @@ struct TaskConfig {
   /// The stopping rule trusts the covariance only from weights with at least this effective sample
   /// size (fraction of the particles): a degenerate weight set has a near-zero covariance.
   double min_ess_fraction = 0.0;
+  /// The primary threshold, if none is given: stopping_threshold(task.tolerance, act_confidence).
+  double act_confidence = 0.99;
   /// Stopping thresholds (trace, inches^2). The first is the task's primary one (summary); all of
   /// them form the sweep. A trial runs until every threshold has fired or the swipes run out: the
   /// trajectory before a stop does not depend on the threshold, so one run serves the whole sweep.
@@ -113,6 +120,12 @@ struct TaskResult {
   std::vector<TaskSummary> summaries;  ///< one per threshold
   double wall_s = 0;
 };
+
+/// chi-square quantile, 2 degrees of freedom, 95 %: the 95 % ellipse is Mahalanobis^2 <= this.
+inline constexpr double kChi2_2_95 = 5.991464547107979;
+/// (truth - mean)' Sigma^-1 (truth - mean) under the estimate's covariance; a singular covariance
+/// gives 0 at its mean and +inf elsewhere.
+double ellipse_mahalanobis2(const Estimate& e, Point2 truth);
 
 /// Wilson score interval (95 %, z = 1.96) of successes out of n; [0, 1] for n = 0.
 std::pair<double, double> wilson95(std::size_t successes, std::size_t n);
