@@ -47,7 +47,8 @@ void add_task(CLI::App& app) {
   add_real(sub, "--likelihood-power", args->power, 0.0, 1.0, true,
            "Temper the likelihood by this power (docs/tasks.md: correlated samples)");
   add_real(sub, "--min-ess", args->min_ess, 0.0, 1.0, false,
-           "Stop only when the weights' effective sample size is at least this fraction of the particles");
+           "Stop only when the weights' effective sample size is at least this fraction of the particles")
+      ->capture_default_str();
   add_real(sub, "--drift", args->drift, 0.0, 100.0, false,
            "Run the trials on a day B drifted by D (docs/simulator.md; 1 = a different day), map from day A");
   sub->add_option("--compensate", args->compensate, "Drift compensation: none, rezero or online (docs/tasks.md)")

@@ -186,6 +186,33 @@ TEST(InsertionTask, StoppingRuleActsAtTheFirstStepBelowEachThreshold) {
   }
 }
 
+// The ESS guard: no act on a weight set with fewer effective particles than the fraction asks, and
+// without the guard the rule acts no later (a covariance from a handful of particles is noise).
+TEST(InsertionTask, StoppingRuleWaitsForEnoughEffectiveParticles) {
+  const auto& d = bump_day();
+  TaskConfig c = bump_config(1);
+  c.thresholds = {0.05, 0.0266, 0.01};
+  c.max_swipes = 2;
+  const auto model = make_model(c.model, d.map, c.model_config);
+  const TaskGeometry g = task_geometry(*d.map, c.prior_half_width, c.margin);
+  std::size_t acted = 0;
+  for (std::size_t i = 0; i < 6; ++i) {
+    TaskConfig guarded = c, unguarded = c;
+    guarded.min_ess_fraction = 0.2;
+    unguarded.min_ess_fraction = 0.0;
+    const TrialResult a = run_trial(model, g, *d.world, guarded, i);
+    const TrialResult b = run_trial(model, g, *d.world, unguarded, i);
+    for (std::size_t k = 0; k < c.thresholds.size(); ++k) {
+      if (!a.acts[k].acted) continue;
+      ++acted;
+      EXPECT_GE(a.acts[k].ess, 0.2 * static_cast<double>(c.filter.particles));
+      ASSERT_TRUE(b.acts[k].acted);
+      EXPECT_LE(b.acts[k].steps, a.acts[k].steps);
+    }
+  }
+  EXPECT_GT(acted, 0u);
+}
+
 TEST(InsertionTask, SuccessIsAnActWithinTheTolerance) {
   const auto& d = bump_day();
   TaskConfig c = bump_config(40);

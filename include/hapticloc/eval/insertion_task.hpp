@@ -56,11 +56,14 @@ struct TaskConfig {
   ModelConfig model_config;                 ///< k is taken from the map unless set by the caller
   FilterConfig filter = task_filter_defaults();  ///< particles, Q, injection; seed is derived per trial
   /// Likelihood power beta (tempered_model.hpp): < 1 corrects the overcounting of correlated samples.
-  /// 0.5 brings coverage95 from 77-88 % (beta = 1) into 90-98 % on both tasks (docs/tasks.md).
+  /// 0.5: a measured value (three derivations from the map failed, docs/tasks.md); with the
+  /// threshold from the tolerance it puts coverage95 in 90-98 % on both tasks.
   double likelihood_power = 0.5;
   /// The stopping rule trusts the covariance only from weights with at least this effective sample
-  /// size (fraction of the particles): a degenerate weight set has a near-zero covariance.
-  double min_ess_fraction = 0.0;
+  /// size (fraction of the particles): a variance estimated from ESS effective samples has a relative
+  /// sd of about sqrt(2 / ESS), 12 % at 5 % of 3000 particles; at a sharp edge the weights collapse
+  /// onto a handful of particles for a step or two and their covariance is noise (docs/tasks.md).
+  double min_ess_fraction = 0.05;
   /// The primary threshold, if none is given: stopping_threshold(task.tolerance, act_confidence).
   double act_confidence = 0.99;
   /// Stopping thresholds (trace, inches^2). The first is the task's primary one (summary); all of
