@@ -27,8 +27,13 @@ struct TaskSpec {
   std::string name;       ///< "thumb-in-bump", "grommet"
   std::string feature;    ///< simulator feature
   double tolerance = 0;   ///< success: error of the state at the act below this (inches)
-  double threshold = 0;   ///< default stopping threshold on the particle covariance trace (inches^2)
 };
+
+/// The stopping threshold that follows from the tolerance when the covariance is honest: for an
+/// isotropic Gaussian posterior of trace T the error's square over T/2 is chi-square(2), so
+/// P(|error| < tol) = 1 - exp(-tol^2 / T); acting once that reaches `confidence` means
+/// T < tol^2 / ln(1 / (1 - confidence)). ConfigError unless tol > 0 and 0 < confidence < 1.
+double stopping_threshold(double tolerance, double confidence);
 
 /// "thumb-in-bump" (bump; success below 0.35 in: the compliant thumb tip, 0.65 in, still enters the
 /// 0.85 in recess) or "grommet" (grommet; below 0.2 in, the paper's tolerance). ConfigError listing
@@ -51,11 +56,16 @@ struct TaskConfig {
   ModelConfig model_config;                 ///< k is taken from the map unless set by the caller
   FilterConfig filter = task_filter_defaults();  ///< particles, Q, injection; seed is derived per trial
   /// Likelihood power beta (tempered_model.hpp): < 1 corrects the overcounting of correlated samples.
-  /// 0.5 brings coverage95 from 77-88 % (beta = 1) into 90-98 % on both tasks (docs/tasks.md).
+  /// 0.5: a measured value (three derivations from the map failed, docs/tasks.md); with the
+  /// threshold from the tolerance it puts coverage95 in 90-98 % on both tasks.
   double likelihood_power = 0.5;
   /// The stopping rule trusts the covariance only from weights with at least this effective sample
-  /// size (fraction of the particles): a degenerate weight set has a near-zero covariance.
-  double min_ess_fraction = 0.0;
+  /// size (fraction of the particles): a variance estimated from ESS effective samples has a relative
+  /// sd of about sqrt(2 / ESS), 12 % at 5 % of 3000 particles; at a sharp edge the weights collapse
+  /// onto a handful of particles for a step or two and their covariance is noise (docs/tasks.md).
+  double min_ess_fraction = 0.05;
+  /// The primary threshold, if none is given: stopping_threshold(task.tolerance, act_confidence).
+  double act_confidence = 0.99;
   /// Stopping thresholds (trace, inches^2). The first is the task's primary one (summary); all of
   /// them form the sweep. A trial runs until every threshold has fired or the swipes run out: the
   /// trajectory before a stop does not depend on the threshold, so one run serves the whole sweep.
@@ -113,6 +123,12 @@ struct TaskResult {
   std::vector<TaskSummary> summaries;  ///< one per threshold
   double wall_s = 0;
 };
+
+/// chi-square quantile, 2 degrees of freedom, 95 %: the 95 % ellipse is Mahalanobis^2 <= this.
+inline constexpr double kChi2_2_95 = 5.991464547107979;
+/// (truth - mean)' Sigma^-1 (truth - mean) under the estimate's covariance; a singular covariance
+/// gives 0 at its mean and +inf elsewhere.
+double ellipse_mahalanobis2(const Estimate& e, Point2 truth);
 
 /// Wilson score interval (95 %, z = 1.96) of successes out of n; [0, 1] for n = 0.
 std::pair<double, double> wilson95(std::size_t successes, std::size_t n);
