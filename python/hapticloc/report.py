@@ -323,7 +323,12 @@ def run_tasks(rep, cfg):
         return
     trials = 6 if cfg["quick"] else 40
     sweeps, rows = [], []
-    for task, thresholds in (("thumb-in-bump", "0.004,0.01,0.03"), ("grommet", "0.0015,0.004,0.01")):
+    # The sweep brackets each task's default threshold, tol^2 / ln(1 / (1 - 0.99)) (stopping_threshold in
+    # insertion_task.cpp, the paper's tolerances 0.35 and 0.2 in): 0.4x, 1x and 2.5x of it.
+    def sweep(tol):
+        t = tol * tol / -math.log1p(-0.99)
+        return ",".join(f"{f * t:.5g}" for f in (0.4, 1.0, 2.5))
+    for task, thresholds in (("thumb-in-bump", sweep(0.35)), ("grommet", sweep(0.2))):
         progress(f"task {task}: {trials} trials")
         d = rep.path(os.path.join("tasks", task))
         os.makedirs(os.path.dirname(d), exist_ok=True)
