@@ -31,7 +31,6 @@ const ModelRecipe& recipe_of(const std::string& name) {
   throw ConfigError("fit: unknown model '" + name + "'; valid models: " + list);
 }
 
-bool has_part(const ModelRecipe& r, PartKind k) { return std::find(r.parts.begin(), r.parts.end(), k) != r.parts.end(); }
 
 Corpus subset(const Corpus& c, const std::vector<std::size_t>& rows) {
   Corpus out;
@@ -88,30 +87,45 @@ struct Search {
     if (cfg.progress) cfg.progress(what, done, std::max(done, total));
   }
 
-  // Mean held-out log p(z_i | x_i) over every fold's scored rows (exact path: no lattice).
-  double log_likelihood(const std::string& model, ModelConfig mc) {
+  // Mean held-out log p_g(z_i | x_i) of each part g of the model (one per sensor group, in
+  // model_groups() order) over every fold's scored rows (exact path: no lattice). The parts are
+  // independent factors (Eq. 8), so each group's values can be chosen by its own score.
+  std::vector<double> log_likelihoods(const std::string& model, ModelConfig mc) {
     mc.state_grid = 0.0;
-    double sum = 0;
+    std::vector<double> sum;
     std::size_t n = 0;
     for (const auto& f : folds) {
       mc.k = std::min(mc.k, f.map->size());
+      for (auto& [g, v] : mc.groups)
+        if (v.k) v.k = std::min(*v.k, f.map->size());
       const auto m = make_model(model, f.map, mc);
-      std::vector<double> ll(f.scored.size());
+      const auto parts = m->components();
+      sum.resize(parts.size(), 0.0);
+      std::vector<std::vector<double>> ll(f.scored.size(), std::vector<double>(parts.size()));
       parallel_for(
-          f.scored.size(), threads, [&] { return m->make_workspace(); },
-          [&](std::size_t j, std::unique_ptr<ModelWorkspace>& ws) {
+          f.scored.size(), threads,
+          [&] {
+            std::vector<std::unique_ptr<ModelWorkspace>> ws;
+            for (const auto* p : parts) ws.push_back(p->make_workspace());
+            return ws;
+          },
+          [&](std::size_t j, std::vector<std::unique_ptr<ModelWorkspace>>& ws) {
             const std::size_t i = f.scored[j];
             StateMatrix x(1, 2);
             x << corpus.state(static_cast<Eigen::Index>(i), 0), corpus.state(static_cast<Eigen::Index>(i), 1);
             Eigen::VectorXd out(1);
-            m->log_likelihood(x, corpus.z.row(static_cast<Eigen::Index>(i)).transpose(), out, *ws);
-            ll[j] = std::isfinite(out[0]) ? std::max(out[0], kRowFloor) : kRowFloor;
+            for (std::size_t p = 0; p < parts.size(); ++p) {
+              parts[p]->log_likelihood(x, corpus.z.row(static_cast<Eigen::Index>(i)).transpose(), out, *ws[p]);
+              ll[j][p] = std::isfinite(out[0]) ? std::max(out[0], kRowFloor) : kRowFloor;
+            }
           });
-      for (double v : ll) sum += v;
+      for (const auto& row : ll)
+        for (std::size_t p = 0; p < row.size(); ++p) sum[p] += row[p];
       n += ll.size();
     }
     tick();
-    return n ? sum / static_cast<double>(n) : -std::numeric_limits<double>::infinity();
+    for (double& v : sum) v = n ? v / static_cast<double>(n) : -std::numeric_limits<double>::infinity();
+    return sum;
   }
 
   // Mean L2 error of the filter over every step of every fold's held-out swipes (lower is better).
@@ -179,10 +193,13 @@ double median_step(const Corpus& c) {
 
 }  // namespace
 
-std::vector<double> mixture_log_likelihoods(const HapticMap& map, const std::vector<std::vector<std::size_t>>& groups,
-                                            Point2 x, const Eigen::Ref<const Eigen::VectorXd>& z, double sigma_x,
-                                            const std::vector<double>& sigma_ts, double cutoff_sigmas,
-                                            std::size_t fallback_k) {
+std::vector<std::vector<double>> mixture_group_log_likelihoods(const HapticMap& map,
+                                                               const std::vector<std::vector<std::size_t>>& groups,
+                                                               Point2 x, const Eigen::Ref<const Eigen::VectorXd>& z,
+                                                               double sigma_x,
+                                                               const std::vector<std::vector<double>>& sigma_ts,
+                                                               double cutoff_sigmas, std::size_t fallback_k) {
+  if (sigma_ts.size() != groups.size()) throw ConfigError("mixture_group_log_likelihoods: one Sigma_t set per group");
   std::vector<std::uint32_t> idx;
   map.index().radius(x, cutoff_sigmas * std::sqrt(sigma_x), idx);
   if (idx.empty()) {
@@ -196,9 +213,10 @@ std::vector<double> mixture_log_likelihoods(const HapticMap& map, const std::vec
     log_phi[j] = -(dx * dx + dy * dy) / (2.0 * sigma_x);  // Eq. 9's phi; its constant cancels with eta
   }
   const double log_eta = -log_sum_exp(std::span<const double>(log_phi));
-  std::vector<double> out(sigma_ts.size(), 0.0);
+  std::vector<std::vector<double>> out(groups.size());
   std::vector<double> d2(n);
-  for (const auto& g : groups) {
+  for (std::size_t gi = 0; gi < groups.size(); ++gi) {
+    const auto& g = groups[gi];
     for (std::size_t j = 0; j < n; ++j) {
       double s = 0;
       for (std::size_t c : g) {
@@ -208,12 +226,24 @@ std::vector<double> mixture_log_likelihoods(const HapticMap& map, const std::vec
       d2[j] = s;
     }
     const double d = static_cast<double>(g.size());
-    for (std::size_t t = 0; t < sigma_ts.size(); ++t) {
-      const double st = sigma_ts[t];
+    for (const double st : sigma_ts[gi]) {
       for (std::size_t j = 0; j < n; ++j) terms[j] = log_phi[j] - d2[j] / (2.0 * st);
-      out[t] += log_sum_exp(std::span<const double>(terms)) + log_eta - 0.5 * d * std::log(2.0 * std::numbers::pi * st);
+      out[gi].push_back(log_sum_exp(std::span<const double>(terms)) + log_eta - 0.5 * d * std::log(2.0 * std::numbers::pi * st));
     }
   }
+  return out;
+}
+
+std::vector<double> mixture_log_likelihoods(const HapticMap& map, const std::vector<std::vector<std::size_t>>& groups,
+                                            Point2 x, const Eigen::Ref<const Eigen::VectorXd>& z, double sigma_x,
+                                            const std::vector<double>& sigma_ts, double cutoff_sigmas,
+                                            std::size_t fallback_k) {
+  const auto per = mixture_group_log_likelihoods(map, groups, x, z, sigma_x,
+                                                 std::vector<std::vector<double>>(groups.size(), sigma_ts),
+                                                 cutoff_sigmas, fallback_k);
+  std::vector<double> out(sigma_ts.size(), 0.0);
+  for (const auto& g : per)
+    for (std::size_t t = 0; t < g.size(); ++t) out[t] += g[t];
   return out;
 }
 
@@ -280,122 +310,175 @@ FitResult fit_parameters(const Corpus& corpus, const FitConfig& cfg) {
 
   for (const auto& name : cfg.models) {
     const ModelRecipe& rec = recipe_of(name);
-    const bool gauss = has_part(rec, PartKind::kProprioGaussian) || has_part(rec, PartKind::kTactileGaussians);
-    const bool mix = has_part(rec, PartKind::kTactileMixtures) || has_part(rec, PartKind::kOnOffMixture);
-    const bool floor_used = gauss || has_part(rec, PartKind::kOnOffMixture);
-    // Sigma_t's scale: the mean corpus variance of the tactile channels the model reads.
-    double var = 0;
-    std::size_t nch = 0;
-    if (mix)
-      for (const auto& g : tactile_groups(full->channels(), cfg.model.tactile_channels, name))
-        for (std::size_t c : g.channels) var += std::pow(full->channel_std()[static_cast<Eigen::Index>(c)], 2), ++nch;
-    var = nch ? var / static_cast<double>(nch) : 1.0;
-    std::vector<double> st;
-    for (int j = -24; j <= 0; ++j) st.push_back(var * std::pow(10.0, 0.25 * j));
+    // The model's sensor groups (Eq. 8's factors): each gets its own k, floor, Sigma_x and Sigma_t,
+    // chosen by its own part's held-out log-likelihood (the factors are independent, so the sum
+    // is maximised by maximising each; the cost is that of one model-wide search).
+    const auto groups = model_groups(rec, full->channels(), cfg.model);
+    const bool multi = groups.size() > 1;
+    auto is_gauss = [](PartKind k) { return k == PartKind::kProprioGaussian || k == PartKind::kTactileGaussians; };
+    // Sigma_t's scale per group: the mean corpus variance of the group's channels.
+    std::vector<std::vector<Candidate>> stc(groups.size());
+    for (std::size_t g = 0; g < groups.size(); ++g) {
+      double var = 0;
+      for (std::size_t c : groups[g].channels) var += std::pow(full->channel_std()[static_cast<Eigen::Index>(c)], 2);
+      var = groups[g].channels.empty() ? 1.0 : var / static_cast<double>(groups[g].channels.size());
+      if (!(var > 0) || !std::isfinite(var)) var = 1.0;
+      std::vector<double> st;
+      for (int j = -24; j <= 0; ++j) st.push_back(var * std::pow(10.0, 0.25 * j));
+      stc[g] = candidates(paper_model.gmm_sigma_t, st);
+    }
 
     ModelConfig mc = paper_model;
+    mc.groups.clear();
     struct Sweep {
       std::string param;
-      std::vector<Candidate> cands;
+      std::vector<std::size_t> groups;  // the groups whose part the parameter changes
     };
     std::vector<Sweep> sweeps;
     std::vector<Candidate> kc;
     for (const auto& c : candidates(static_cast<double>(paper_model.k), ks))
       if (c.value <= static_cast<double>(min_fold)) kc.push_back(c);
-    if (gauss) sweeps.push_back({"k", kc});
-    if (floor_used) sweeps.push_back({"floor_fraction", candidates(paper_model.floor_fraction, floors)});
-    const bool joint = has_part(rec, PartKind::kTactileMixtures);
-    if (mix && !joint) {
-      // Sigma_t first: the paper's value is in normalized units and can be far off for raw channels,
-      // which would make the Sigma_x curve meaningless; then Sigma_x, then Sigma_t again.
-      sweeps.push_back({"gmm_sigma_t", candidates(paper_model.gmm_sigma_t, st)});
-      sweeps.push_back({"gmm_sigma_x", candidates(paper_model.gmm_sigma_x, sx)});
-      sweeps.push_back({"gmm_sigma_t", candidates(paper_model.gmm_sigma_t, st)});
+    Sweep sk{"k", {}}, sf{"floor_fraction", {}}, so{"", {}};
+    std::vector<std::size_t> joint;  // Eq. 9 parts: Sigma_x x Sigma_t jointly
+    for (std::size_t g = 0; g < groups.size(); ++g) {
+      if (is_gauss(groups[g].kind)) sk.groups.push_back(g), sf.groups.push_back(g);
+      if (groups[g].kind == PartKind::kOnOffMixture) sf.groups.push_back(g), so.groups.push_back(g);
+      if (groups[g].kind == PartKind::kTactileMixtures) joint.push_back(g);
     }
-    for (const auto& s : sweeps) search.total += s.cands.size();
+    if (!sk.groups.empty()) sweeps.push_back(sk);
+    if (!sf.groups.empty()) sweeps.push_back(sf);
+    if (!so.groups.empty()) {
+      // On/off hybrid: Sigma_t first (the paper's value is in normalized units and can be far off for
+      // raw channels, which would make the Sigma_x curve meaningless); then Sigma_x, then Sigma_t again.
+      sweeps.push_back({"gmm_sigma_t", so.groups});
+      sweeps.push_back({"gmm_sigma_x", so.groups});
+      sweeps.push_back({"gmm_sigma_t", so.groups});
+    }
+    auto cands_of = [&](const std::string& p, std::size_t g) {
+      if (p == "k") return kc;
+      if (p == "floor_fraction") return candidates(paper_model.floor_fraction, floors);
+      if (p == "gmm_sigma_x") return candidates(paper_model.gmm_sigma_x, sx);
+      return stc[g];
+    };
+    for (const auto& sw : sweeps) search.total += cands_of(sw.param, sw.groups.front()).size();
+    if (!joint.empty()) search.total += candidates(paper_model.gmm_sigma_x, sx).size();
     if (cfg.fit_filter) search.total += q.size() + 1 + inject.size() + 1;
 
-    auto set = [](ModelConfig& m, const std::string& p, double v) {
-      if (p == "k") m.k = static_cast<std::size_t>(v);
-      else if (p == "floor_fraction") m.floor_fraction = v;
-      else if (p == "gmm_sigma_x") m.gmm_sigma_x = v;
-      else if (p == "gmm_sigma_t") m.gmm_sigma_t = v;
+    auto set = [](ModelConfig::GroupValues& v, const std::string& p, double x) {
+      if (p == "k") v.k = static_cast<std::size_t>(x);
+      else if (p == "floor_fraction") v.floor_fraction = x;
+      else if (p == "gmm_sigma_x") v.gmm_sigma_x = x;
+      else if (p == "gmm_sigma_t") v.gmm_sigma_t = x;
     };
-    std::map<std::string, FittedParameter> chosen;
-    for (std::size_t si = 0; si < sweeps.size(); ++si) {
-      const auto& s = sweeps[si];
-      search.what = name + ": " + s.param;
-      double best = -std::numeric_limits<double>::infinity(), best_v = 0, def_score = std::nan("");
-      std::vector<ValidationPoint> pts;
-      for (const auto& c : s.cands) {
+    auto paper_value = [&](const std::string& p) {
+      return p == "k" ? static_cast<double>(paper_model.k)
+             : p == "floor_fraction" ? paper_model.floor_fraction
+             : p == "gmm_sigma_x" ? paper_model.gmm_sigma_x : paper_model.gmm_sigma_t;
+    };
+    std::map<std::pair<std::string, std::size_t>, FittedParameter> chosen;  // (param, group)
+    for (const auto& sw : sweeps) {
+      search.what = name + ": " + sw.param;
+      // Candidate sets per group (Sigma_t's differs by group's scale); all have the same length.
+      std::vector<std::vector<Candidate>> cs;
+      for (std::size_t g : sw.groups) cs.push_back(cands_of(sw.param, g));
+      const std::size_t nc = cs.front().size();
+      std::vector<std::vector<double>> score(sw.groups.size(), std::vector<double>(nc));
+      for (std::size_t c = 0; c < nc; ++c) {
         ModelConfig trial = mc;
-        set(trial, s.param, c.value);
-        const double score = search.log_likelihood(name, trial);
-        pts.push_back({name, s.param, "held-out log-likelihood", c.value, score, c.is_default, false});
-        if (c.is_default) def_score = score;
-        // Ties go to the default (first strictly better wins; the default is scored in order).
-        if (score > best + 1e-12 || (c.is_default && score >= best - 1e-12)) best = score, best_v = c.value;
+        for (std::size_t gi = 0; gi < sw.groups.size(); ++gi) set(trial.groups[groups[sw.groups[gi]].name], sw.param, cs[gi][c].value);
+        const auto ll = search.log_likelihoods(name, trial);
+        for (std::size_t gi = 0; gi < sw.groups.size(); ++gi) score[gi][c] = ll.at(sw.groups[gi]);
       }
-      for (auto& p : pts) p.chosen = p.value == best_v;
-      result.curves.insert(result.curves.end(), pts.begin(), pts.end());
-      set(mc, s.param, best_v);
-      double paper_v = s.param == "k" ? static_cast<double>(paper_model.k)
-                       : s.param == "floor_fraction" ? paper_model.floor_fraction
-                       : s.param == "gmm_sigma_x" ? paper_model.gmm_sigma_x : paper_model.gmm_sigma_t;
-      chosen[s.param] = {name, s.param, best_v, paper_v, "held-out log-likelihood", best, def_score, s.cands.size()};
+      for (std::size_t gi = 0; gi < sw.groups.size(); ++gi) {
+        const std::size_t g = sw.groups[gi];
+        double best = -std::numeric_limits<double>::infinity(), best_v = 0, def_score = std::nan("");
+        for (std::size_t c = 0; c < nc; ++c) {
+          const double v = score[gi][c];
+          if (cs[gi][c].is_default) def_score = v;
+          // Ties go to the default (first strictly better wins; the default is scored in order).
+          if (v > best + 1e-12 || (cs[gi][c].is_default && v >= best - 1e-12)) best = v, best_v = cs[gi][c].value;
+        }
+        for (std::size_t c = 0; c < nc; ++c)
+          result.curves.push_back({name, sw.param, "held-out log-likelihood", cs[gi][c].value, score[gi][c],
+                                   cs[gi][c].is_default, cs[gi][c].value == best_v, multi ? groups[g].name : ""});
+        set(mc.groups[groups[g].name], sw.param, best_v);
+        chosen[{sw.param, g}] = {name, sw.param, best_v, paper_value(sw.param), "held-out log-likelihood", best, def_score,
+                                 nc, multi ? groups[g].name : ""};
+      }
     }
-    if (joint) {
-      // Sigma_x and Sigma_t jointly (they trade off: a wide kernel in state needs a wide one in z): for
-      // each Sigma_x the pairs and distances are found once and every Sigma_t scored on them.
-      const auto sxc = candidates(paper_model.gmm_sigma_x, sx), stc = candidates(paper_model.gmm_sigma_t, st);
-      std::vector<std::vector<std::size_t>> groups;
-      for (auto& g : tactile_groups(full->channels(), cfg.model.tactile_channels, name)) groups.push_back(g.channels);
-      std::vector<double> sts;
-      for (const auto& c : stc) sts.push_back(c.value);
+    if (!joint.empty()) {
+      // Sigma_x and Sigma_t jointly per Eq. 9 part (they trade off: a wide kernel in state needs a
+      // wide one in z): for each Sigma_x the pairs and distances are found once and every group's
+      // every Sigma_t scored on them.
+      const auto sxc = candidates(paper_model.gmm_sigma_x, sx);
+      std::vector<std::vector<std::size_t>> chans;
+      std::vector<std::vector<double>> sts;
+      for (std::size_t g : joint) {
+        chans.push_back(groups[g].channels);
+        sts.emplace_back();
+        for (const auto& c : stc[g]) sts.back().push_back(c.value);
+      }
       search.what = name + ": Sigma_x x Sigma_t";
-      search.total += sxc.size();
-      std::vector<std::vector<double>> score(sxc.size(), std::vector<double>(stc.size(), 0.0));
+      // score[group][a][t]
+      std::vector<std::vector<std::vector<double>>> score(
+          joint.size(), std::vector<std::vector<double>>(sxc.size(), std::vector<double>(sts.front().size(), 0.0)));
       std::size_t rows = 0;
       for (std::size_t a = 0; a < sxc.size(); ++a) {
         for (const auto& f : search.folds) {
-          std::vector<std::vector<double>> per(f.scored.size());
+          std::vector<std::vector<std::vector<double>>> per(f.scored.size());
           parallel_for(
               f.scored.size(), threads, [] { return 0; },
               [&](std::size_t j, int&) {
                 const auto i = static_cast<Eigen::Index>(f.scored[j]);
-                per[j] = mixture_log_likelihoods(*f.map, groups, {corpus.state(i, 0), corpus.state(i, 1)},
-                                                 corpus.z.row(i).transpose(), sxc[a].value, sts,
-                                                 paper_model.gmm_cutoff_sigmas, std::min(mc.k, f.map->size()));
+                per[j] = mixture_group_log_likelihoods(*f.map, chans, {corpus.state(i, 0), corpus.state(i, 1)},
+                                                       corpus.z.row(i).transpose(), sxc[a].value, sts,
+                                                       paper_model.gmm_cutoff_sigmas, std::min(mc.k, f.map->size()));
               });
           for (const auto& v : per)
-            for (std::size_t t = 0; t < sts.size(); ++t) score[a][t] += std::isfinite(v[t]) ? std::max(v[t], kRowFloor) : kRowFloor;
+            for (std::size_t gi = 0; gi < joint.size(); ++gi)
+              for (std::size_t t = 0; t < v[gi].size(); ++t)
+                score[gi][a][t] += std::isfinite(v[gi][t]) ? std::max(v[gi][t], kRowFloor) : kRowFloor;
           if (a == 0) rows += per.size();
         }
         search.tick();
       }
-      std::size_t ba = 0, bt = 0, da = 0, dt = 0;
-      for (std::size_t a = 0; a < sxc.size(); ++a)
-        for (std::size_t t = 0; t < stc.size(); ++t) {
-          score[a][t] /= static_cast<double>(std::max<std::size_t>(rows, 1));
-          if (sxc[a].is_default && stc[t].is_default) da = a, dt = t;
-        }
-      ba = da, bt = dt;  // ties go to the defaults
-      for (std::size_t a = 0; a < sxc.size(); ++a)
-        for (std::size_t t = 0; t < stc.size(); ++t)
-          if (score[a][t] > score[ba][bt] + 1e-12) ba = a, bt = t;
-      // Curves: each parameter at the other's chosen value.
-      for (std::size_t a = 0; a < sxc.size(); ++a)
-        result.curves.push_back({name, "gmm_sigma_x", "held-out log-likelihood", sxc[a].value, score[a][bt], sxc[a].is_default, a == ba});
-      for (std::size_t t = 0; t < stc.size(); ++t)
-        result.curves.push_back({name, "gmm_sigma_t", "held-out log-likelihood", stc[t].value, score[ba][t], stc[t].is_default, t == bt});
-      mc.gmm_sigma_x = sxc[ba].value;
-      mc.gmm_sigma_t = stc[bt].value;
-      chosen["gmm_sigma_x"] = {name, "gmm_sigma_x", mc.gmm_sigma_x, paper_model.gmm_sigma_x, "held-out log-likelihood",
-                               score[ba][bt], score[da][dt], sxc.size() * stc.size()};
-      chosen["gmm_sigma_t"] = {name, "gmm_sigma_t", mc.gmm_sigma_t, paper_model.gmm_sigma_t, "held-out log-likelihood",
-                               score[ba][bt], score[da][dt], sxc.size() * stc.size()};
+      for (std::size_t gi = 0; gi < joint.size(); ++gi) {
+        const std::size_t g = joint[gi];
+        const auto& tc = stc[g];
+        auto& sc = score[gi];
+        std::size_t da = 0, dt = 0;
+        for (std::size_t a = 0; a < sxc.size(); ++a)
+          for (std::size_t t = 0; t < tc.size(); ++t) {
+            sc[a][t] /= static_cast<double>(std::max<std::size_t>(rows, 1));
+            if (sxc[a].is_default && tc[t].is_default) da = a, dt = t;
+          }
+        std::size_t ba = da, bt = dt;  // ties go to the defaults
+        for (std::size_t a = 0; a < sxc.size(); ++a)
+          for (std::size_t t = 0; t < tc.size(); ++t)
+            if (sc[a][t] > sc[ba][bt] + 1e-12) ba = a, bt = t;
+        const std::string gname = multi ? groups[g].name : "";
+        // Curves: each parameter at the other's chosen value.
+        for (std::size_t a = 0; a < sxc.size(); ++a)
+          result.curves.push_back({name, "gmm_sigma_x", "held-out log-likelihood", sxc[a].value, sc[a][bt], sxc[a].is_default, a == ba, gname});
+        for (std::size_t t = 0; t < tc.size(); ++t)
+          result.curves.push_back({name, "gmm_sigma_t", "held-out log-likelihood", tc[t].value, sc[ba][t], tc[t].is_default, t == bt, gname});
+        auto& gv = mc.groups[groups[g].name];
+        gv.gmm_sigma_x = sxc[ba].value;
+        gv.gmm_sigma_t = tc[bt].value;
+        chosen[{"gmm_sigma_x", g}] = {name, "gmm_sigma_x", sxc[ba].value, paper_model.gmm_sigma_x, "held-out log-likelihood",
+                                      sc[ba][bt], sc[da][dt], sxc.size() * tc.size(), gname};
+        chosen[{"gmm_sigma_t", g}] = {name, "gmm_sigma_t", tc[bt].value, paper_model.gmm_sigma_t, "held-out log-likelihood",
+                                      sc[ba][bt], sc[da][dt], sxc.size() * tc.size(), gname};
+      }
     }
-    for (auto& [p, v] : chosen) result.fitted.values.push_back(v);
+    // In the model's group order, each group's parameters in a fixed order.
+    for (std::size_t g = 0; g < groups.size(); ++g)
+      for (const std::string p : {"k", "floor_fraction", "gmm_sigma_x", "gmm_sigma_t"})
+        if (auto it = chosen.find({p, g}); it != chosen.end()) result.fitted.values.push_back(it->second);
+    // A one-group model stores model-wide values (as format version 2), so mc holds them model-wide too.
+    if (!multi) {
+      mc = mc.for_group(groups.front().name);
+    }
 
     if (cfg.fit_filter) {
       // Q and the re-draw fraction: the filter's own error on held-out swipes, with the fitted model.
@@ -403,6 +486,8 @@ FitResult fit_parameters(const Corpus& corpus, const FitConfig& cfg) {
       for (const auto& f : search.folds) {
         ModelConfig m = mc;
         m.k = std::min(m.k, f.map->size());
+        for (auto& [g, v] : m.groups)
+          if (v.k) v.k = std::min(*v.k, f.map->size());
         models.push_back(make_model(name, f.map, m));
       }
       FilterConfig fc = paper_filter;
@@ -416,7 +501,7 @@ FitResult fit_parameters(const Corpus& corpus, const FitConfig& cfg) {
           FilterConfig trial = fc;
           (is_q ? trial.process_var : trial.inject_fraction) = c.value;
           const double score = search.filter_error(models, trial);
-          pts.push_back({name, param, "held-out filter error, second half of swipes", c.value, score, c.is_default, false});
+          pts.push_back({name, param, "held-out filter error, second half of swipes", c.value, score, c.is_default, false, ""});
           if (c.is_default) def_score = score;
           if (score < best - 1e-12 || (c.is_default && score <= best + 1e-12)) best = score, best_v = c.value;
         }
@@ -424,7 +509,7 @@ FitResult fit_parameters(const Corpus& corpus, const FitConfig& cfg) {
         result.curves.insert(result.curves.end(), pts.begin(), pts.end());
         (is_q ? fc.process_var : fc.inject_fraction) = best_v;
         result.fitted.values.push_back({name, param, best_v, is_q ? paper_filter.process_var : paper_filter.inject_fraction,
-                                        "held-out filter error, second half of swipes", best, def_score, cands.size()});
+                                        "held-out filter error, second half of swipes", best, def_score, cands.size(), ""});
       }
     }
   }
@@ -432,11 +517,11 @@ FitResult fit_parameters(const Corpus& corpus, const FitConfig& cfg) {
 }
 
 std::string validation_curves_csv(const FitResult& r) {
-  std::string out = "model,parameter,criterion,value,score,default,chosen\n";
+  std::string out = "model,parameter,criterion,value,score,default,chosen,group\n";
   char buf[128];
   for (const auto& p : r.curves) {
-    std::snprintf(buf, sizeof buf, ",%.17g,%.10g,%d,%d\n", p.value, p.score, p.is_default ? 1 : 0, p.chosen ? 1 : 0);
-    out += p.model + "," + p.parameter + "," + p.criterion + buf;
+    std::snprintf(buf, sizeof buf, ",%.17g,%.10g,%d,%d,", p.value, p.score, p.is_default ? 1 : 0, p.chosen ? 1 : 0);
+    out += p.model + "," + p.parameter + "," + p.criterion + buf + p.group + "\n";
   }
   return out;
 }
@@ -447,6 +532,16 @@ std::vector<std::string> apply_fitted(const FittedParameters& fitted, const std:
   auto given = [&](const std::string& n) { return std::find(overridden.begin(), overridden.end(), n) != overridden.end(); };
   for (const auto& v : fitted.values) {
     if (v.model != model || given(v.name)) continue;
+    if (!v.group.empty()) {  // one sensor group's value (format version 3)
+      auto& g = mc.groups[v.group];
+      if (v.name == "k") g.k = static_cast<std::size_t>(v.value);
+      else if (v.name == "floor_fraction") g.floor_fraction = v.value;
+      else if (v.name == "gmm_sigma_x") g.gmm_sigma_x = v.value;
+      else if (v.name == "gmm_sigma_t") g.gmm_sigma_t = v.value;
+      else continue;  // a filter parameter is not per group: ignored
+      if (std::find(applied.begin(), applied.end(), v.name) == applied.end()) applied.push_back(v.name);
+      continue;
+    }
     if (v.name == "k") mc.k = static_cast<std::size_t>(v.value);
     else if (v.name == "floor_fraction") mc.floor_fraction = v.value;
     else if (v.name == "gmm_sigma_x") mc.gmm_sigma_x = v.value;

@@ -70,8 +70,23 @@ double doubles_per_node(const ModelRecipe& r, const HapticMap& map, const ModelC
 
 std::optional<StateLattice> choose_lattice(const ModelRecipe& recipe, const HapticMap& map, const ModelConfig& c) {
   if (c.state_grid == 0.0) return std::nullopt;
-  return choose_lattice(map, c, has(recipe, PartKind::kProprioGaussian) || has(recipe, PartKind::kTactileGaussians),
-                        has_mixture(recipe), doubles_per_node(recipe, map, c) * 8.0);
+  // Per group values: the lattice follows the finest part (the smallest k of a local Gaussian, the
+  // smallest Sigma_x of a mixture).
+  ModelConfig fine = c;
+  bool first_g = true, first_m = true;
+  for (const auto& g : model_groups(recipe, map.channels(), c)) {
+    const ModelConfig gc = c.for_group(g.name);
+    if (g.kind == PartKind::kProprioGaussian || g.kind == PartKind::kTactileGaussians) {
+      fine.k = first_g ? gc.k : std::min(fine.k, gc.k);
+      first_g = false;
+    } else {
+      fine.gmm_sigma_x = first_m ? gc.gmm_sigma_x : std::min(fine.gmm_sigma_x, gc.gmm_sigma_x);
+      first_m = false;
+    }
+  }
+  fine.groups.clear();
+  return choose_lattice(map, fine, has(recipe, PartKind::kProprioGaussian) || has(recipe, PartKind::kTactileGaussians),
+                        has_mixture(recipe), doubles_per_node(recipe, map, fine) * 8.0);
 }
 
 std::optional<StateLattice> choose_lattice(const HapticMap& map, const ModelConfig& c, bool gaussian, bool mixture,
@@ -118,30 +133,35 @@ KernelMixtureParams mixture_params(const ModelConfig& c, std::size_t pairs) {
   return {c.gmm_sigma_x, c.gmm_sigma_t, c.gmm_cutoff_sigmas, std::min(std::max<std::size_t>(c.k, 1), pairs)};
 }
 
+// Each part with its own group's values (ModelConfig::for_group), in model_groups() order.
 void add_parts(Parts& parts, PartKind kind, const std::string& name, const std::shared_ptr<const HapticMap>& map,
                const ModelConfig& c, const std::optional<StateLattice>& lat) {
-  const LocalGaussianParams lg{c.k, c.floor_fraction};
+  auto lg = [](const ModelConfig& g) { return LocalGaussianParams{g.k, g.floor_fraction}; };
   switch (kind) {
     case PartKind::kProprioGaussian:
       parts.push_back(std::make_shared<LocalGaussianModel>(map, select_channels(map->channels(), c.proprio_channels, name),
-                                                           lg, lat, name + "/prop"));
+                                                           lg(c.for_group("prop")), lat, name + "/prop"));
       break;
     case PartKind::kTactileGaussians:
       // Eq. 6-7 per tactile sensor: the sensors are conditionally independent given state (Eq. 8
       // applied per sensor), which keeps each covariance small and well estimated from k neighbours.
-      for (auto& g : tactile_groups(map->channels(), c.tactile_channels, name))
-        parts.push_back(std::make_shared<LocalGaussianModel>(map, std::move(g.channels), lg, lat, name + "/" + g.sensor));
+      for (auto& g : tactile_groups(map->channels(), c.tactile_channels, name)) {
+        const ModelConfig gc = c.for_group("tact." + g.sensor);
+        parts.push_back(std::make_shared<LocalGaussianModel>(map, std::move(g.channels), lg(gc), lat, name + "/" + g.sensor));
+      }
       break;
     case PartKind::kTactileMixtures:
       // Eq. 9 per tactile sensor, so the -gmm and -gmm-onoff models differ only by the off-feature lumping.
       for (auto& g : tactile_groups(map->channels(), c.tactile_channels, name)) {
-        KernelMixtureParams p = mixture_params(c, map->size());
-        p.sigma_t = resolve_sigma_t(*map, g.channels, c.gmm_sigma_t);
+        const ModelConfig gc = c.for_group("tact." + g.sensor);
+        KernelMixtureParams p = mixture_params(gc, map->size());
+        p.sigma_t = resolve_sigma_t(*map, g.channels, gc.gmm_sigma_t);
         parts.push_back(std::make_shared<LazyMixtureModel>(map, std::move(g.channels), p, lat, name + "/" + g.sensor));
       }
       break;
     case PartKind::kOnOffMixture: {
-      OnOffParams p{mixture_params(c, map->size()), c.floor_fraction, c.on_feature, c.hand};
+      const ModelConfig gc = c.for_group("tact");
+      OnOffParams p{mixture_params(gc, map->size()), gc.floor_fraction, c.on_feature, c.hand};
       parts.push_back(std::make_shared<OnOffMixtureModel>(
           map, tactile_groups(map->channels(), c.tactile_channels, name), p, lat, name + "/onoff"));
       break;
@@ -149,6 +169,24 @@ void add_parts(Parts& parts, PartKind kind, const std::string& name, const std::
   }
 }
 }  // namespace
+
+std::vector<ModelGroup> model_groups(const ModelRecipe& recipe, const ChannelLayout& layout, const ModelConfig& c) {
+  std::vector<ModelGroup> out;
+  for (PartKind kind : recipe.parts) {
+    if (kind == PartKind::kProprioGaussian) {
+      out.push_back({"prop", kind, select_channels(layout, c.proprio_channels, recipe.name)});
+    } else if (kind == PartKind::kOnOffMixture) {
+      std::vector<std::size_t> all;
+      for (const auto& g : tactile_groups(layout, c.tactile_channels, recipe.name))
+        all.insert(all.end(), g.channels.begin(), g.channels.end());
+      out.push_back({"tact", kind, std::move(all)});
+    } else {
+      for (auto& g : tactile_groups(layout, c.tactile_channels, recipe.name))
+        out.push_back({"tact." + g.sensor, kind, std::move(g.channels)});
+    }
+  }
+  return out;
+}
 
 MeasurementModelPtr make_model(const std::string& name, std::shared_ptr<const HapticMap> map,
                                const ModelConfig& config) {
@@ -163,6 +201,10 @@ MeasurementModelPtr make_model(const std::string& name, std::shared_ptr<const Ha
   if (config.k == 0 || config.k > map->size())
     throw ConfigError("model '" + name + "': k = " + std::to_string(config.k) + " must be between 1 and the map size " +
                       std::to_string(map->size()));
+  for (const auto& [group, v] : config.groups)
+    if (v.k && (*v.k == 0 || *v.k > map->size()))
+      throw ConfigError("model '" + name + "': k = " + std::to_string(*v.k) + " of group '" + group +
+                        "' must be between 1 and the map size " + std::to_string(map->size()));
   const auto lat = choose_lattice(*it, *map, config);
   Parts parts;
   for (PartKind kind : it->parts) add_parts(parts, kind, name, map, config, lat);

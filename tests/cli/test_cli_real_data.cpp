@@ -91,7 +91,7 @@ TEST_F(RealSensor, FittedParametersLocalizeWithinOneMillimetre) {
     EXPECT_NE(r.out.find(p), std::string::npos) << p << "\n" << r.out;
   EXPECT_NE(r.out.find("mm2"), std::string::npos) << r.out;  // areas in the corpus's unit
   const std::string curves = read_text(dir_->file("fit.hlmap.curves.csv"));
-  EXPECT_EQ(curves.rfind("model,parameter,criterion,value,score,default,chosen\n", 0), 0u);
+  EXPECT_EQ(curves.rfind("model,parameter,criterion,value,score,default,chosen,group\n", 0), 0u);
   EXPECT_NE(curves.find("tactile-gmm,gmm_sigma_x,held-out log-likelihood"), std::string::npos);
 
   // A huge Q given on the command line must change the result the fitted map gives.

@@ -3,6 +3,8 @@
 
 #include <cstring>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <limits>
 
 #include "hapticloc/core/error.hpp"
@@ -100,8 +102,8 @@ TEST(MapFile, FittedParametersRoundTrip) {
   FittedParameters f;
   f.folds = "4 folds by scan";
   f.corpus = "train.csv";
-  f.values.push_back({"tactile-gmm", "gmm_sigma_x", 1e-4, 0.0075, "held-out log-likelihood", 12.5, -3.25, 9});
-  f.values.push_back({"tactile", "k", 12, 30, "held-out log-likelihood", 4.0, std::nan(""), 8});
+  f.values.push_back({"tactile-gmm", "gmm_sigma_x", 1e-4, 0.0075, "held-out log-likelihood", 12.5, -3.25, 9, ""});
+  f.values.push_back({"tactile", "k", 12, 30, "held-out log-likelihood", 4.0, std::nan(""), 8, ""});
   cfg.fitted = f;
   const auto map = HapticMap::build(make_corpus(40, 3), cfg);
   save_map(*map, dir.file("f.hlmap"));
@@ -119,6 +121,49 @@ TEST(MapFile, FittedParametersRoundTrip) {
 
   save_map(*HapticMap::build(make_corpus(40, 3), MapConfig{5}), dir.file("p.hlmap"));
   EXPECT_FALSE(load_map(dir.file("p.hlmap"))->config().fitted.has_value());
+}
+
+// Format version 3: a value may name its sensor group; version 2 files (the same layout, values
+// without a group) still load, their values model-wide.
+TEST(MapFile, GroupValuesRoundTripAndVersion2StillLoads) {
+  TempDir dir;
+  MapConfig cfg{5};
+  FittedParameters f;
+  f.folds = "4 folds by scan";
+  f.corpus = "train.csv";
+  f.values.push_back({"proprio+tactile", "k", 8, 30, "held-out log-likelihood", 1.5, 1.0, 9, "prop"});
+  f.values.push_back({"proprio+tactile", "k", 45, 30, "held-out log-likelihood", 2.5, 2.0, 9, "tact.s"});
+  f.values.push_back({"tactile", "k", 12, 30, "held-out log-likelihood", 4.0, 3.0, 8, ""});
+  cfg.fitted = f;
+  save_map(*HapticMap::build(make_corpus(40, 3), cfg), dir.file("g.hlmap"));
+  const auto back = load_map(dir.file("g.hlmap"));
+  const auto& fb = *back->config().fitted;
+  ASSERT_NE(fb.find("proprio+tactile", "k", "prop"), nullptr);
+  EXPECT_EQ(fb.find("proprio+tactile", "k", "prop")->value, 8);
+  EXPECT_EQ(fb.find("proprio+tactile", "k", "tact.s")->value, 45);
+  EXPECT_EQ(fb.find("proprio+tactile", "k"), nullptr);
+  EXPECT_EQ(fb.find("tactile", "k")->value, 12);
+
+  // The same file stamped version 2 (as `fit` wrote before groups): loads, values model-wide.
+  MapConfig c2{5};
+  FittedParameters f2 = f;
+  f2.values.resize(1);
+  f2.values[0].group.clear();
+  c2.fitted = f2;
+  save_map(*HapticMap::build(make_corpus(40, 3), c2), dir.file("v2.hlmap"));
+  std::string b;
+  {
+    std::ifstream in(dir.file("v2.hlmap"), std::ios::binary);
+    b.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  b[8] = 2;  // the checksum covers the payload only
+  {
+    std::ofstream out(dir.file("v2.hlmap"), std::ios::binary | std::ios::trunc);
+    out << b;
+  }
+  const auto v2 = load_map(dir.file("v2.hlmap"));
+  ASSERT_TRUE(v2->config().fitted.has_value());
+  EXPECT_EQ(v2->config().fitted->find("proprio+tactile", "k")->value, 8);
 }
 
 TEST(Fnv1a64, KnownVectors) {
@@ -186,11 +231,11 @@ TEST_F(MapFileTest, FlippedBitInPayloadIsCorrupt) {
 
 TEST_F(MapFileTest, FutureVersionIsRejected) {
   std::string b = bytes();
-  b[8] = 3;
+  b[8] = 4;
   rewrite(b);
   const auto e = load_error(path);
-  EXPECT_EQ(e.reason(), "written by a newer hapticloc, format version 3; this build reads <=2");
-  EXPECT_STREQ(e.what(), (path + ": written by a newer hapticloc, format version 3; this build reads <=2").c_str());
+  EXPECT_EQ(e.reason(), "written by a newer hapticloc, format version 4; this build reads <=3");
+  EXPECT_STREQ(e.what(), (path + ": written by a newer hapticloc, format version 4; this build reads <=3").c_str());
 }
 
 TEST_F(MapFileTest, TrailingBytesAreRejected) {

@@ -268,7 +268,7 @@ TEST_F(MapFileRejects, BitFlipped) {
 TEST_F(MapFileRejects, FromAFutureFormatVersion) {
   std::string b = bytes();
   b[8] = 7;  // u32 little-endian version
-  expect_info_rejects(b, "written by a newer hapticloc, format version 7; this build reads <=2");
+  expect_info_rejects(b, "written by a newer hapticloc, format version 7; this build reads <=3");
 }
 
 TEST_F(MapFileRejects, FromAnotherProgram) {

@@ -3,8 +3,9 @@
 // "Fitting"). The corpus is split into folds by scan (or by swipe when it has fewer than 3 scans;
 // never by row: neighbouring rows are not independent). For each fold a map is built from the other
 // folds and the held-out rows are scored:
-//   * k and the covariance floor (Eq. 4-7), Sigma_x and Sigma_t (Eq. 9): mean held-out
-//     log p(z_i | x_i) at the true state (exact path), coordinate-wise over candidate sets;
+//   * k and the covariance floor (Eq. 4-7), Sigma_x and Sigma_t (Eq. 9), per sensor group (the
+//     factors of Eq. 8, model_groups()): mean held-out log p_g(z_i | x_i) of the group's own part
+//     at the true state (exact path), coordinate-wise over candidate sets;
 //   * Q (Eq. 3) and the re-draw fraction: mean L2 error of the filter over the second half of each
 //     held-out swipe (from the prior, as evaluate runs it).
 // The paper's defaults are always candidates, so a fitted value never scores worse on held-out data
@@ -43,6 +44,7 @@ struct ValidationPoint {
   std::string model, parameter, criterion;
   double value = 0, score = 0;
   bool is_default = false, chosen = false;
+  std::string group;  ///< the sensor group (FittedParameter::group); "" = the whole model
 };
 
 struct FitResult {
@@ -61,11 +63,20 @@ std::vector<double> mixture_log_likelihoods(const HapticMap& map, const std::vec
                                             const std::vector<double>& sigma_ts, double cutoff_sigmas,
                                             std::size_t fallback_k);
 
-/// CSV of the validation curves: model,parameter,criterion,value,score,default,chosen.
+/// The same per sensor group, each with its own Sigma_t set: out[g][t] is Eq. 9 (with eta) of group
+/// g alone at sigma_ts[g][t]. The fitter's per-group search uses it.
+std::vector<std::vector<double>> mixture_group_log_likelihoods(const HapticMap& map,
+                                                               const std::vector<std::vector<std::size_t>>& groups,
+                                                               Point2 x, const Eigen::Ref<const Eigen::VectorXd>& z,
+                                                               double sigma_x,
+                                                               const std::vector<std::vector<double>>& sigma_ts,
+                                                               double cutoff_sigmas, std::size_t fallback_k);
+
+/// CSV of the validation curves: model,parameter,criterion,value,score,default,chosen,group.
 std::string validation_curves_csv(const FitResult& r);
 
-/// Overlays the values fitted for `model` in `fitted` on `mc` and `fc`, except those named in
-/// `overridden` (options the user gave): "k", "floor_fraction", "gmm_sigma_x", "gmm_sigma_t",
+/// Overlays the values fitted for `model` in `fitted` on `mc` and `fc` (a group's value into
+/// mc.groups), except those named in `overridden` (options the user gave, which override every group): "k", "floor_fraction", "gmm_sigma_x", "gmm_sigma_t",
 /// "process_var", "inject_fraction". Returns the names applied.
 std::vector<std::string> apply_fitted(const FittedParameters& fitted, const std::string& model, ModelConfig& mc,
                                       FilterConfig& fc, const std::vector<std::string>& overridden = {});

@@ -1,6 +1,7 @@
 #pragma once
 // Parameters fitted to a training corpus by `hapticloc fit` (docs/models.md, "Fitting"), stored in
-// the map (format version 2) so every command that reads the map uses them by default. Values are
+// the map (format version 2; version 3 adds per sensor group values) so every command that reads
+// the map uses them by default. Values are
 // in the map's internal units (lengths in inches, areas in in^2, channels as recorded).
 #include <string>
 #include <vector>
@@ -19,6 +20,9 @@ struct FittedParameter {
   double score = 0;           ///< held-out score of `value` (log-likelihood per row, nats; or error, inches)
   double default_score = 0;   ///< the same for the default
   std::size_t candidates = 0; ///< size of the search set
+  /// The sensor group it applies to (ModelConfig::groups: "prop", "tact.<sensor>", "tact"); ""
+  /// = every group of the model (a one-group model, or a filter parameter). Absent in v2 maps.
+  std::string group;
 };
 
 struct FittedParameters {
@@ -26,8 +30,8 @@ struct FittedParameters {
   std::string corpus;         ///< the corpus fitted on
   std::vector<FittedParameter> values;
 
-  /// The value fitted for (model, name), or nullptr.
-  const FittedParameter* find(const std::string& model, const std::string& name) const;
+  /// The value fitted for (model, name, group), or nullptr.
+  const FittedParameter* find(const std::string& model, const std::string& name, const std::string& group = "") const;
 };
 
 nlohmann::json fitted_to_json(const FittedParameters& f);

@@ -11,8 +11,10 @@
 
 namespace hapticloc {
 
-/// 2: adds the fitted parameters (MapConfig::fitted). Version 1 files still load (no fitted parameters).
-inline constexpr std::uint32_t kMapFormatVersion = 2;
+/// 2: adds the fitted parameters (MapConfig::fitted). 3: the same layout; fitted values may name a
+/// sensor group (FittedParameter::group), which a version 2 reader would apply to the whole model,
+/// hence the bump. Versions 1 (no fitted parameters) and 2 still load.
+inline constexpr std::uint32_t kMapFormatVersion = 3;
 
 /// Writes atomically (temporary + rename).
 void save_map(const HapticMap& map, const std::string& path);

@@ -2,6 +2,7 @@
 // Parameters of the measurement models (docs/models.md). Defaults are the paper's: k = 30 (Eq. 4-7),
 // Sigma_x = diag(0.0075) in^2 and Sigma_t = diag(0.001) (Eq. 9).
 #include <cstddef>
+#include <map>
 #include <optional>
 #include <string>
 
@@ -35,6 +36,33 @@ struct ModelConfig {
   double state_grid = -1.0;
   std::optional<Region> on_feature;         ///< overrides the map sidecar's region (Eq. 10-12)
   std::optional<HandGeometry> hand;         ///< overrides the map sidecar's hand (Eq. 11)
+
+  /// Values for one sensor group of a model (the factors of Eq. 8: "prop" for the proprioceptive
+  /// part, "tact.<sensor>" for one tactile sensor's part, "tact" for the on/off part over all
+  /// sensors; model_groups() lists a model's). Unset: the model-wide value above.
+  struct GroupValues {
+    std::optional<std::size_t> k;
+    std::optional<double> floor_fraction, gmm_sigma_x, gmm_sigma_t;
+  };
+  /// Per group overrides, by group name (`hapticloc fit` fills them, apply_fitted). A group
+  /// "tact.<sensor>" without an entry falls back to "tact", then to the model-wide values.
+  std::map<std::string, GroupValues> groups;
+
+  /// This config with the model-wide values replaced by `group`'s overrides (and groups cleared).
+  ModelConfig for_group(const std::string& group) const {
+    ModelConfig c = *this;
+    c.groups.clear();
+    auto apply = [&](const GroupValues& g) {
+      if (g.k) c.k = *g.k;
+      if (g.floor_fraction) c.floor_fraction = *g.floor_fraction;
+      if (g.gmm_sigma_x) c.gmm_sigma_x = *g.gmm_sigma_x;
+      if (g.gmm_sigma_t) c.gmm_sigma_t = *g.gmm_sigma_t;
+    };
+    if (group.rfind("tact.", 0) == 0)
+      if (auto it = groups.find("tact"); it != groups.end()) apply(it->second);
+    if (auto it = groups.find(group); it != groups.end()) apply(it->second);
+    return c;
+  }
 };
 
 }  // namespace hapticloc

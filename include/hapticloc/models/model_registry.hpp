@@ -28,6 +28,15 @@ struct ModelRecipe {
   std::string summary;  ///< one line for help texts
 };
 
+/// One sensor group of a model: the channels one factor of Eq. 8 reads, and the part built over them.
+/// Its name keys ModelConfig::groups: "prop", "tact.<sensor>" (one part per tactile sensor) or
+/// "tact" (the on/off part over all tactile sensors).
+struct ModelGroup {
+  std::string name;
+  PartKind kind;
+  std::vector<std::size_t> channels;
+};
+
 /// The registry's table, in the paper's order.
 const std::vector<ModelRecipe>& model_recipes();
 
@@ -50,7 +59,11 @@ std::optional<StateLattice> choose_lattice(const HapticMap& map, const ModelConf
 /// up to 512 states): the local Gaussians' neighbourhood radius, in map length units.
 double neighbourhood_radius(const HapticMap& map, std::size_t k);
 
-/// Builds a model over `map`. Throws ConfigError for an unknown name (listing the valid ones), for
+/// The sensor groups of `recipe` over `layout`, in the order of make_model's parts (a product's
+/// parts(): one per group). Throws as make_model for channels the model needs but the layout lacks.
+std::vector<ModelGroup> model_groups(const ModelRecipe& recipe, const ChannelLayout& layout, const ModelConfig& config);
+
+/// Builds a model over `map`; each part uses its group's values (ModelConfig::for_group). Throws ConfigError for an unknown name (listing the valid ones), for
 /// channels the model needs but the map lacks (naming them), or for a missing on-feature region or
 /// hand description where "onoff" needs one.
 MeasurementModelPtr make_model(const std::string& name, std::shared_ptr<const HapticMap> map,
