@@ -217,6 +217,13 @@ void add_model_options(CLI::App* sub, FilterOptions& o) {
             return {};
           },
           ""));
+  o.fitted_options.push_back({"gmm_sigma_t_per_channel", nullptr});
+  o.fitted_options.back().second =
+      sub->add_option_function<std::string>(
+             "--sigma-t-shape", [&m](const std::string& v) { m.gmm_sigma_t_per_channel = v == "per-channel"; },
+             "Sigma_t of Eq. 9: 'shared' (the paper's: one value for every channel) or 'per-channel' (scaled by each "
+             "channel's corpus variance) (default: the map's fitted shape, else shared)")
+          ->check(CLI::IsMember({"shared", "per-channel"}));
   sub->add_option("--proprio-channels", m.proprio_channels, "Channel selector of the proprioceptive part")->capture_default_str();
   sub->add_option("--tactile-channels", m.tactile_channels, "Channel selector of the tactile part")->capture_default_str();
   sub->add_option("--state-grid", m.state_grid,

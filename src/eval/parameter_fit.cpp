@@ -1,6 +1,7 @@
 #include "hapticloc/eval/parameter_fit.hpp"
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cmath>
 #include <limits>
@@ -15,6 +16,7 @@
 #include "hapticloc/core/log_math.hpp"
 #include "hapticloc/eval/evaluation.hpp"
 #include "hapticloc/models/channel_groups.hpp"
+#include "hapticloc/models/lazy_mixture_model.hpp"
 #include "hapticloc/models/model_registry.hpp"
 
 namespace hapticloc {
@@ -198,8 +200,11 @@ std::vector<std::vector<double>> mixture_group_log_likelihoods(const HapticMap& 
                                                                Point2 x, const Eigen::Ref<const Eigen::VectorXd>& z,
                                                                double sigma_x,
                                                                const std::vector<std::vector<double>>& sigma_ts,
-                                                               double cutoff_sigmas, std::size_t fallback_k) {
+                                                               double cutoff_sigmas, std::size_t fallback_k,
+                                                               const std::vector<std::vector<double>>& weights) {
   if (sigma_ts.size() != groups.size()) throw ConfigError("mixture_group_log_likelihoods: one Sigma_t set per group");
+  if (!weights.empty() && weights.size() != groups.size())
+    throw ConfigError("mixture_group_log_likelihoods: one weight set per group");
   std::vector<std::uint32_t> idx;
   map.index().radius(x, cutoff_sigmas * std::sqrt(sigma_x), idx);
   if (idx.empty()) {
@@ -217,18 +222,28 @@ std::vector<std::vector<double>> mixture_group_log_likelihoods(const HapticMap& 
   std::vector<double> d2(n);
   for (std::size_t gi = 0; gi < groups.size(); ++gi) {
     const auto& g = groups[gi];
+    // Sigma_t = diag(st * w_c): the squared distance weighted by 1 / w_c, and the determinant's
+    // -0.5 sum log w_c.
+    std::vector<double> inv_w(g.size(), 1.0);
+    double log_w = 0.0;
+    if (!weights.empty()) {
+      if (weights[gi].size() != g.size()) throw ConfigError("mixture_group_log_likelihoods: one weight per channel");
+      for (std::size_t k = 0; k < g.size(); ++k) inv_w[k] = 1.0 / weights[gi][k], log_w += std::log(weights[gi][k]);
+    }
     for (std::size_t j = 0; j < n; ++j) {
       double s = 0;
-      for (std::size_t c : g) {
-        const double e = z[static_cast<Eigen::Index>(c)] - map.measurements()(idx[j], static_cast<Eigen::Index>(c));
-        s += e * e;
+      for (std::size_t k = 0; k < g.size(); ++k) {
+        const auto c = static_cast<Eigen::Index>(g[k]);
+        const double e = z[c] - map.measurements()(idx[j], c);
+        s += e * e * inv_w[k];
       }
       d2[j] = s;
     }
     const double d = static_cast<double>(g.size());
     for (const double st : sigma_ts[gi]) {
       for (std::size_t j = 0; j < n; ++j) terms[j] = log_phi[j] - d2[j] / (2.0 * st);
-      out[gi].push_back(log_sum_exp(std::span<const double>(terms)) + log_eta - 0.5 * d * std::log(2.0 * std::numbers::pi * st));
+      out[gi].push_back(log_sum_exp(std::span<const double>(terms)) + log_eta -
+                        0.5 * (d * std::log(2.0 * std::numbers::pi * st) + log_w));
     }
   }
   return out;
@@ -361,7 +376,7 @@ FitResult fit_parameters(const Corpus& corpus, const FitConfig& cfg) {
       return stc[g];
     };
     for (const auto& sw : sweeps) search.total += cands_of(sw.param, sw.groups.front()).size();
-    if (!joint.empty()) search.total += candidates(paper_model.gmm_sigma_x, sx).size();
+    if (!joint.empty()) search.total += candidates(paper_model.gmm_sigma_x, sx).size() + (cfg.fit_filter ? 2 : 0);
     if (cfg.fit_filter) search.total += q.size() + 1 + inject.size() + 1;
 
     auto set = [](ModelConfig::GroupValues& v, const std::string& p, double x) {
@@ -411,17 +426,22 @@ FitResult fit_parameters(const Corpus& corpus, const FitConfig& cfg) {
       // wide one in z): for each Sigma_x the pairs and distances are found once and every group's
       // every Sigma_t scored on them.
       const auto sxc = candidates(paper_model.gmm_sigma_x, sx);
+      // Sigma_t's shape too (ModelConfig::gmm_sigma_t_per_channel): every group is scored twice in
+      // the same pass over its pairs, with the shared Sigma_t (entries 0..G-1: the paper's) and with
+      // one scaled by each channel's variance (G..2G-1).
       std::vector<std::vector<std::size_t>> chans;
-      std::vector<std::vector<double>> sts;
-      for (std::size_t g : joint) {
-        chans.push_back(groups[g].channels);
-        sts.emplace_back();
-        for (const auto& c : stc[g]) sts.back().push_back(c.value);
-      }
+      std::vector<std::vector<double>> sts, weights;
+      for (int shape = 0; shape < 2; ++shape)
+        for (std::size_t g : joint) {
+          chans.push_back(groups[g].channels);
+          sts.emplace_back();
+          for (const auto& c : stc[g]) sts.back().push_back(c.value);
+          weights.push_back(shape ? sigma_t_weights(*full, groups[g].channels) : std::vector<double>(groups[g].channels.size(), 1.0));
+        }
       search.what = name + ": Sigma_x x Sigma_t";
-      // score[group][a][t]
+      // score[shape * G + group][a][t]
       std::vector<std::vector<std::vector<double>>> score(
-          joint.size(), std::vector<std::vector<double>>(sxc.size(), std::vector<double>(sts.front().size(), 0.0)));
+          chans.size(), std::vector<std::vector<double>>(sxc.size(), std::vector<double>(sts.front().size(), 0.0)));
       std::size_t rows = 0;
       for (std::size_t a = 0; a < sxc.size(); ++a) {
         for (const auto& f : search.folds) {
@@ -432,48 +452,116 @@ FitResult fit_parameters(const Corpus& corpus, const FitConfig& cfg) {
                 const auto i = static_cast<Eigen::Index>(f.scored[j]);
                 per[j] = mixture_group_log_likelihoods(*f.map, chans, {corpus.state(i, 0), corpus.state(i, 1)},
                                                        corpus.z.row(i).transpose(), sxc[a].value, sts,
-                                                       paper_model.gmm_cutoff_sigmas, std::min(mc.k, f.map->size()));
+                                                       paper_model.gmm_cutoff_sigmas, std::min(mc.k, f.map->size()),
+                                                       weights);
               });
           for (const auto& v : per)
-            for (std::size_t gi = 0; gi < joint.size(); ++gi)
+            for (std::size_t gi = 0; gi < chans.size(); ++gi)
               for (std::size_t t = 0; t < v[gi].size(); ++t)
                 score[gi][a][t] += std::isfinite(v[gi][t]) ? std::max(v[gi][t], kRowFloor) : kRowFloor;
           if (a == 0) rows += per.size();
         }
         search.tick();
       }
-      for (std::size_t gi = 0; gi < joint.size(); ++gi) {
-        const std::size_t g = joint[gi];
-        const auto& tc = stc[g];
-        auto& sc = score[gi];
-        std::size_t da = 0, dt = 0;
-        for (std::size_t a = 0; a < sxc.size(); ++a)
-          for (std::size_t t = 0; t < tc.size(); ++t) {
-            sc[a][t] /= static_cast<double>(std::max<std::size_t>(rows, 1));
-            if (sxc[a].is_default && tc[t].is_default) da = a, dt = t;
-          }
-        std::size_t ba = da, bt = dt;  // ties go to the defaults
+      const std::size_t G = joint.size();
+      // Per group and shape: the best (Sigma_x, Sigma_t) by held-out log-likelihood (ties: defaults).
+      struct Best {
+        std::size_t a, t;
+      };
+      std::vector<std::array<Best, 2>> best(G);
+      std::vector<Best> dflt(G);
+      for (std::size_t gi = 0; gi < G; ++gi) {
+        const auto& tc = stc[joint[gi]];
+        for (auto* shape : {&score[gi], &score[G + gi]})
+          for (auto& row : *shape)
+            for (double& v : row) v /= static_cast<double>(std::max<std::size_t>(rows, 1));
         for (std::size_t a = 0; a < sxc.size(); ++a)
           for (std::size_t t = 0; t < tc.size(); ++t)
-            if (sc[a][t] > sc[ba][bt] + 1e-12) ba = a, bt = t;
+            if (sxc[a].is_default && tc[t].is_default) dflt[gi] = {a, t};
+        for (std::size_t sh = 0; sh < 2; ++sh) {
+          Best bb = dflt[gi];
+          const auto& sc = score[sh * G + gi];
+          for (std::size_t a = 0; a < sxc.size(); ++a)
+            for (std::size_t t = 0; t < tc.size(); ++t)
+              if (sc[a][t] > sc[bb.a][bb.t] + 1e-12) bb = {a, t};
+          best[gi][sh] = bb;
+        }
+      }
+      auto with_shape = [&](ModelConfig m, std::size_t sh) {
+        for (std::size_t gi = 0; gi < G; ++gi) {
+          auto& gv = m.groups[groups[joint[gi]].name];
+          gv.gmm_sigma_x = sxc[best[gi][sh].a].value;
+          gv.gmm_sigma_t = stc[joint[gi]][best[gi][sh].t].value;
+          gv.gmm_sigma_t_per_channel = sh == 1;
+        }
+        return m;
+      };
+      // Sigma_t's shape: by the filter's held-out error when the filter is fitted. The log-likelihood
+      // at the true state scores the density's calibration there, not how it ranks the true state
+      // against the others, which is what the shape changes and localization needs (measured on the
+      // eFlesh recording: per channel -0.1 nats per row, yet 10 % lower filter error; docs/models.md).
+      // Ties go to the paper's shared Sigma_t. Without the filter fit: per group by log-likelihood.
+      std::vector<std::size_t> shape(G, 0);
+      std::array<double, 2> ferr{std::nan(""), std::nan("")};
+      const bool by_filter = cfg.fit_filter;
+      if (by_filter) {
+        search.what = name + ": Sigma_t shape";
+        for (std::size_t sh = 0; sh < 2; ++sh) {
+          std::vector<MeasurementModelPtr> models;
+          for (const auto& f : search.folds) {
+            ModelConfig m = with_shape(mc, sh);
+            m.k = std::min(m.k, f.map->size());
+            for (auto& [gn, v] : m.groups)
+              if (v.k) v.k = std::min(*v.k, f.map->size());
+            models.push_back(make_model(name, f.map, m));
+          }
+          ferr[sh] = search.filter_error(models, paper_filter);
+        }
+        if (ferr[1] < ferr[0] - 1e-12) std::fill(shape.begin(), shape.end(), 1);
+      } else {
+        for (std::size_t gi = 0; gi < G; ++gi) {
+          const Best b0 = best[gi][0], b1 = best[gi][1];
+          if (score[G + gi][b1.a][b1.t] > score[gi][b0.a][b0.t] + 1e-12) shape[gi] = 1;
+        }
+      }
+      for (std::size_t gi = 0; gi < G; ++gi) {
+        const std::size_t g = joint[gi], bs = shape[gi];
+        const auto& tc = stc[g];
+        const std::size_t ba = best[gi][bs].a, bt = best[gi][bs].t;
+        const auto& sc = score[bs * G + gi];
+        const double def = score[gi][dflt[gi].a][dflt[gi].t];
         const std::string gname = multi ? groups[g].name : "";
-        // Curves: each parameter at the other's chosen value.
+        // Curves: each parameter at the others' chosen values.
         for (std::size_t a = 0; a < sxc.size(); ++a)
           result.curves.push_back({name, "gmm_sigma_x", "held-out log-likelihood", sxc[a].value, sc[a][bt], sxc[a].is_default, a == ba, gname});
         for (std::size_t t = 0; t < tc.size(); ++t)
           result.curves.push_back({name, "gmm_sigma_t", "held-out log-likelihood", tc[t].value, sc[ba][t], tc[t].is_default, t == bt, gname});
-        auto& gv = mc.groups[groups[g].name];
-        gv.gmm_sigma_x = sxc[ba].value;
-        gv.gmm_sigma_t = tc[bt].value;
+        const std::string shape_crit = by_filter ? "held-out filter error, second half of swipes" : "held-out log-likelihood";
+        auto shape_score = [&](std::size_t sh) {
+          return by_filter ? ferr[sh] : score[sh * G + gi][best[gi][sh].a][best[gi][sh].t];
+        };
+        for (std::size_t sh = 0; sh < 2; ++sh)
+          result.curves.push_back({name, "gmm_sigma_t_per_channel", shape_crit, static_cast<double>(sh), shape_score(sh),
+                                   sh == 0, sh == bs, gname});
+        const std::size_t n = sxc.size() * tc.size();
         chosen[{"gmm_sigma_x", g}] = {name, "gmm_sigma_x", sxc[ba].value, paper_model.gmm_sigma_x, "held-out log-likelihood",
-                                      sc[ba][bt], sc[da][dt], sxc.size() * tc.size(), gname};
+                                      sc[ba][bt], def, n, gname};
         chosen[{"gmm_sigma_t", g}] = {name, "gmm_sigma_t", tc[bt].value, paper_model.gmm_sigma_t, "held-out log-likelihood",
-                                      sc[ba][bt], sc[da][dt], sxc.size() * tc.size(), gname};
+                                      sc[ba][bt], def, n, gname};
+        chosen[{"gmm_sigma_t_per_channel", g}] = {name, "gmm_sigma_t_per_channel", static_cast<double>(bs), 0.0,
+                                                  shape_crit, shape_score(bs), shape_score(0), 2, gname};
+      }
+      mc = with_shape(mc, 0);
+      for (std::size_t gi = 0; gi < G; ++gi) {
+        auto& gv = mc.groups[groups[joint[gi]].name];
+        gv.gmm_sigma_x = sxc[best[gi][shape[gi]].a].value;
+        gv.gmm_sigma_t = stc[joint[gi]][best[gi][shape[gi]].t].value;
+        gv.gmm_sigma_t_per_channel = shape[gi] == 1;
       }
     }
     // In the model's group order, each group's parameters in a fixed order.
     for (std::size_t g = 0; g < groups.size(); ++g)
-      for (const std::string p : {"k", "floor_fraction", "gmm_sigma_x", "gmm_sigma_t"})
+      for (const std::string p : {"k", "floor_fraction", "gmm_sigma_x", "gmm_sigma_t", "gmm_sigma_t_per_channel"})
         if (auto it = chosen.find({p, g}); it != chosen.end()) result.fitted.values.push_back(it->second);
     // A one-group model stores model-wide values (as format version 2), so mc holds them model-wide too.
     if (!multi) {
@@ -538,6 +626,7 @@ std::vector<std::string> apply_fitted(const FittedParameters& fitted, const std:
       else if (v.name == "floor_fraction") g.floor_fraction = v.value;
       else if (v.name == "gmm_sigma_x") g.gmm_sigma_x = v.value;
       else if (v.name == "gmm_sigma_t") g.gmm_sigma_t = v.value;
+      else if (v.name == "gmm_sigma_t_per_channel") g.gmm_sigma_t_per_channel = v.value != 0.0;
       else continue;  // a filter parameter is not per group: ignored
       if (std::find(applied.begin(), applied.end(), v.name) == applied.end()) applied.push_back(v.name);
       continue;
@@ -546,6 +635,7 @@ std::vector<std::string> apply_fitted(const FittedParameters& fitted, const std:
     else if (v.name == "floor_fraction") mc.floor_fraction = v.value;
     else if (v.name == "gmm_sigma_x") mc.gmm_sigma_x = v.value;
     else if (v.name == "gmm_sigma_t") mc.gmm_sigma_t = v.value;
+    else if (v.name == "gmm_sigma_t_per_channel") mc.gmm_sigma_t_per_channel = v.value != 0.0;
     else if (v.name == "process_var") fc.process_var = v.value;
     else if (v.name == "inject_fraction") fc.inject_fraction = v.value;
     else continue;  // a value this build does not know: ignored

@@ -34,13 +34,42 @@ double resolve_sigma_t(const HapticMap& map, const std::vector<std::size_t>& cha
   return st;
 }
 
+std::vector<double> sigma_t_weights(const HapticMap& map, const std::vector<std::size_t>& channels) {
+  std::vector<double> w;
+  double mean = 0.0;
+  for (std::size_t c : channels) {
+    const double s = map.channel_std()(static_cast<Eigen::Index>(c));
+    w.push_back(s * s);
+    mean += s * s;
+  }
+  mean /= static_cast<double>(std::max<std::size_t>(1, channels.size()));
+  for (double& v : w) v = mean > 0.0 && v > 0.0 && std::isfinite(v / mean) ? v / mean : 1.0;
+  return w;
+}
+
+namespace {
+// The map with `channels` divided by sqrt(w_c): the isotropic mixture over it is Eq. 9 with
+// Sigma_t = diag(sigma_t * w_c) (up to the Jacobian the model adds).
+std::shared_ptr<const HapticMap> scaled_map(const std::shared_ptr<const HapticMap>& map,
+                                            const std::vector<std::size_t>& channels, const std::vector<double>& w) {
+  MeasurementMatrix z = map->measurements();
+  for (std::size_t j = 0; j < channels.size(); ++j) z.col(static_cast<Eigen::Index>(channels[j])) /= std::sqrt(w[j]);
+  return std::make_shared<const HapticMap>(map->states(), std::move(z), map->channels(), map->meta(), map->config(),
+                                           map->source(), map->swipe_ids());
+}
+}  // namespace
+
 LazyMixtureModel::LazyMixtureModel(std::shared_ptr<const HapticMap> map, std::vector<std::size_t> channels,
-                                   KernelMixtureParams params, std::optional<StateLattice> lattice, std::string name)
+                                   KernelMixtureParams params, std::optional<StateLattice> lattice, std::string name,
+                                   bool per_channel)
     : map_(map ? std::move(map) : throw ConfigError("model '" + name + "': no map")),
       channels_((detail::check_channels(*map_, channels, name), std::move(channels))), name_(std::move(name)) {
   sorted_channels_ = channels_;
   std::sort(sorted_channels_.begin(), sorted_channels_.end());
-  ExactKernelMixture exact(map_, channels_, {}, params);
+  weights_ = per_channel ? hapticloc::sigma_t_weights(*map_, channels_) : std::vector<double>(channels_.size(), 1.0);
+  for (double w : weights_) inv_sqrt_w_.push_back(1.0 / std::sqrt(w)), log_jacobian_ -= 0.5 * std::log(w);
+  const bool scaled = std::any_of(weights_.begin(), weights_.end(), [](double w) { return w != 1.0; });
+  ExactKernelMixture exact(scaled ? scaled_map(map_, channels_, weights_) : map_, channels_, {}, params);
   if (lattice)
     lattice_mix_.emplace(std::move(exact), *lattice);
   else
@@ -59,7 +88,8 @@ LazyMixtureModel::LazyMixtureModel(std::shared_ptr<const HapticMap> map, std::ve
     : LazyMixtureModel(map, channels,
                        (map ? params_from(*map, (detail::check_channels(*map, channels, name), channels), config)
                             : throw ConfigError("model '" + name + "': no map")),
-                       map ? choose_lattice(*map, config, false, true, 8.0 * 9.0) : std::nullopt, name) {}
+                       map ? choose_lattice(*map, config, false, true, 8.0 * 9.0) : std::nullopt, name,
+                       config.gmm_sigma_t_per_channel) {}
 
 std::unique_ptr<ModelWorkspace> LazyMixtureModel::make_workspace() const {
   auto ws = std::make_unique<Workspace>();
@@ -75,18 +105,21 @@ void LazyMixtureModel::prepare(const Measurement& z, ModelWorkspace& base) const
   auto& ws = static_cast<Workspace&>(base);
   detail::check_measurement(*map_, channels_, z, name_);
   for (std::size_t j = 0; j < channels_.size(); ++j)
-    ws.zs(static_cast<Eigen::Index>(j)) = z(static_cast<Eigen::Index>(channels_[j]));
+    ws.zs(static_cast<Eigen::Index>(j)) = z(static_cast<Eigen::Index>(channels_[j])) * inv_sqrt_w_[j];
   if (lattice_mix_) lattice_mix_->prepare(ws.zs.data(), ws.lattice);
 }
 
 void LazyMixtureModel::exact_log_likelihood(const double* xy, std::size_t n, double* out, ModelWorkspace& base) const {
   auto& ws = static_cast<Workspace&>(base);
   auto& scratch = lattice_mix_ ? ws.lattice.exact : ws.exact;
-  for (std::size_t r = 0; r < n; ++r) out[r] = mixture().log_density({xy[2 * r], xy[2 * r + 1]}, ws.zs.data(), scratch);
+  for (std::size_t r = 0; r < n; ++r)
+    out[r] = mixture().log_density({xy[2 * r], xy[2 * r + 1]}, ws.zs.data(), scratch) + log_jacobian_;
 }
 
 void LazyMixtureModel::node_log_likelihood(std::span<const std::uint32_t> nodes, double* out, ModelWorkspace& base) const {
   lattice_mix_->at_nodes(nodes, out, static_cast<Workspace&>(base).lattice);
+  if (log_jacobian_ != 0.0)
+    for (std::size_t i = 0; i < nodes.size(); ++i) out[i] += log_jacobian_;
 }
 
 }  // namespace hapticloc

@@ -156,7 +156,8 @@ void add_parts(Parts& parts, PartKind kind, const std::string& name, const std::
         const ModelConfig gc = c.for_group("tact." + g.sensor);
         KernelMixtureParams p = mixture_params(gc, map->size());
         p.sigma_t = resolve_sigma_t(*map, g.channels, gc.gmm_sigma_t);
-        parts.push_back(std::make_shared<LazyMixtureModel>(map, std::move(g.channels), p, lat, name + "/" + g.sensor));
+        parts.push_back(std::make_shared<LazyMixtureModel>(map, std::move(g.channels), p, lat, name + "/" + g.sensor,
+                                                           gc.gmm_sigma_t_per_channel));
       }
       break;
     case PartKind::kOnOffMixture: {

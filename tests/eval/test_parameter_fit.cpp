@@ -9,6 +9,7 @@
 #include <random>
 
 #include "hapticloc/core/error.hpp"
+#include "hapticloc/models/lazy_mixture_model.hpp"
 #include "hapticloc/models/model_registry.hpp"
 
 namespace hapticloc {
@@ -132,7 +133,7 @@ TEST(ParameterFit, FittedIsNeverWorseThanTheDefaultsOnHeldOutData) {
   cfg.max_swipes_per_fold = 3;
   cfg.max_rows_per_fold = 100;
   const FitResult r = fit_parameters(corpus(7, 3, 0.05, 0.0002), cfg);
-  ASSERT_EQ(r.fitted.values.size(), 2u * 2u + 2u * 2u);  // k, floor / Sigma_x, Sigma_t; Q, re-draw each
+  ASSERT_EQ(r.fitted.values.size(), 2u + 3u + 2u * 2u);  // k, floor / Sigma_x, Sigma_t, its shape; Q, re-draw each
   for (const auto& v : r.fitted.values) {
     ASSERT_TRUE(std::isfinite(v.score)) << v.model << " " << v.name;
     if (v.criterion.find("log-likelihood") != std::string::npos)
@@ -283,6 +284,45 @@ TEST(ParameterFit, GroupValuesAreUsedByTheModel) {
   }
   kc.groups["prop"].k = map->size() + 1;
   EXPECT_THROW(make_model("proprio+tactile", map, kc), ConfigError);
+}
+
+// Sigma_t per channel (ModelConfig::gmm_sigma_t_per_channel): the model equals Eq. 9 with
+// Sigma_t = diag(sigma_t * v_c / mean v), exactly, and on its lattice within the lattice's error.
+TEST(ParameterFit, PerChannelSigmaTIsTheWeightedKernel) {
+  Corpus c = two_sensors(6, 2, 0.02, 0.08);
+  c.z.col(2) *= 10.0;  // one channel of sensor a with a 10x larger spread
+  const auto map = HapticMap::build(c, MapConfig{30});
+  const std::vector<std::size_t> a{2, 3, 4, 5};
+  const auto w = sigma_t_weights(*map, a);
+  EXPECT_GT(w[0], 3.0);  // 100 v / ((100 v + 3 v) / 4)
+  ModelConfig mc;
+  mc.state_grid = 0.0;
+  mc.tactile_channels = "tact.a.*";
+  mc.gmm_sigma_x = 0.002;
+  mc.gmm_sigma_t = 0.01;
+  mc.gmm_sigma_t_per_channel = true;
+  const auto m = make_model("tactile-gmm", map, mc);
+  ModelConfig lat = mc;
+  lat.state_grid = -1.0;
+  const auto ml = make_model("tactile-gmm", map, lat);
+  ModelConfig shared = mc;
+  shared.gmm_sigma_t_per_channel = false;
+  const auto ms = make_model("tactile-gmm", map, shared);
+  for (int i = 0; i < 8; ++i) {
+    const auto r = static_cast<Eigen::Index>(i * 41 + 7);
+    const Point2 x{map->states()(r, 0) + 0.01, map->states()(r, 1) - 0.01};
+    const Measurement z = map->measurements().row(r + 1).transpose();
+    StateMatrix s(1, 2);
+    s << x.x, x.y;
+    Eigen::VectorXd got(1), on_lattice(1), sh(1);
+    m->log_likelihood(s, z, got);
+    ml->log_likelihood(s, z, on_lattice);
+    ms->log_likelihood(s, z, sh);
+    const double want = mixture_group_log_likelihoods(*map, {a}, x, z, 0.002, {{0.01}}, 4.0, 30, {w})[0][0];
+    EXPECT_NEAR(got[0], want, 1e-9 * std::max(1.0, std::abs(want))) << i;
+    EXPECT_NEAR(on_lattice[0], got[0], 1.0) << i;
+    EXPECT_GT(std::abs(sh[0] - got[0]), 1.0) << i;  // the shared kernel is another density
+  }
 }
 
 TEST(ParameterFit, ApplyFittedSetsGroupValues) {

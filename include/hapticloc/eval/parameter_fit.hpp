@@ -64,19 +64,22 @@ std::vector<double> mixture_log_likelihoods(const HapticMap& map, const std::vec
                                             std::size_t fallback_k);
 
 /// The same per sensor group, each with its own Sigma_t set: out[g][t] is Eq. 9 (with eta) of group
-/// g alone at sigma_ts[g][t]. The fitter's per-group search uses it.
+/// g alone at sigma_ts[g][t]; with `weights` (one per channel of each group), at Sigma_t =
+/// diag(sigma_ts[g][t] * weights[g][c]) (ModelConfig::gmm_sigma_t_per_channel). The fitter's
+/// per-group search uses it.
 std::vector<std::vector<double>> mixture_group_log_likelihoods(const HapticMap& map,
                                                                const std::vector<std::vector<std::size_t>>& groups,
                                                                Point2 x, const Eigen::Ref<const Eigen::VectorXd>& z,
                                                                double sigma_x,
                                                                const std::vector<std::vector<double>>& sigma_ts,
-                                                               double cutoff_sigmas, std::size_t fallback_k);
+                                                               double cutoff_sigmas, std::size_t fallback_k,
+                                                               const std::vector<std::vector<double>>& weights = {});
 
 /// CSV of the validation curves: model,parameter,criterion,value,score,default,chosen,group.
 std::string validation_curves_csv(const FitResult& r);
 
 /// Overlays the values fitted for `model` in `fitted` on `mc` and `fc` (a group's value into
-/// mc.groups), except those named in `overridden` (options the user gave, which override every group): "k", "floor_fraction", "gmm_sigma_x", "gmm_sigma_t",
+/// mc.groups), except those named in `overridden` (options the user gave, which override every group): "k", "floor_fraction", "gmm_sigma_x", "gmm_sigma_t", "gmm_sigma_t_per_channel",
 /// "process_var", "inject_fraction". Returns the names applied.
 std::vector<std::string> apply_fitted(const FittedParameters& fitted, const std::string& model, ModelConfig& mc,
                                       FilterConfig& fc, const std::vector<std::string>& overridden = {});

@@ -19,9 +19,12 @@ namespace hapticloc {
 class LazyMixtureModel final : public MeasurementModel {
  public:
   /// `params.sigma_t` must be resolved (> 0; see resolve_sigma_t). Throws ConfigError on empty or
-  /// invalid channels or parameters.
+  /// invalid channels or parameters. `per_channel`: Sigma_t = diag(sigma_t * w_c) with
+  /// w_c = sigma_t_weights() (ModelConfig::gmm_sigma_t_per_channel), evaluated as the isotropic
+  /// mixture over channels scaled by 1 / sqrt(w_c) plus the Jacobian -0.5 sum log w_c.
   LazyMixtureModel(std::shared_ptr<const HapticMap> map, std::vector<std::size_t> channels, KernelMixtureParams params,
-                   std::optional<StateLattice> lattice = std::nullopt, std::string name = "lazy-mixture");
+                   std::optional<StateLattice> lattice = std::nullopt, std::string name = "lazy-mixture",
+                   bool per_channel = false);
 
   /// From a ModelConfig: Sigma_x, Sigma_t (auto rule if <= 0), cutoff, k (fallback) and the lattice
   /// rule of ModelConfig::state_grid.
@@ -39,6 +42,8 @@ class LazyMixtureModel final : public MeasurementModel {
   const ExactKernelMixture& mixture() const { return lattice_mix_ ? lattice_mix_->exact() : *exact_mix_; }
   const LatticeKernelMixture* lattice_mixture() const { return lattice_mix_ ? &*lattice_mix_ : nullptr; }
   double sigma_t() const { return mixture().params().sigma_t; }
+  /// Per channel factors of Sigma_t (channels() order as given; all 1 unless per_channel).
+  const std::vector<double>& sigma_t_weights() const { return weights_; }
 
  private:
   std::shared_ptr<const HapticMap> map_;
@@ -46,7 +51,13 @@ class LazyMixtureModel final : public MeasurementModel {
   std::string name_;
   std::optional<ExactKernelMixture> exact_mix_;
   std::optional<LatticeKernelMixture> lattice_mix_;
+  std::vector<double> weights_, inv_sqrt_w_;
+  double log_jacobian_ = 0.0;  // -0.5 sum log w_c
 };
+
+/// Sigma_t's per channel factors w_c = v_c / mean v over `channels` (v_c: the corpus variance of
+/// channel c; a constant channel, or a group of constant channels, gets 1).
+std::vector<double> sigma_t_weights(const HapticMap& map, const std::vector<std::size_t>& channels);
 
 /// Sigma_t for a channel group: `configured` if > 0, else the auto rule 0.01 * mean corpus variance
 /// of the group's channels. Throws ConfigError if the auto value is 0 (all channels constant).

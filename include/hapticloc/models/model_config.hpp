@@ -24,6 +24,12 @@ struct ModelConfig {
   /// variance of the channel group (a kernel std of 10 % of the typical channel spread), for
   /// channels in other units.
   double gmm_sigma_t = 0.001;
+  /// Sigma_t's shape (Eq. 9): false (the paper's) = diag(gmm_sigma_t), the same for every channel;
+  /// true = diag(gmm_sigma_t * v_c / mean v), v_c the corpus variance of channel c over the group's
+  /// channels: for channels whose spreads differ (sensor counts of different gains), a kernel of
+  /// the same relative width on each. `hapticloc fit` chooses it (docs/models.md). The on/off part
+  /// (Eq. 10-12) keeps the shared value.
+  bool gmm_sigma_t_per_channel = false;
   /// Eq. 9 visits only training states within r = gmm_cutoff_sigmas * sqrt(gmm_sigma_x) of the
   /// query (phi below exp(-c^2/2) of its peak: 3.4e-4 for c = 4). No state within r: the k nearest.
   double gmm_cutoff_sigmas = 4.0;
@@ -43,6 +49,7 @@ struct ModelConfig {
   struct GroupValues {
     std::optional<std::size_t> k;
     std::optional<double> floor_fraction, gmm_sigma_x, gmm_sigma_t;
+    std::optional<bool> gmm_sigma_t_per_channel;
   };
   /// Per group overrides, by group name (`hapticloc fit` fills them, apply_fitted). A group
   /// "tact.<sensor>" without an entry falls back to "tact", then to the model-wide values.
@@ -57,6 +64,7 @@ struct ModelConfig {
       if (g.floor_fraction) c.floor_fraction = *g.floor_fraction;
       if (g.gmm_sigma_x) c.gmm_sigma_x = *g.gmm_sigma_x;
       if (g.gmm_sigma_t) c.gmm_sigma_t = *g.gmm_sigma_t;
+      if (g.gmm_sigma_t_per_channel) c.gmm_sigma_t_per_channel = *g.gmm_sigma_t_per_channel;
     };
     if (group.rfind("tact.", 0) == 0)
       if (auto it = groups.find("tact"); it != groups.end()) apply(it->second);
