@@ -26,7 +26,7 @@ void add_fit(CLI::App& app) {
       "fit", "Build a haptic map with each model's parameters chosen on held-out training data (k, floor, Sigma_x, "
              "Sigma_t, Q, re-draw fraction)");
   sub->add_option("--corpus", args->corpus, "Training corpus CSV (with x, y states); its sidecar FILE.json is read if present")->required();
-  sub->add_option("--out", args->out, "Map file to write, with the fitted parameters (format version 2)")->required();
+  sub->add_option("--out", args->out, "Map file to write, with the fitted parameters (format version 3)")->required();
   sub->add_option("--curves", args->curves, "Validation curves CSV to write (default: OUT.curves.csv)");
   std::string names;
   for (const auto& n : model_names()) names += (names.empty() ? "" : ", ") + n;

@@ -52,7 +52,7 @@ void add_info(CLI::App& app) {
     const double s = inches_per_unit(m.unit);
     std::cout << "parameters: fitted on " << fitted->corpus << ", " << fitted->folds
               << " (every command uses them for that model unless an option overrides them)\n";
-    std::cout << "  model                      group        parameter                value (" << m.unit << ")          paper default      "
+    std::cout << "  model                      group            parameter                value (" << m.unit << ")          paper default      "
                  "criterion: chosen score / default's score\n";
     for (const auto& v : fitted->values) {
       // Lengths are shown in the corpus's unit as well (the map stores inches).
@@ -61,7 +61,7 @@ void add_info(CLI::App& app) {
       char buf[512];
       // A group's value applies to that sensor group's part only (its score is that part's); "all":
       // the whole model (a one-group model, or a filter parameter).
-      std::snprintf(buf, sizeof buf, "  %-26s %-12s %-24s %-12.6g%-8s %-12.6g%-6s %s: %.6g / %.6g (%zu candidates)\n",
+      std::snprintf(buf, sizeof buf, "  %-26s %-16s %-24s %-12.6g%-8s %-12.6g%-6s %s: %.6g / %.6g (%zu candidates)\n",
                     v.model.c_str(), v.group.empty() ? "all" : v.group.c_str(), v.name.c_str(), v.value * f, area ? (m.unit + "2").c_str() : "", v.default_value * f,
                     area ? (m.unit + "2").c_str() : "", v.criterion.c_str(),
                     v.criterion.find("error") != std::string::npos ? v.score / s : v.score,
