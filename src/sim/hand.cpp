@@ -135,8 +135,14 @@ ContactLoad HandModel::load(const SurfacePoint& s, double squeeze, double speed)
   const double fx = n * (-gx / nrm) - s.friction * n / tnrm;
   const double fy = n * (-gy / nrm);
   const double fz = n * (1.0 / nrm) - s.friction * n * gx / tnrm;
-  // Contact lands off the cap centre where the surface is tilted: torques about the cap centre.
-  const double cx = -config_.cap_radius * gx / nrm, cy = -config_.cap_radius * gy / nrm;
+  // Contact lands off the cap centre where the surface is tilted, on its uphill side, by the cap's
+  // principal radius times the tilt along each axis. The R2 cap is a shell over a roughly
+  // cylindrical spring element (Fig. 3): tightly curved across the finger (cap_radius), gently along
+  // it (cap_radius_along; the fingers lie side by side across the swipe, so along = x). On a
+  // sphere the normal reaction passes through the centre of curvature and Tz = cx Fy - cy Fx has
+  // no normal-force part; on this cap it gets (Rx - Ry) N gx gy: the twist of an edge met
+  // diagonally, a fourth latent independent of N, N gx and N gy (Section III-D's fourth dimension).
+  const double cx = config_.cap_radius_along * gx / nrm, cy = config_.cap_radius * gy / nrm;
   ContactLoad l;
   l.v = {fx,
          fy,

@@ -42,6 +42,7 @@ void visit(C& c, F&& f, HandConfig*) {
   f("middle_lateral_gain", c.middle_lateral_gain);
   f("compliance", c.compliance);
   f("cap_radius", c.cap_radius);
+  f("cap_radius_along", c.cap_radius_along);
   f("damping", c.damping);
   f("gauge_offset", c.gauge_offset);
   f("gauge_nonlinearity", c.gauge_nonlinearity);
@@ -191,9 +192,9 @@ void validate(const SimConfig& c) {
   require(h.tip_radius > 0, "hand.tip_radius must be > 0");
   require(h.index_offset.y != h.middle_offset.y, "hand.index_offset and hand.middle_offset must differ laterally");
   require(h.index_gap > 0 && h.middle_gap > 0, "hand.index_gap and hand.middle_gap must be > 0");
-  require(h.compliance >= 0 && h.cap_radius >= 0 && h.damping >= 0 && h.gauge_offset >= 0 &&
+  require(h.compliance >= 0 && h.cap_radius >= 0 && h.cap_radius_along >= 0 && h.damping >= 0 && h.gauge_offset >= 0 &&
               h.gauge_nonlinearity >= 0,
-          "hand.compliance, cap_radius, damping, gauge_offset, gauge_nonlinearity must be >= 0");
+          "hand.compliance, cap_radius, cap_radius_along, damping, gauge_offset, gauge_nonlinearity must be >= 0");
   const auto& m = c.material;
   require(m.friction >= 0, "material.friction must be >= 0");
   require(m.friction_variation >= 0 && m.stiffness_variation >= 0, "material variations must be >= 0");

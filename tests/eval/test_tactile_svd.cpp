@@ -3,9 +3,11 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <Eigen/SVD>
 #include <cmath>
 
 #include "hapticloc/core/error.hpp"
+#include "hapticloc/sim/swipe_simulator.hpp"
 
 namespace hapticloc {
 namespace {
@@ -121,6 +123,38 @@ TEST(TactileSvd, BadInputIsAClearError) {
   cfg.grid_step = 0.05;
   cfg.k = map->size() + 1;
   EXPECT_THROW(tactile_svd(*map, cfg), ConfigError);
+}
+
+// Issue 12: the paper's Gamma has sum sigma_i^2 = 7.000 for its 7 channels (1.9361^2 + ... +
+// 0.0664^2), i.e. unit-norm columns; its sigma_1^2 / 7 = 0.54 rules out uncentred columns dominated
+// by the mean (simulated: 0.78). So the paper's form is each channel's grid mean removed and the
+// column scaled to unit norm (the correlation matrix's eigenvalues are sigma_i^2).
+Eigen::VectorXd standardized_spectrum(const Eigen::MatrixXd& gamma) {
+  Eigen::MatrixXd c = gamma.rowwise() - gamma.colwise().mean();
+  for (Eigen::Index j = 0; j < c.cols(); ++j) c.col(j) /= c.col(j).norm();
+  const Eigen::VectorXd s = Eigen::BDCSVD<Eigen::MatrixXd>(c).singularValues();
+  return s / s(0);
+}
+
+Eigen::VectorXd simulated_bump_spectrum(double cap_radius_along) {
+  sim::SimConfig cfg;
+  cfg.feature = "bump";
+  cfg.protocol.train_scans = 3;  // a small scan: ~12,500 rows
+  cfg.hand.cap_radius_along = cap_radius_along;
+  const auto map = HapticMap::build(sim::SwipeSimulator(cfg, 5).training_corpus());
+  return standardized_spectrum(tactile_svd(*map).gamma);
+}
+
+// Section III-D: four dominant dimensions (paper 1 : 0.62 : 0.55 : 0.38 : 0.13 ...). The fourth is
+// the twist torque of the R2 cap, curved more gently along the finger than across it; a spherical
+// cap (equal radii) cannot twist and leaves three.
+TEST(TactileSvd, SimulatedBumpHasTheFourDominantDimensionsOfThePaper) {
+  const Eigen::VectorXd s = simulated_bump_spectrum(sim::HandConfig{}.cap_radius_along);
+  ASSERT_EQ(s.size(), 8);
+  EXPECT_GE(s(3), 0.3) << s.transpose();
+  EXPECT_LE(s(4), 0.2) << s.transpose();
+  const Eigen::VectorXd sphere = simulated_bump_spectrum(sim::HandConfig{}.cap_radius);
+  EXPECT_LT(sphere(3), 0.2) << sphere.transpose();
 }
 
 }  // namespace

@@ -41,7 +41,8 @@ struct HandConfig {
   double index_lateral_gain = 0.45;
   double middle_lateral_gain = 0.12;
   double compliance = 0.1;            ///< material compression, inches per unit relative squeeze change
-  double cap_radius = 0.3;            ///< contact-cap curvature radius: where on the cap contact lands
+  double cap_radius = 0.3;            ///< contact-cap curvature radius across the finger (y): where on the cap contact lands
+  double cap_radius_along = 1.0;      ///< the cap's (gentler) curvature radius along the finger, i.e. along the swipe (x)
   double damping = 0.12;              ///< N per in/s of fingertip rise speed (torque-loop lag)
   double gauge_offset = 0.6;          ///< norm of the fixed gauge offset relative to squeeze_force
   double gauge_nonlinearity = 0.15;   ///< weight of the second-order load terms
