@@ -43,8 +43,9 @@ void check_feature(const std::string& feature) {
   // modest effect per seed (bump, seeds 1-14: the mixture ahead on 12, mean 0.085 vs 0.091 in), hence
   // 4 seeds and no margin.
   EXPECT_LT(F(T, "window_mean_error"), 0.8 * F(P, "window_mean_error"));
-  // (5) per seed, not only on the mean (measured on the bump: sigma_4/sigma_1 ~ 0.03, sigma_8/sigma_1
-  // ~ 0.004; the paper's 0.38 and 0.034): sigma_4 well above the tail, sigma_1 dominant.
+  // (5) per seed, not only on the mean (measured on the bump, seeds 1-3, uncentred: sigma_4/sigma_1
+  // ~ 0.08, sigma_8/sigma_1 ~ 0.005; the paper's 0.38 and 0.034 are for centred, unit-norm columns,
+  // see tests/eval/test_tactile_svd.cpp): sigma_4 well above the tail, sigma_1 dominant.
   for (const auto& run : r.runs) {
     const auto& s = run.svd_uncentred.normalized;
     ASSERT_EQ(s.size(), 8);
