@@ -232,7 +232,7 @@ def test_a_fitted_map_s_values_are_used_as_by_the_cli(run_dir, test_log):
             "--rows-per-fold", 60, "--swipes-per-fold", 2, "--steps-per-fold", 200)
     fmap = hapticloc.load_map(str(fitted))
     info = run_cli("info", fitted).stdout
-    k = int(re.search(r"^\s*proprio\s+k\s+(\d+)\s", info, re.M).group(1))  # the k `fit` chose
+    k = int(re.search(r"^\s*proprio\s+all\s+k\s+(\d+)\s", info, re.M).group(1))  # the k `fit` chose (group: all)
     assert hapticloc.make_model(fmap, "proprio").params["k"] == k
     assert hapticloc.make_model(fmap, "proprio", k=7).params["k"] == 7  # a given value overrides the map's
     run_cli("evaluate", "--map", fitted, "--log", run_dir / "test.csv", "--out", run_dir / "eval-fitted",
