@@ -17,6 +17,7 @@ void add_results(CLI::App& app);
 void add_bench(CLI::App& app);
 void add_task(CLI::App& app);
 void add_task_results(CLI::App& app);
+void add_fit_results(CLI::App& app);
 void add_report(CLI::App& app);
 
 }  // namespace hapticloc::cli

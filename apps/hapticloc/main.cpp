@@ -47,6 +47,7 @@ int main(int argc, char** argv) {
   add_bench(app);
   add_task(app);
   add_task_results(app);
+  add_fit_results(app);
   add_report(app);
   try {
     app.parse(argc, argv);

@@ -1,0 +1,113 @@
+// hapticloc fit-results: the paper's experiments with the defaults and with parameters fitted to each
+// training corpus (run_fitted_experiment), plus optional real recordings, written as the "Findings with
+// fitted parameters" section of docs/results.md (replaced in place between its markers, appended if
+// absent).
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "commands.hpp"
+#include "hapticloc/core/error.hpp"
+#include "hapticloc/eval/fitted_results.hpp"
+#include "hapticloc/eval/report.hpp"
+#include "hapticloc/io/atomic_file.hpp"
+#include "hapticloc/io/corpus.hpp"
+#include "hapticloc/io/paths.hpp"
+#include "options.hpp"
+
+namespace hapticloc::cli {
+
+namespace {
+
+std::vector<std::uint64_t> parse_seed_list(const std::string& s) {
+  std::vector<std::uint64_t> out;
+  for (const auto& item : split_list(s)) out.push_back(parse_uint("--seeds", item, 0, UINT64_MAX));
+  if (out.empty()) throw ConfigError("--seeds names no seed");
+  return out;
+}
+
+std::string read_document(const std::string& path) {
+  if (!std::filesystem::exists(path)) return {};
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path, 0, "", "cannot read the document to update");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+}  // namespace
+
+void add_fit_results(CLI::App& app) {
+  struct Args {
+    std::string seeds = "1,2,3", out = "docs/results.md", features = "bump,snap,grommet", models;
+    std::string real_train, real_test, real_label = "real recording", real_models = "tactile,tactile-gmm";
+    std::size_t threads = 0;
+  };
+  auto args = std::make_shared<Args>();
+  auto* sub = app.add_subcommand(
+      "fit-results", "Rerun the paper's experiments with fitted parameters (and real recordings); write that section "
+                     "of docs/results.md");
+  sub->add_option("--seeds", args->seeds, "Comma-separated seeds")->capture_default_str();
+  sub->add_option("--out", args->out, "Markdown file whose fitted-parameters section is replaced (or appended)")
+      ->capture_default_str();
+  sub->add_option("--features", args->features, "Comma-separated simulated features (empty: none)")->capture_default_str();
+  std::string models;
+  for (const auto& n : paper_models()) models += (models.empty() ? "" : ",") + n;
+  args->models = models;
+  sub->add_option("--models", args->models, "Comma-separated models of the findings, each fitted")->capture_default_str();
+  sub->add_option("--real-train", args->real_train, "A real recording's training corpus CSV (with x, y; its sidecar is read)");
+  sub->add_option("--real-test", args->real_test, "The recording's test log CSV with ground truth (with --real-train)");
+  sub->add_option("--real-label", args->real_label, "What the report calls the recording")->capture_default_str();
+  sub->add_option("--real-models", args->real_models, "Comma-separated models run on the recording")->capture_default_str();
+  add_count(sub, "--threads", args->threads, 0, 1024, "Worker threads of the fits and evaluations (0: all cores)");
+  sub->callback([args] {
+    FittedExperimentConfig cfg;
+    cfg.experiment.seeds = parse_seed_list(args->seeds);
+    cfg.experiment.features = split_list(args->features);
+    cfg.experiment.models = split_list(args->models);
+    cfg.experiment.evaluation.threads = args->threads;
+    cfg.fit.threads = args->threads;
+    if (args->real_train.empty() != args->real_test.empty())
+      throw ConfigError("--real-train and --real-test go together (a recording needs both)");
+    if (!args->real_train.empty()) {
+      require_input_file(args->real_train);
+      require_input_file(args->real_test);
+      RealRecording rec;
+      rec.label = args->real_label;
+      rec.models = split_list(args->real_models);
+      if (rec.models.empty()) throw ConfigError("--real-models names no model");
+      CorpusReadOptions ro;
+      ro.require_state = true;
+      rec.train = read_corpus(args->real_train, ro);
+      print_warnings("fit-results", rec.train.warnings);
+      ro.state_needed_by = "a test log (the ground truth)";
+      ro.expected = rec.train.channels;
+      ro.default_unit = rec.train.sidecar.unit;
+      ro.default_unit_origin = "the unit of the training corpus (the log has no sidecar)";
+      rec.test = read_corpus(args->real_test, ro);
+      print_warnings("fit-results", rec.test.warnings);
+      cfg.recordings.push_back(std::move(rec));
+    }
+    if (cfg.experiment.features.empty() && cfg.recordings.empty())
+      throw ConfigError("--features names no feature and no recording is given (--real-train, --real-test)");
+    const std::string doc = read_document(args->out);  // before the work: an unreadable file fails now
+    Progress progress("fit-results");
+    cfg.progress = [&progress](std::size_t d, std::size_t t, const std::string& what) { progress.update(d, t, what); };
+    const FittedExperimentResult r = run_fitted_experiment(cfg);
+    progress.finish();
+    std::string command = "hapticloc fit-results --seeds " + args->seeds;
+    if (args->features != "bump,snap,grommet") command += " --features " + args->features;
+    if (!cfg.recordings.empty()) command += " --real-train TRAIN.csv --real-test TEST.csv";
+    const auto parent = std::filesystem::path(args->out).parent_path();
+    if (!parent.empty()) make_output_directory(parent.string());
+    AtomicFile f(args->out);
+    f.stream() << splice_section(doc, render_fitted_section(r, cfg, command, utc_now(), machine_description()),
+                                 kFittedSectionBegin, kFittedSectionEnd);
+    f.commit();
+    std::printf("hapticloc fit-results: %zu runs, %zu recordings in %.1f s -> %s\n", r.fits.size(), r.recordings.size(),
+                r.wall_s, args->out.c_str());
+  });
+}
+
+}  // namespace hapticloc::cli
