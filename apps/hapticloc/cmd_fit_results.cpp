@@ -97,7 +97,8 @@ void add_fit_results(CLI::App& app) {
     const FittedExperimentResult r = run_fitted_experiment(cfg);
     progress.finish();
     std::string command = "hapticloc fit-results --seeds " + args->seeds;
-    if (args->features != "bump,snap,grommet") command += " --features " + args->features;
+    if (args->features != "bump,snap,grommet")
+      command += " --features " + (args->features.empty() ? std::string("''") : args->features);
     if (!cfg.recordings.empty()) command += " --real-train TRAIN.csv --real-test TEST.csv";
     const auto parent = std::filesystem::path(args->out).parent_path();
     if (!parent.empty()) make_output_directory(parent.string());

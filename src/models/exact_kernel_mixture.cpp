@@ -17,7 +17,8 @@ constexpr double kNegInf = -std::numeric_limits<double>::infinity();
 }
 
 ExactKernelMixture::ExactKernelMixture(std::shared_ptr<const HapticMap> map, std::vector<std::size_t> channels,
-                                       std::vector<std::uint32_t> rows, KernelMixtureParams params)
+                                       std::vector<std::uint32_t> rows, KernelMixtureParams params,
+                                       const std::vector<double>& column_divisors)
     : map_(std::move(map)), rows_(std::move(rows)), params_(params) {
   if (!map_) throw ConfigError("lazy mixture: no map");
   if (channels.empty()) throw ConfigError("lazy mixture: no channels");
@@ -41,6 +42,16 @@ ExactKernelMixture::ExactKernelMixture(std::shared_ptr<const HapticMap> map, std
   params_.fallback_k = std::clamp<std::size_t>(params_.fallback_k, 1, rows_.size());
   radius_ = params_.cutoff_sigmas * std::sqrt(params_.sigma_x);
   z_ = detail::gather_columns(map_->measurements(), channels, member_.empty() ? std::vector<std::uint32_t>{} : rows_);
+  if (!column_divisors.empty()) {
+    if (column_divisors.size() != channels.size())
+      throw ConfigError("lazy mixture: " + std::to_string(column_divisors.size()) + " column divisors for " +
+                        std::to_string(channels.size()) + " channels");
+    for (std::size_t j = 0; j < column_divisors.size(); ++j) {
+      if (!(column_divisors[j] > 0.0) || !std::isfinite(column_divisors[j]))
+        throw ConfigError("lazy mixture: column divisors must be finite and > 0");
+      z_.col(static_cast<Eigen::Index>(j)) /= column_divisors[j];
+    }
+  }
   log_norm_t_ = -0.5 * static_cast<double>(z_.cols()) * std::log(2.0 * std::numbers::pi * params_.sigma_t);
 }
 

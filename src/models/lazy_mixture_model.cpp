@@ -47,18 +47,6 @@ std::vector<double> sigma_t_weights(const HapticMap& map, const std::vector<std:
   return w;
 }
 
-namespace {
-// The map with `channels` divided by sqrt(w_c): the isotropic mixture over it is Eq. 9 with
-// Sigma_t = diag(sigma_t * w_c) (up to the Jacobian the model adds).
-std::shared_ptr<const HapticMap> scaled_map(const std::shared_ptr<const HapticMap>& map,
-                                            const std::vector<std::size_t>& channels, const std::vector<double>& w) {
-  MeasurementMatrix z = map->measurements();
-  for (std::size_t j = 0; j < channels.size(); ++j) z.col(static_cast<Eigen::Index>(channels[j])) /= std::sqrt(w[j]);
-  return std::make_shared<const HapticMap>(map->states(), std::move(z), map->channels(), map->meta(), map->config(),
-                                           map->source(), map->swipe_ids());
-}
-}  // namespace
-
 LazyMixtureModel::LazyMixtureModel(std::shared_ptr<const HapticMap> map, std::vector<std::size_t> channels,
                                    KernelMixtureParams params, std::optional<StateLattice> lattice, std::string name,
                                    bool per_channel)
@@ -69,7 +57,12 @@ LazyMixtureModel::LazyMixtureModel(std::shared_ptr<const HapticMap> map, std::ve
   weights_ = per_channel ? hapticloc::sigma_t_weights(*map_, channels_) : std::vector<double>(channels_.size(), 1.0);
   for (double w : weights_) inv_sqrt_w_.push_back(1.0 / std::sqrt(w)), log_jacobian_ -= 0.5 * std::log(w);
   const bool scaled = std::any_of(weights_.begin(), weights_.end(), [](double w) { return w != 1.0; });
-  ExactKernelMixture exact(scaled ? scaled_map(map_, channels_, weights_) : map_, channels_, {}, params);
+  // Sigma_t = diag(sigma_t * w_c) is the isotropic kernel over the pairs' channels divided by
+  // sqrt(w_c) (the query is scaled alike in prepare()); the shared map and its index serve both.
+  std::vector<double> divisors;
+  if (scaled)
+    for (double w : weights_) divisors.push_back(std::sqrt(w));
+  ExactKernelMixture exact(map_, channels_, {}, params, divisors);
   if (lattice)
     lattice_mix_.emplace(std::move(exact), *lattice);
   else

@@ -112,6 +112,33 @@ TEST(ExactKernelMixture, ASubsetSeesOnlyItsPairs) {
   EXPECT_NEAR(mix.log_density(x, z.data(), s), brute(*map, ch, near, 0.01, 0.05, x, z), 1e-9);
 }
 
+// Column divisors (the per-channel Sigma_t of LazyMixtureModel) give exactly the mixture over a
+// copy of the map with those channels divided, as the model built before it shared the map.
+TEST(ExactKernelMixture, ColumnDivisorsEqualAScaledCopyOfTheMapExactly) {
+  const auto map = HapticMap::build(testing::random_corpus(26, 400, 3));
+  const std::vector<std::size_t> ch{2, 0};
+  const std::vector<double> d{std::sqrt(3.7), std::sqrt(0.21)};
+  MeasurementMatrix z = map->measurements();
+  for (std::size_t j = 0; j < ch.size(); ++j) z.col(static_cast<Eigen::Index>(ch[j])) /= d[j];
+  const auto scaled = std::make_shared<const HapticMap>(map->states(), std::move(z), map->channels(), map->meta(),
+                                                        map->config(), map->source(), map->swipe_ids());
+  const KernelMixtureParams p{0.004, 0.02, 3.0, 7};
+  const ExactKernelMixture shared(map, ch, {}, p, d), copy(scaled, ch, {}, p);
+  EXPECT_TRUE(shared.measurements() == copy.measurements());
+  EXPECT_FALSE(shared.measurements() == ExactKernelMixture(map, ch, {}, p).measurements());
+  auto s1 = shared.make_scratch(), s2 = copy.make_scratch();
+  Rng rng(3);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (int t = 0; t < 40; ++t) {
+    const Point2 x{u(rng), u(rng)};
+    const std::vector<double> q{u(rng), u(rng)};
+    EXPECT_EQ(shared.log_density(x, q.data(), s1), copy.log_density(x, q.data(), s2)) << t;
+  }
+  EXPECT_THROW(ExactKernelMixture(map, ch, {}, p, {1.0}), ConfigError);
+  EXPECT_THROW(ExactKernelMixture(map, ch, {}, p, {1.0, 0.0}), ConfigError);
+  EXPECT_THROW(ExactKernelMixture(map, ch, {}, p, {1.0, std::nan("")}), ConfigError);
+}
+
 TEST(ExactKernelMixture, RejectsBadParameters) {
   const auto map = HapticMap::build(testing::random_corpus(25, 50, 2));
   EXPECT_THROW(ExactKernelMixture(map, {0}, {}, {0.0, 0.1, 4.0, 3}), ConfigError);

@@ -34,9 +34,12 @@ class ExactKernelMixture {
   };
 
   /// The pairs are rows `rows` of `map` (all rows if empty), channels `channels` (non-empty).
-  /// Throws ConfigError on bad parameters or an empty set.
+  /// `column_divisors` (empty, or one per channel): the pairs' channel j is divided by it, so the
+  /// isotropic kernel over the scaled values is Sigma_t = diag(sigma_t * d_j^2) (the per-channel
+  /// shape) without a scaled copy of the map. Throws ConfigError on bad parameters or an empty set.
   ExactKernelMixture(std::shared_ptr<const HapticMap> map, std::vector<std::size_t> channels,
-                     std::vector<std::uint32_t> rows, KernelMixtureParams params);
+                     std::vector<std::uint32_t> rows, KernelMixtureParams params,
+                     const std::vector<double>& column_divisors = {});
 
   /// A scratch sized for this mixture (no allocation in later calls).
   Scratch make_scratch() const;
