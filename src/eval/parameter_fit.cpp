@@ -91,8 +91,10 @@ struct Search {
 
   // Mean held-out log p_g(z_i | x_i) of each part g of the model (one per sensor group, in
   // model_groups() order) over every fold's scored rows (exact path: no lattice). The parts are
-  // independent factors (Eq. 8), so each group's values can be chosen by its own score.
-  std::vector<double> log_likelihoods(const std::string& model, ModelConfig mc) {
+  // independent factors (Eq. 8), so each group's values can be chosen by its own score. Only the
+  // parts in `needed` are scored (the others' entries stay 0): a sweep of one group's parameter
+  // need not evaluate the other factors, which do not change (e.g. the mixtures during prop's k).
+  std::vector<double> log_likelihoods(const std::string& model, ModelConfig mc, const std::vector<std::size_t>& needed) {
     mc.state_grid = 0.0;
     std::vector<double> sum;
     std::size_t n = 0;
@@ -103,12 +105,15 @@ struct Search {
       const auto m = make_model(model, f.map, mc);
       const auto parts = m->components();
       sum.resize(parts.size(), 0.0);
-      std::vector<std::vector<double>> ll(f.scored.size(), std::vector<double>(parts.size()));
+      std::vector<char> use(parts.size(), 0);
+      for (std::size_t p : needed)
+        if (p < parts.size()) use[p] = 1;
+      std::vector<std::vector<double>> ll(f.scored.size(), std::vector<double>(parts.size(), 0.0));
       parallel_for(
           f.scored.size(), threads,
           [&] {
             std::vector<std::unique_ptr<ModelWorkspace>> ws;
-            for (const auto* p : parts) ws.push_back(p->make_workspace());
+            for (std::size_t p = 0; p < parts.size(); ++p) ws.push_back(use[p] ? parts[p]->make_workspace() : nullptr);
             return ws;
           },
           [&](std::size_t j, std::vector<std::unique_ptr<ModelWorkspace>>& ws) {
@@ -117,6 +122,7 @@ struct Search {
             x << corpus.state(static_cast<Eigen::Index>(i), 0), corpus.state(static_cast<Eigen::Index>(i), 1);
             Eigen::VectorXd out(1);
             for (std::size_t p = 0; p < parts.size(); ++p) {
+              if (!use[p]) continue;
               parts[p]->log_likelihood(x, corpus.z.row(static_cast<Eigen::Index>(i)).transpose(), out, *ws[p]);
               ll[j][p] = std::isfinite(out[0]) ? std::max(out[0], kRowFloor) : kRowFloor;
             }
@@ -401,7 +407,7 @@ FitResult fit_parameters(const Corpus& corpus, const FitConfig& cfg) {
       for (std::size_t c = 0; c < nc; ++c) {
         ModelConfig trial = mc;
         for (std::size_t gi = 0; gi < sw.groups.size(); ++gi) set(trial.groups[groups[sw.groups[gi]].name], sw.param, cs[gi][c].value);
-        const auto ll = search.log_likelihoods(name, trial);
+        const auto ll = search.log_likelihoods(name, trial, sw.groups);
         for (std::size_t gi = 0; gi < sw.groups.size(); ++gi) score[gi][c] = ll.at(sw.groups[gi]);
       }
       for (std::size_t gi = 0; gi < sw.groups.size(); ++gi) {
