@@ -42,7 +42,7 @@ void add_fit_results(CLI::App& app) {
   struct Args {
     std::string seeds = "1,2,3", out = "docs/results.md", features = "bump,snap,grommet", models;
     std::string real_train, real_test, real_label = "real recording", real_models = "tactile,tactile-gmm";
-    std::size_t threads = 0;
+    std::size_t threads = 0, rows = 400, swipes = 16, steps = 400;
   };
   auto args = std::make_shared<Args>();
   auto* sub = app.add_subcommand(
@@ -60,6 +60,9 @@ void add_fit_results(CLI::App& app) {
   sub->add_option("--real-test", args->real_test, "The recording's test log CSV with ground truth (with --real-train)");
   sub->add_option("--real-label", args->real_label, "What the report calls the recording")->capture_default_str();
   sub->add_option("--real-models", args->real_models, "Comma-separated models run on the recording")->capture_default_str();
+  add_count(sub, "--rows-per-fold", args->rows, 1, 1000000, "As hapticloc fit: held-out rows scored per fold and candidate");
+  add_count(sub, "--swipes-per-fold", args->swipes, 1, 100000, "As hapticloc fit: held-out swipes filtered per fold and candidate");
+  add_count(sub, "--steps-per-fold", args->steps, 1, 100000000, "As hapticloc fit: held-out filter steps per fold and candidate");
   add_count(sub, "--threads", args->threads, 0, 1024, "Worker threads of the fits and evaluations (0: all cores)");
   sub->callback([args] {
     FittedExperimentConfig cfg;
@@ -68,6 +71,9 @@ void add_fit_results(CLI::App& app) {
     cfg.experiment.models = split_list(args->models);
     cfg.experiment.evaluation.threads = args->threads;
     cfg.fit.threads = args->threads;
+    cfg.fit.max_rows_per_fold = args->rows;
+    cfg.fit.max_swipes_per_fold = args->swipes;
+    cfg.fit.max_steps_per_fold = args->steps;
     if (args->real_train.empty() != args->real_test.empty())
       throw ConfigError("--real-train and --real-test go together (a recording needs both)");
     if (!args->real_train.empty()) {
@@ -99,6 +105,9 @@ void add_fit_results(CLI::App& app) {
     std::string command = "hapticloc fit-results --seeds " + args->seeds;
     if (args->features != "bump,snap,grommet")
       command += " --features " + (args->features.empty() ? std::string("''") : args->features);
+    if (args->rows != 400) command += " --rows-per-fold " + std::to_string(args->rows);
+    if (args->swipes != 16) command += " --swipes-per-fold " + std::to_string(args->swipes);
+    if (args->steps != 400) command += " --steps-per-fold " + std::to_string(args->steps);
     if (!cfg.recordings.empty()) command += " --real-train TRAIN.csv --real-test TEST.csv";
     const auto parent = std::filesystem::path(args->out).parent_path();
     if (!parent.empty()) make_output_directory(parent.string());

@@ -3,6 +3,7 @@
 // Also the CLI's unit convention for lengths and areas.
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <nlohmann/json.hpp>
@@ -48,6 +49,39 @@ class RealSensor : public ::testing::Test {
   static TempDir* dir_;
 };
 TempDir* RealSensor::dir_ = nullptr;
+
+// `hapticloc fit-results` with the recording (docs/results.md, "Findings with fitted parameters"):
+// the section is written after what the document had, a rerun replaces it, the fitted mixture ends
+// below the 1 mm pitch; a recording needs both corpora.
+TEST_F(RealSensor, FitResultsWritesTheRecordingsSectionInPlace) {
+  const std::string d = dir_->path().string(), doc = d + "/results.md";
+  testing::write_text(doc, "# Results\n\nthe defaults' tables\n");
+  const std::string cmd = "fit-results --features '' --seeds 1 --real-train '" + d + "/train.csv' --real-test '" + d +
+                          "/test.csv' --real-label 'pass 5' --rows-per-fold 100 --swipes-per-fold 4 --out '" + doc + "'";
+  for (int run = 0; run < 2; ++run) {
+    const auto r = run_cli(cmd);
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_TRUE(r.err.empty()) << r.err;  // quiet when piped
+  }
+  const std::string text = read_text(doc);
+  EXPECT_EQ(text.rfind("# Results\n\nthe defaults' tables\n\n<!-- hapticloc fit-results: begin -->", 0), 0u) << text;
+  std::size_t sections = 0;
+  for (auto p = text.find("<!-- hapticloc fit-results: begin -->"); p != std::string::npos;
+       p = text.find("<!-- hapticloc fit-results: begin -->", p + 1))
+    ++sections;
+  EXPECT_EQ(sections, 1u);
+  EXPECT_NE(text.find("### Real recording: pass 5"), std::string::npos);
+  const std::string row = "| `tactile-gmm` | 1 | ";
+  const auto at = text.find(row);
+  ASSERT_NE(at, std::string::npos) << text;
+  double defaults = 0, fitted = 0;
+  ASSERT_EQ(std::sscanf(text.c_str() + at + row.size(), "%lf | %lf |", &defaults, &fitted), 2) << text.substr(at, 80);
+  EXPECT_LT(fitted, 1.0);          // mm: below the grid pitch
+  EXPECT_LT(fitted, defaults);     // the paper's Sigma_t is in other units (docs/real-data.md)
+  const auto bad = run_cli("fit-results --features '' --real-train '" + d + "/train.csv' --out '" + d + "/x.md'");
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find("--real-train and --real-test go together"), std::string::npos) << bad.err;
+}
 
 TEST_F(RealSensor, ImporterSplitsPassesIntoTrainAndTest) {
   const std::string out = read_text(dir_->file("import.txt"));
