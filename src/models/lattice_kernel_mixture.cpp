@@ -19,6 +19,9 @@ constexpr double kMaxExponent = 740.0;
 constexpr double kUnderflow = 1e-280;
 // |z~| beyond this overflows float squares: the measurement takes the exact path.
 constexpr double kMaxScaled = 1e15;
+// Relative psi below exp(-kFloatFloor) is clamped there (compute_block); exp(-80) = 1.8e-35 is a
+// normal float.
+constexpr float kFloatFloor = 80.0f;
 
 // dz2[j] = sum_c (zq[c] - zt[c * stride + j])^2 for j < len: channel-major, so the inner loop runs
 // over pairs in SIMD lanes.
@@ -166,11 +169,27 @@ void LatticeKernelMixture::compute_block(std::size_t b, Scratch& s) const {
   const std::size_t n = exact_.size(), d = exact_.dim(), len = j1 - j0;
   float* dz2 = s.dz2.data() + j0;
   squared_distances(zt_.data() + j0, n, s.zq.data(), d, len, dz2);
-  const float ref = *std::min_element(dz2, dz2 + len);
-  s.block_ref[b] = ref;
   Eigen::Map<Eigen::ArrayXf> t(dz2, static_cast<Eigen::Index>(len));
-  t = (ref - t).exp();  // psi / exp(-ref), in (0, 1]
-  for (std::size_t j = 0; j < len; ++j) s.cell_psi[pair_node_[j0 + j]] += static_cast<double>(dz2[j]);
+  const float ref = t.minCoeff();
+  s.block_ref[b] = ref;
+  // psi / exp(-ref), in (0, 1]. Below exp(-kFloatFloor) a pair adds nothing at this block's scale
+  // (< 1e-30 of its best pair, times at most 1 / A[H]^2 for the blur), and the clamp keeps exp's
+  // results out of float's subnormal range, which the FPU handles ~100x slower.
+  t = (ref - t).max(-kFloatFloor).exp();
+  // Pairs are sorted by node: sum each node's run in a register, then store once (a += through
+  // memory would wait on the previous store of the same node).
+  const std::uint32_t* node = pair_node_.data() + j0;
+  std::uint32_t cur = node[0];
+  double run = 0.0;
+  for (std::size_t j = 0; j < len; ++j) {
+    if (node[j] != cur) {
+      s.cell_psi[cur] = run;
+      cur = node[j];
+      run = 0.0;
+    }
+    run += static_cast<double>(dz2[j]);
+  }
+  s.cell_psi[cur] = run;
 }
 
 double LatticeKernelMixture::row_value(long y, long xn, double& row_ref, Scratch& s) const {
@@ -198,8 +217,8 @@ double LatticeKernelMixture::row_value(long y, long xn, double& row_ref, Scratch
     const long a = std::max(lo, bx * block_), c = std::min(hi, bx * block_ + block_ - 1);
     const double* row = s.cell_psi.data() + lattice_.index(a, y);
     const double* w = weights_.data() + (a - xn + half_);
-    double part = 0.0;
-    for (long k = 0; k <= c - a; ++k) part += w[k] * row[k];
+    // Eigen's dot keeps several partial sums in SIMD lanes: a scalar loop waits on each add.
+    const double part = Eigen::Map<const Eigen::VectorXd>(w, c - a + 1).dot(Eigen::Map<const Eigen::VectorXd>(row, c - a + 1));
     acc += (e == 0.0 ? 1.0 : std::exp(-e)) * part;
   }
   s.row_stamp[key] = s.epoch;
