@@ -22,6 +22,9 @@ constexpr double kMaxScaled = 1e15;
 // Relative psi below exp(-kFloatFloor) is clamped there (compute_block); exp(-80) = 1.8e-35 is a
 // normal float.
 constexpr float kFloatFloor = 80.0f;
+// Blocks whose best pair's scaled |z - z_i|^2 is at most this store psi unscaled (compute_block):
+// exp(-(400 + kFloatFloor)) and sums of such values stay far inside double's range.
+constexpr float kCommonRange = 400.0f;
 
 // dz2[j] = sum_c (zq[c] - zt[c * stride + j])^2 for j < len: channel-major, so the inner loop runs
 // over pairs in SIMD lanes.
@@ -171,7 +174,13 @@ void LatticeKernelMixture::compute_block(std::size_t b, Scratch& s) const {
   squared_distances(zt_.data() + j0, n, s.zq.data(), d, len, dz2);
   Eigen::Map<Eigen::ArrayXf> t(dz2, static_cast<Eigen::Index>(len));
   const float ref = t.minCoeff();
-  s.block_ref[b] = ref;
+  // A block whose best pair has psi >= exp(-kCommonRange) stores psi itself (reference 0, one
+  // multiply per pair), so rows and nodes whose blocks all do sum without a rescaling exp. Others
+  // keep their best pair as reference (psi spans ~1000 nats). The choice depends on the block and
+  // the measurement only, never on which nodes were asked for: values do not depend on the batch.
+  const bool common = ref <= kCommonRange;
+  const double scale = common ? std::exp(-static_cast<double>(ref)) : 1.0;
+  s.block_ref[b] = common ? 0.0 : static_cast<double>(ref);
   // psi / exp(-ref), in (0, 1]. Below exp(-kFloatFloor) a pair adds nothing at this block's scale
   // (< 1e-30 of its best pair, times at most 1 / A[H]^2 for the blur), and the clamp keeps exp's
   // results out of float's subnormal range, which the FPU handles ~100x slower.
@@ -183,13 +192,13 @@ void LatticeKernelMixture::compute_block(std::size_t b, Scratch& s) const {
   double run = 0.0;
   for (std::size_t j = 0; j < len; ++j) {
     if (node[j] != cur) {
-      s.cell_psi[cur] = run;
+      s.cell_psi[cur] = run * scale;
       cur = node[j];
       run = 0.0;
     }
     run += static_cast<double>(dz2[j]);
   }
-  s.cell_psi[cur] = run;
+  s.cell_psi[cur] = run * scale;
 }
 
 double LatticeKernelMixture::row_value(long y, long xn, double& row_ref, Scratch& s) const {
@@ -201,7 +210,8 @@ double LatticeKernelMixture::row_value(long y, long xn, double& row_ref, Scratch
     return s.row_blur[key];
   }
   const long lo = std::max(0L, xn - half_), hi = std::min(lattice_.nx - 1, xn + half_);
-  const long by = y / block_, bxa = lo / block_, bxb = hi / block_;
+  const long by = y / block_, bxa = lo / block_;
+  long bxb = hi / block_;
   double ref[3];
   row_ref = kInf;
   for (long bx = bxa; bx <= bxb; ++bx) {
@@ -211,6 +221,14 @@ double LatticeKernelMixture::row_value(long y, long xn, double& row_ref, Scratch
     row_ref = std::min(row_ref, s.block_ref[b]);
   }
   double acc = 0.0;
+  // Every block of the window unscaled (reference 0) or empty (its cells cleared): one dot.
+  bool shared = row_ref == 0.0;
+  for (long bx = bxa; bx <= bxb; ++bx) shared = shared && (ref[bx - bxa] == 0.0 || ref[bx - bxa] == kInf);
+  if (shared) {
+    acc = Eigen::Map<const Eigen::VectorXd>(weights_.data() + (lo - xn + half_), hi - lo + 1)
+              .dot(Eigen::Map<const Eigen::VectorXd>(s.cell_psi.data() + lattice_.index(lo, y), hi - lo + 1));
+    bxb = bxa - 1;  // skip the per-block loop
+  }
   for (long bx = bxa; bx <= bxb && row_ref < kInf; ++bx) {
     const double e = ref[bx - bxa] - row_ref;
     if (!(e < kMaxExponent)) continue;  // empty block (+inf) or below double range

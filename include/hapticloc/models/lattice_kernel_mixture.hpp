@@ -8,8 +8,10 @@
 //   den = the same blur of the pair counts (measurement-independent, precomputed),
 //   log p = -(d/2) log(2 pi sigma_t) + log(num) - log(den),  psi_i = exp(-|z - z_i|^2 / (2 sigma_t)).
 // psi spans hundreds of nats over a map, so it is kept relative to a reference per block of
-// (H+1) x (H+1) nodes (the block's best pair), and sums are taken per block and rescaled; psi is
-// computed only for the blocks that the nodes asked for touch, once per measurement.
+// (H+1) x (H+1) nodes: none (psi itself) for the blocks whose best pair has psi >= exp(-400), so
+// sums across them need no rescaling, else the block's best pair; sums are taken per block and
+// rescaled where references differ; psi is computed only for the blocks that the nodes asked for
+// touch, once per measurement.
 //
 // Approximation (docs/models.md): moving a pair by at most h/sqrt(2) changes its log phi by at most
 // (r h/sqrt(2) + h^2/4) / sigma_x; rounding errors are zero-mean, so the mixture is, on average, Eq. 9
@@ -36,7 +38,7 @@ class LatticeKernelMixture {
     std::vector<float> zq;                    // the measurement, centred and scaled like the pairs
     std::vector<float> dz2;                   // per pair, for the blocks computed this call
     std::vector<double> cell_psi;             // per node: sum of psi / exp(-ref) of its block
-    std::vector<double> block_ref;            // per block: min scaled |z - z_i|^2, +inf if empty
+    std::vector<double> block_ref;            // per block: the reference its cell_psi is relative to, +inf if empty
     std::vector<std::uint32_t> block_stamp;   // == epoch: block computed this call
     std::vector<double> row_blur;             // per node: the x-blur of its row (see row_value)
     std::vector<double> row_ref;              // per node: the reference row_blur is relative to
