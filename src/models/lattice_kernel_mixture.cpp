@@ -120,6 +120,8 @@ LatticeKernelMixture::LatticeKernelMixture(ExactKernelMixture exact, StateLattic
       const double w = weights_[static_cast<std::size_t>(y - yn + half_)];
       for (long xn = 0; xn < nx; ++xn) den_[lattice_.index(xn, yn)] += w * rows[lattice_.index(xn, y)];
     }
+  log_den_.resize(den_.size());
+  for (std::size_t c = 0; c < den_.size(); ++c) log_den_[c] = den_[c] > 0.0 ? std::log(den_[c]) : kNegInf;
 }
 
 double LatticeKernelMixture::rounding_bound() const {
@@ -139,6 +141,9 @@ LatticeKernelMixture::Scratch LatticeKernelMixture::make_scratch() const {
   s.row_ref.assign(lattice_.nodes(), kInf);
   s.run_acc.assign(3 * static_cast<std::size_t>(lattice_.nx), 0.0);
   s.row_stamp.assign(lattice_.nodes(), 0);
+  s.span_lo.assign(static_cast<std::size_t>(lattice_.ny), 0);
+  s.span_hi.assign(static_cast<std::size_t>(lattice_.ny), 0);
+  s.span_epoch.assign(static_cast<std::size_t>(lattice_.ny), 0);
   return s;
 }
 
@@ -153,6 +158,7 @@ void LatticeKernelMixture::prepare(const double* z, Scratch& s) const {
   if (++s.epoch == 0) {  // wrapped: clear the stamps once every 2^32 calls
     std::fill(s.block_stamp.begin(), s.block_stamp.end(), 0u);
     std::fill(s.row_stamp.begin(), s.row_stamp.end(), 0u);
+    std::fill(s.span_epoch.begin(), s.span_epoch.end(), 0u);
     s.epoch = 1;
   }
 }
@@ -270,7 +276,7 @@ double LatticeKernelMixture::node_value(long xn, long yn, Scratch& s) const {
     }
   }
   if (!(den > 0.0) || !(num > kUnderflow * den)) return exact_.log_density(lattice_.node(xn, yn), s.z, s.exact);
-  const double v = exact_.log_norm() - R + std::log(num) - std::log(den);
+  const double v = exact_.log_norm() - R + std::log(num) - log_den_[lattice_.index(xn, yn)];
   return std::isfinite(v) ? v : kNegInf;
 }
 
@@ -286,11 +292,26 @@ void LatticeKernelMixture::row_run(long xa, long yn, long len, double* out, Scra
   std::fill_n(acc, 3 * L, 0.0);
   for (long y = ylo; y <= yhi; ++y) {
     const std::size_t key0 = lattice_.index(xa, y);
-    for (long x = 0; x < len; ++x)
-      if (s.row_stamp[key0 + static_cast<std::size_t>(x)] != s.epoch) {
-        double r = 0.0;
-        row_value(y, xa + x, r, s);
+    // Row y's x-blurs over [span_lo, span_hi) are known this call: the dense box asks for the same
+    // columns at every node row, so each window row is checked once, not once per node row.
+    const auto yy = static_cast<std::size_t>(y);
+    if (!(s.span_epoch[yy] == s.epoch && s.span_lo[yy] <= xa && xa + len <= s.span_hi[yy])) {
+      for (long x = 0; x < len; ++x)
+        if (s.row_stamp[key0 + static_cast<std::size_t>(x)] != s.epoch) {
+          double r = 0.0;
+          row_value(y, xa + x, r, s);
+        }
+      if (s.span_epoch[yy] != s.epoch || xa + len < s.span_lo[yy] || s.span_hi[yy] < xa) {
+        if (s.span_epoch[yy] != s.epoch || len > s.span_hi[yy] - s.span_lo[yy]) {  // keep the longer span
+          s.span_lo[yy] = xa;
+          s.span_hi[yy] = xa + len;
+        }
+      } else {  // overlapping or adjacent: their union is known
+        s.span_lo[yy] = std::min(s.span_lo[yy], xa);
+        s.span_hi[yy] = std::max(s.span_hi[yy], xa + len);
       }
+      s.span_epoch[yy] = s.epoch;
+    }
     const double w = weights_[static_cast<std::size_t>(y - yn + half_)];
     double* a = acc + static_cast<std::size_t>(y / block_ - bya) * L;
     const double* rb = s.row_blur.data() + key0;
@@ -313,7 +334,7 @@ void LatticeKernelMixture::row_run(long xa, long yn, long len, double* out, Scra
       out[x] = exact_.log_density(lattice_.node(xn, yn), s.z, s.exact);
       continue;
     }
-    const double v = exact_.log_norm() - R + std::log(num) - std::log(den);
+    const double v = exact_.log_norm() - R + std::log(num) - log_den_[lattice_.index(xn, yn)];
     out[x] = std::isfinite(v) ? v : kNegInf;
   }
 }

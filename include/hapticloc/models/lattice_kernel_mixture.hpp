@@ -44,6 +44,8 @@ class LatticeKernelMixture {
     std::vector<double> row_ref;              // per node: the reference row_blur is relative to
     std::vector<double> run_acc;              // 3 x nx: per block row, the y-blur of a run of nodes
     std::vector<std::uint32_t> row_stamp;
+    std::vector<long> span_lo, span_hi;       // per lattice row: x-blurs known over [lo, hi) (row_run)
+    std::vector<std::uint32_t> span_epoch;
     std::uint32_t epoch = 0;
     const double* z = nullptr;                // the prepared measurement (double, for fallbacks)
     bool exact_only = false;                  // the measurement does not fit the float path
@@ -78,6 +80,7 @@ class LatticeKernelMixture {
   long half_ = 0, block_ = 1, nbx_ = 0, nby_ = 0;
   std::vector<double> weights_;           // A[|k - H|] for k = 0..2H
   std::vector<double> den_;               // per node
+  std::vector<double> log_den_;           // per node: log den_ (-inf where 0), measurement-independent
   std::vector<std::uint32_t> block_start_;  // pairs of block b: block_start_[b] .. block_start_[b + 1]
   std::vector<std::uint32_t> pair_node_;  // per pair (block order): its node
   std::vector<std::uint32_t> pair_member_;  // per pair (block order): position in exact_
