@@ -207,6 +207,42 @@ void LatticeKernelMixture::compute_block(std::size_t b, Scratch& s) const {
   s.cell_psi[cur] = run * scale;
 }
 
+double LatticeKernelMixture::window_dot(long y, long xn, long lo, long hi, const Scratch& s) const {
+  return Eigen::Map<const Eigen::VectorXd>(weights_.data() + (lo - xn + half_), hi - lo + 1)
+      .dot(Eigen::Map<const Eigen::VectorXd>(s.cell_psi.data() + lattice_.index(lo, y), hi - lo + 1));
+}
+
+void LatticeKernelMixture::row_span(long y, long xa, long len, Scratch& s) const {
+  // row_value at (xa .. xa + len - 1, y), the blocks that the span's windows meet made sure of
+  // once. Where all of them store psi unscaled or are empty (the common case) each x-blur is
+  // row_value's shared dot without its per-node block lookups: the same values, bit for bit.
+  const long lo = std::max(0L, xa - half_), hi = std::min(lattice_.nx - 1, xa + len - 1 + half_);
+  const long by = y / block_;
+  bool shared = true;
+  for (long bx = lo / block_; bx <= hi / block_; ++bx) {
+    const auto b = static_cast<std::size_t>(by * nbx_ + bx);
+    if (s.block_stamp[b] != s.epoch) compute_block(b, s);
+    shared = shared && (s.block_ref[b] == 0.0 || s.block_ref[b] == kInf);
+  }
+  const std::size_t key0 = lattice_.index(xa, y);
+  for (long x = 0; x < len; ++x) {
+    const std::size_t key = key0 + static_cast<std::size_t>(x);
+    if (s.row_stamp[key] == s.epoch) continue;
+    const long xn = xa + x;
+    if (!shared) {
+      double r = 0.0;
+      row_value(y, xn, r, s);
+      continue;
+    }
+    const long l = std::max(0L, xn - half_), h = std::min(lattice_.nx - 1, xn + half_);
+    double ref = kInf;  // as row_value: 0 if a block of this window holds pairs, else +inf and 0
+    for (long bx = l / block_; bx <= h / block_; ++bx) ref = std::min(ref, s.block_ref[static_cast<std::size_t>(by * nbx_ + bx)]);
+    s.row_stamp[key] = s.epoch;
+    s.row_blur[key] = ref == 0.0 ? window_dot(y, xn, l, h, s) : 0.0;
+    s.row_ref[key] = ref;
+  }
+}
+
 double LatticeKernelMixture::row_value(long y, long xn, double& row_ref, Scratch& s) const {
   // The x-blur at (xn, y) over the <= 3 blocks of row y that xn's window meets, relative to the
   // best of their references (row_ref), cached with row_ref per (xn, y): it depends on nothing else.
@@ -231,8 +267,7 @@ double LatticeKernelMixture::row_value(long y, long xn, double& row_ref, Scratch
   bool shared = row_ref == 0.0;
   for (long bx = bxa; bx <= bxb; ++bx) shared = shared && (ref[bx - bxa] == 0.0 || ref[bx - bxa] == kInf);
   if (shared) {
-    acc = Eigen::Map<const Eigen::VectorXd>(weights_.data() + (lo - xn + half_), hi - lo + 1)
-              .dot(Eigen::Map<const Eigen::VectorXd>(s.cell_psi.data() + lattice_.index(lo, y), hi - lo + 1));
+    acc = window_dot(y, xn, lo, hi, s);
     bxb = bxa - 1;  // skip the per-block loop
   }
   for (long bx = bxa; bx <= bxb && row_ref < kInf; ++bx) {
@@ -296,11 +331,7 @@ void LatticeKernelMixture::row_run(long xa, long yn, long len, double* out, Scra
     // columns at every node row, so each window row is checked once, not once per node row.
     const auto yy = static_cast<std::size_t>(y);
     if (!(s.span_epoch[yy] == s.epoch && s.span_lo[yy] <= xa && xa + len <= s.span_hi[yy])) {
-      for (long x = 0; x < len; ++x)
-        if (s.row_stamp[key0 + static_cast<std::size_t>(x)] != s.epoch) {
-          double r = 0.0;
-          row_value(y, xa + x, r, s);
-        }
+      row_span(y, xa, len, s);
       if (s.span_epoch[yy] != s.epoch || xa + len < s.span_lo[yy] || s.span_hi[yy] < xa) {
         if (s.span_epoch[yy] != s.epoch || len > s.span_hi[yy] - s.span_lo[yy]) {  // keep the longer span
           s.span_lo[yy] = xa;

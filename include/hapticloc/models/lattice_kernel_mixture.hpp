@@ -72,6 +72,8 @@ class LatticeKernelMixture {
  private:
   void compute_block(std::size_t b, Scratch& s) const;
   double row_value(long y, long xn, double& row_ref, Scratch& s) const;
+  void row_span(long y, long xa, long len, Scratch& s) const;
+  double window_dot(long y, long xn, long lo, long hi, const Scratch& s) const;
   double node_value(long xn, long yn, Scratch& s) const;
   void row_run(long xa, long yn, long len, double* out, Scratch& s) const;
 
