@@ -64,8 +64,11 @@ void add_analyze(CLI::App& app) {
     j["rank_energy_share"] = args->svd.rank_energy;
     j["uncentred"] = spectrum_json(r.uncentred);
     j["centred"] = spectrum_json(r.centred);
+    j["standardized"] = spectrum_json(r.standardized);
     j["paper_bump_middle_tip"] = {1.9361, 1.2055, 1.0716, 0.7418, 0.2446, 0.1883, 0.0664};
-    j["note"] = "uncentred = Gamma as in the paper; centred = each channel's grid mean removed. "
+    j["note"] = "uncentred = Gamma as built (Eq. 6 at each cell); centred = each channel's grid mean removed; "
+                "standardized = centred and each channel scaled to unit norm, the paper's form (its sigma^2 sum to "
+                "its 7 channels; a channel constant over the grid stays zero). "
                 "singular_vectors.csv holds the leading left singular vectors of the uncentred Gamma.";
     // Both files are complete before either is renamed into place.
     AtomicFile json_file(json_path);
@@ -93,12 +96,12 @@ void add_analyze(CLI::App& app) {
     csv_file.commit();
     std::printf("tactile SVD of %s (%zu channels) on a %zu x %zu grid of %.3g in cells, k = %zu\n", r.sensor.c_str(),
                 r.channels.size(), r.nx, r.ny, r.grid_step, args->svd.k);
-    for (const auto* which : {&r.uncentred, &r.centred}) {
-      std::printf("  %-10s sigma:", which == &r.uncentred ? "uncentred" : "centred");
+    for (const auto* which : {&r.uncentred, &r.centred, &r.standardized}) {
+      std::printf("  %-12s sigma:", which == &r.uncentred ? "uncentred" : which == &r.centred ? "centred" : "standardized");
       for (Eigen::Index i = 0; i < which->values.size(); ++i) std::printf(" %.4g", which->values(i));
-      std::printf("\n  %-10s sigma/sigma1:", "");
+      std::printf("\n  %-12s sigma/sigma1:", "");
       for (Eigen::Index i = 0; i < which->normalized.size(); ++i) std::printf(" %.4f", which->normalized(i));
-      std::printf("\n  %-10s rank %zu (sigma_i > %.3g sigma_1), %zu for %.0f%% of the energy\n", "", which->rank_tol,
+      std::printf("\n  %-12s rank %zu (sigma_i > %.3g sigma_1), %zu for %.0f%% of the energy\n", "", which->rank_tol,
                   args->svd.rank_rel_tol, which->rank_energy, 100 * args->svd.rank_energy);
     }
   });

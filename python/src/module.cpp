@@ -934,6 +934,7 @@ PYBIND11_MODULE(_hapticloc, m) {
     d["gamma"] = s.gamma;
     d["uncentred"] = spectrum_dict(s.uncentred);
     d["centred"] = spectrum_dict(s.centred);
+    d["standardized"] = spectrum_dict(s.standardized);
     d["left"] = s.left;
     d["right"] = s.right;
     return d;

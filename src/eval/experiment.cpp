@@ -137,6 +137,7 @@ ExperimentResult run_experiment(const ExperimentConfig& config) {
         const TactileSvd svd = tactile_svd(*map, config.svd_config);
         run.svd_uncentred = svd.uncentred;
         run.svd_centred = svd.centred;
+        run.svd_standardized = svd.standardized;
       }
       run.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - r0).count();
       res.runs.push_back(std::move(run));

@@ -87,6 +87,27 @@ std::vector<Finding> paper_findings(const ExperimentResult& r, SvdFindingThresho
       x.numbers = "sigma_4/sigma_1 " + f3(a) + ", sigma_last/sigma_1 " + f3(b) + " (sigma_4/sigma_last " + f3(a / b) + ")";
       out.push_back(x);
     }
+    {
+      Finding x{"6", f, "Four dominant tactile dimensions, in the paper's form of Gamma (Section III-D)",
+                "every seed's standardized spectrum (centred, unit-norm channels): sigma_4/sigma_1 >= " +
+                    f3(th.four_dominant.fourth_min) + " and sigma_5/sigma_1 <= " + f3(th.four_dominant.fifth_max),
+                "", false, true};
+      std::size_t n = 0, ok = 0;
+      std::string per_seed;
+      for (const auto& run : r.runs) {
+        const auto& s = run.svd_standardized.normalized;
+        if (run.feature != f || s.size() < 5) continue;
+        ++n;
+        ok += four_dominant(s, th.four_dominant) ? 1 : 0;
+        per_seed += (per_seed.empty() ? "" : "; ") + std::string("seed ") + std::to_string(run.seed) + ": " +
+                    f3(s(3)) + ", " + f3(s(4));
+      }
+      x.computable = n > 0;
+      x.holds = x.computable && ok == n;
+      x.numbers = std::to_string(ok) + " of " + std::to_string(n) + " seeds (sigma_4/sigma_1, sigma_5/sigma_1: " +
+                  per_seed + ")";
+      out.push_back(x);
+    }
   }
   return out;
 }

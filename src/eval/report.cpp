@@ -39,17 +39,20 @@ std::string num(double v) {
 
 std::vector<SvdAggregate> aggregate_svd(const std::vector<ExperimentRun>& runs) {
   std::vector<SvdAggregate> out;
+  const std::pair<const char*, SvdSpectrum ExperimentRun::*> forms[] = {{"uncentred", &ExperimentRun::svd_uncentred},
+                                                                        {"centred", &ExperimentRun::svd_centred},
+                                                                        {"standardized", &ExperimentRun::svd_standardized}};
   for (const auto& f : features_of(runs))
-    for (int centred = 0; centred < 2; ++centred) {
+    for (const auto& [form, member] : forms) {
       SvdAggregate a;
       a.feature = f;
-      a.centred = centred != 0;
+      a.form = form;
       const ExperimentRun* first = nullptr;
       std::vector<std::vector<double>> norm;
       std::vector<double> rt, re;
       for (const auto& run : runs) {
         if (run.feature != f) continue;
-        const auto& s = centred ? run.svd_centred : run.svd_uncentred;
+        const auto& s = run.*member;
         if (s.values.size() == 0) continue;
         if (!first) first = &run;
         norm.resize(std::max(norm.size(), static_cast<std::size_t>(s.normalized.size())));
@@ -59,7 +62,7 @@ std::vector<SvdAggregate> aggregate_svd(const std::vector<ExperimentRun>& runs) 
       }
       if (!first) continue;
       a.first_seed = first->seed;
-      a.first_values = centred ? first->svd_centred.values : first->svd_uncentred.values;
+      a.first_values = ((*first).*member).values;
       for (const auto& v : norm) a.normalized.push_back(stat_of(v));
       a.rank_tol = stat_of(rt);
       a.rank_energy = stat_of(re);
@@ -215,8 +218,10 @@ std::string render_results_markdown(const ExperimentResult& r, const ExperimentC
   if (c.svd) {
     md << "\n## Tactile SVD (Section III-D): sensor " << c.svd_config.sensor << ", " << c.svd_config.grid_step
        << " in grid, k = " << c.svd_config.k << "\n\n"
-       << "Γ = the Eq. 6 kNN mean of the sensor's channels at every cell over the map's bounds. *Uncentred* is Γ as in "
-          "the paper; *centred* removes each channel's grid mean. Rank: σ_i > " << c.svd_config.rank_rel_tol
+       << "Γ = the Eq. 6 kNN mean of the sensor's channels at every cell over the map's bounds. *Uncentred* is Γ as "
+          "built; *centred* removes each channel's grid mean; *standardized* also scales each channel to unit norm: the "
+          "paper's form (its σ² sum to its 7 channels, 7.000, and its σ_1²/7 = 0.54 rules out uncentred columns). Rank: "
+          "σ_i > " << c.svd_config.rank_rel_tol
        << "·σ_1 (numerical) and the fewest σ holding " << 100 * c.svd_config.rank_energy
        << " % of Σσ² (energy). Values are for seed " << c.seeds.front()
        << "; σ/σ_1 is the mean over seeds. The paper (bump, middle fingertip, 7 channels): 1.9361, 1.2055, 1.0716, "
@@ -228,8 +233,20 @@ std::string render_results_markdown(const ExperimentResult& r, const ExperimentC
       std::string vals, nv;
       for (Eigen::Index i = 0; i < a.first_values.size(); ++i) vals += (i ? ", " : "") + fmt("%.4g", a.first_values(i));
       for (std::size_t i = 0; i < a.normalized.size(); ++i) nv += (i ? ", " : "") + fmt("%.4f", a.normalized[i].mean);
-      md << "| " << a.feature << " | " << (a.centred ? "centred" : "uncentred") << " | " << vals << " | " << nv
-         << " | " << pm(a.rank_tol, "%.1f") << " | " << pm(a.rank_energy, "%.1f") << " |\n";
+      md << "| " << a.feature << " | " << a.form << " | " << vals << " | " << nv << " | " << pm(a.rank_tol, "%.1f")
+         << " | " << pm(a.rank_energy, "%.1f") << " |\n";
+    }
+    // The paper's form per seed, against its four-dominant shape (finding 6).
+    md << "\nStandardized (the paper's form) per seed; four dominant = σ_4/σ_1 ≥ " << fmt("%.2f", FourDominantShape{}.fourth_min)
+       << " and σ_5/σ_1 ≤ " << fmt("%.2f", FourDominantShape{}.fifth_max) << " (the paper: 0.383 and 0.126).\n\n"
+       << "| feature | seed | σ/σ_1 | four dominant |\n|---|---|---|---|\n";
+    for (const auto& run : r.runs) {
+      const auto& s = run.svd_standardized.normalized;
+      if (s.size() == 0) continue;
+      std::string nv;
+      for (Eigen::Index i = 0; i < s.size(); ++i) nv += (i ? " : " : "") + fmt("%.2f", s(i));
+      md << "| " << run.feature << " | " << run.seed << " | " << nv << " | " << (four_dominant(s) ? "yes" : "no")
+         << " |\n";
     }
   }
   md << "\n## Runs\n\n| feature | seed | training rows | test swipes | wall s |\n|---|---|---|---|---|\n";

@@ -30,6 +30,22 @@ SvdSpectrum svd_spectrum(const Eigen::MatrixXd& m, double rank_rel_tol, double r
   return s;
 }
 
+Eigen::MatrixXd standardize_columns(const Eigen::MatrixXd& gamma) {
+  Eigen::MatrixXd c = gamma.rowwise() - gamma.colwise().mean();
+  for (Eigen::Index j = 0; j < c.cols(); ++j) {
+    const double n = c.col(j).norm();
+    if (n > 1e-12 * gamma.col(j).norm() && std::isfinite(n))
+      c.col(j) /= n;
+    else
+      c.col(j).setZero();  // a constant channel: no information, no unit dimension of rounding noise
+  }
+  return c;
+}
+
+bool four_dominant(const Eigen::VectorXd& s, const FourDominantShape& shape) {
+  return s.size() >= 5 && s(3) >= shape.fourth_min && s(4) <= shape.fifth_max;
+}
+
 TactileSvd tactile_svd(const HapticMap& map, const TactileSvdConfig& cfg) {
   if (!(cfg.grid_step > 0) || !std::isfinite(cfg.grid_step)) throw ConfigError("SVD grid step must be > 0");
   if (cfg.k == 0 || cfg.k > map.size() || cfg.k > limits::kMaxK)
@@ -85,6 +101,7 @@ TactileSvd tactile_svd(const HapticMap& map, const TactileSvdConfig& cfg) {
   r.uncentred = svd_spectrum(r.gamma, cfg.rank_rel_tol, cfg.rank_energy);
   const Eigen::MatrixXd centred = r.gamma.rowwise() - r.gamma.colwise().mean();
   r.centred = svd_spectrum(centred, cfg.rank_rel_tol, cfg.rank_energy);
+  r.standardized = svd_spectrum(standardize_columns(r.gamma), cfg.rank_rel_tol, cfg.rank_energy);
   Eigen::BDCSVD<Eigen::MatrixXd> svd(r.gamma, Eigen::ComputeThinU | Eigen::ComputeThinV);
   // The thin U has min(cells, channels) columns: a grid of fewer cells than `vectors` has fewer vectors.
   const auto v = std::min({static_cast<Eigen::Index>(cfg.vectors), svd.matrixU().cols(), svd.matrixV().cols()});

@@ -35,7 +35,10 @@ TEST(QueryCli, StateAndGridThroughTheCli) {
   r = hapticloc::testing::run_cli("analyze --map " + d + "/m.hlmap --out " + d + "/an");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_THAT(hapticloc::testing::read_text(d + "/an/singular_vectors.csv"), ::testing::StartsWith("x,y,v1,v2,v3,v4\n"));
-  EXPECT_THAT(hapticloc::testing::read_text(d + "/an/analysis.json"), ::testing::HasSubstr("rank_energy"));
+  const std::string analysis = hapticloc::testing::read_text(d + "/an/analysis.json");
+  EXPECT_THAT(analysis, ::testing::HasSubstr("rank_energy"));
+  EXPECT_THAT(analysis, ::testing::HasSubstr("\"standardized\""));  // the paper's form (Section III-D)
+  EXPECT_THAT(r.out, ::testing::HasSubstr("standardized sigma:"));
 }
 
 }  // namespace

@@ -21,6 +21,9 @@ Stat mean_of(double v) {
 struct Table {
   std::map<std::string, std::map<std::string, double>> figures;  // model -> figure -> mean
   Eigen::VectorXd spectrum = (Eigen::VectorXd(8) << 1.0, 0.6, 0.5, 0.3, 0.1, 0.05, 0.03, 0.02).finished();
+  // Standardized (the paper's form), per seed: seed 1 and seed 2.
+  Eigen::VectorXd standardized1 = (Eigen::VectorXd(8) << 1.0, 0.62, 0.55, 0.38, 0.13, 0.10, 0.03, 0.02).finished();
+  Eigen::VectorXd standardized2 = (Eigen::VectorXd(8) << 1.0, 0.7, 0.6, 0.3, 0.2, 0.1, 0.03, 0.02).finished();
 
   // Every finding holds, each by a clear margin.
   Table() {
@@ -37,6 +40,7 @@ struct Table {
       run.feature = feature;
       run.seed = seed;
       run.svd_uncentred.normalized = spectrum;
+      run.svd_standardized.normalized = seed == 1 ? standardized1 : standardized2;
       r.runs.push_back(run);
     }
     for (const auto& [model, figs] : figures) {
@@ -58,7 +62,7 @@ std::map<std::string, Finding> by_id(const std::vector<Finding>& fs) {
 
 void expect_only_broken(const Table& t, const std::string& broken) {
   const auto f = by_id(paper_findings(t.result()));
-  ASSERT_EQ(f.size(), 5u);
+  ASSERT_EQ(f.size(), 6u);
   for (const auto& [id, x] : f) {
     EXPECT_TRUE(x.computable) << id;
     EXPECT_EQ(x.holds, id != broken) << "finding " << id << ": " << x.numbers;
@@ -68,7 +72,7 @@ void expect_only_broken(const Table& t, const std::string& broken) {
 TEST(PaperFindings, AllHoldOnATableThatMeetsEveryCriterion) {
   const Table t;
   const auto fs = paper_findings(t.result());
-  ASSERT_EQ(fs.size(), 5u);
+  ASSERT_EQ(fs.size(), 6u);
   for (const auto& f : fs) {
     EXPECT_EQ(f.feature, "bump");
     EXPECT_TRUE(f.computable) << f.id;
@@ -132,6 +136,24 @@ TEST(PaperFindings, Finding5FailsWithoutALongSmallTail) {
   EXPECT_TRUE(by_id(paper_findings(u.result(), loose))["5"].holds);
 }
 
+// Finding 6 holds only if every seed has the paper's shape; the bounds are inclusive (seed 2 sits on both).
+TEST(PaperFindings, Finding6FailsWhenOneSeedLacksTheFourDominantDimensions) {
+  Table t;
+  t.standardized2(3) = 0.29;  // sigma_4 too small on seed 2
+  expect_only_broken(t, "6");
+  EXPECT_NE(by_id(paper_findings(t.result()))["6"].numbers.find("1 of 2 seeds"), std::string::npos);
+  Table u;
+  u.standardized1(4) = 0.21;  // a fifth dimension on seed 1
+  expect_only_broken(u, "6");
+  SvdFindingThresholds loose;
+  loose.four_dominant.fifth_max = 0.25;
+  EXPECT_TRUE(by_id(paper_findings(u.result(), loose))["6"].holds);
+  Table none;
+  none.standardized1.resize(0);
+  none.standardized2.resize(0);
+  EXPECT_FALSE(by_id(paper_findings(none.result()))["6"].computable);
+}
+
 TEST(PaperFindings, AMissingModelOrFigureIsNotComputable) {
   Table t;
   t.figures.erase(O);
@@ -153,7 +175,7 @@ TEST(PaperFindings, OneSetPerFeatureInOrderOfFirstAppearance) {
   r.runs.insert(r.runs.end(), b.runs.begin(), b.runs.end());
   r.aggregates.insert(r.aggregates.end(), b.aggregates.begin(), b.aggregates.end());
   const auto fs = paper_findings(r);
-  ASSERT_EQ(fs.size(), 10u);
+  ASSERT_EQ(fs.size(), 12u);
   EXPECT_EQ(fs.front().feature, "snap");
   EXPECT_EQ(fs.back().feature, "bump");
 }

@@ -35,6 +35,7 @@ ExperimentResult small_result() {
     run.evaluation.test_swipes = 7;
     run.svd_uncentred = seed == 4 ? spectrum({2.0, 1.0, 0.5}, 3, 2) : spectrum({4.0, 1.0, 1.0}, 2, 1);
     run.svd_centred = spectrum({1.0, 0.5, 0.25}, 3, 3);
+    run.svd_standardized = seed == 4 ? spectrum({2.0, 1.2, 1.1, 0.8, 0.3}, 5, 4) : spectrum({2.0, 1.0, 0.8, 0.5, 0.45}, 5, 4);
     r.runs.push_back(run);
   }
   ModelAggregate a;
@@ -53,9 +54,12 @@ ExperimentResult small_result() {
 
 TEST(AggregateSvd, MeansOfTheNormalizedSpectrumAndRanksOverSeeds) {
   const auto a = aggregate_svd(small_result().runs);
-  ASSERT_EQ(a.size(), 2u);  // bump uncentred, bump centred
-  EXPECT_FALSE(a[0].centred);
-  EXPECT_TRUE(a[1].centred);
+  ASSERT_EQ(a.size(), 3u);  // bump uncentred, centred, standardized
+  EXPECT_EQ(a[0].form, "uncentred");
+  EXPECT_EQ(a[1].form, "centred");
+  EXPECT_EQ(a[2].form, "standardized");
+  EXPECT_EQ(a[2].first_values(4), 0.3);
+  EXPECT_DOUBLE_EQ(a[2].normalized[4].mean, (0.15 + 0.225) / 2);
   EXPECT_EQ(a[0].first_seed, 4u);
   EXPECT_EQ(a[0].first_values, (Eigen::VectorXd(3) << 2.0, 1.0, 0.5).finished());
   ASSERT_EQ(a[0].normalized.size(), 3u);
@@ -68,7 +72,7 @@ TEST(AggregateSvd, MeansOfTheNormalizedSpectrumAndRanksOverSeeds) {
   EXPECT_EQ(a[1].rank_energy.n, 2u);
   // Runs without an SVD contribute nothing.
   auto runs = small_result().runs;
-  for (auto& r : runs) r.svd_uncentred = r.svd_centred = {};
+  for (auto& r : runs) r.svd_uncentred = r.svd_centred = r.svd_standardized = {};
   EXPECT_TRUE(aggregate_svd(runs).empty());
 }
 
@@ -91,6 +95,10 @@ TEST(ResultsMarkdown, StatesTheConfigurationActuallyUsed) {
   EXPECT_THAT(md, HasSubstr("| bump | proprio | 0.123 ± 0.010 |"));
   EXPECT_THAT(md, HasSubstr("| bump | 4 | 123 | 7 |"));
   EXPECT_THAT(md, HasSubstr("| bump | uncentred | 2, 1, 0.5 | 1.0000, 0.3750, 0.2500 | 2.5 ± 0.5 | 1.5 ± 0.5 |"));
+  EXPECT_THAT(md, HasSubstr("| bump | standardized | 2, 1.2, 1.1, 0.8, 0.3 |"));
+  // The paper's form per seed, with its four-dominant verdict (sigma_4/sigma_1 >= 0.3, sigma_5/sigma_1 <= 0.2).
+  EXPECT_THAT(md, HasSubstr("| bump | 4 | 1.00 : 0.60 : 0.55 : 0.40 : 0.15 | yes |"));
+  EXPECT_THAT(md, HasSubstr("| bump | 5 | 1.00 : 0.50 : 0.40 : 0.25 : 0.23 | no |"));
   // The findings table is paper_findings' (here: not computable, the models are missing).
   EXPECT_THAT(md, HasSubstr("| 1 | bump | Tactile data helps (Fig. 9) |"));
   EXPECT_THAT(md, HasSubstr("| n/a |"));

@@ -125,35 +125,83 @@ TEST(TactileSvd, BadInputIsAClearError) {
   EXPECT_THROW(tactile_svd(*map, cfg), ConfigError);
 }
 
-// Issue 12: the paper's Gamma has sum sigma_i^2 = 7.000 for its 7 channels (1.9361^2 + ... +
-// 0.0664^2), i.e. unit-norm columns; its sigma_1^2 / 7 = 0.54 rules out uncentred columns dominated
-// by the mean (simulated: 0.78). So the paper's form is each channel's grid mean removed and the
-// column scaled to unit norm (the correlation matrix's eigenvalues are sigma_i^2).
-Eigen::VectorXd standardized_spectrum(const Eigen::MatrixXd& gamma) {
-  Eigen::MatrixXd c = gamma.rowwise() - gamma.colwise().mean();
-  for (Eigen::Index j = 0; j < c.cols(); ++j) c.col(j) /= c.col(j).norm();
-  const Eigen::VectorXd s = Eigen::BDCSVD<Eigen::MatrixXd>(c).singularValues();
-  return s / s(0);
+// Issue 12: the paper's form of Gamma, centred with unit-norm columns. By hand: column 0 centred is
+// (-1.5, -0.5, 0.5, 1.5) / sqrt(5) once scaled; column 1 = 2 * column 0 + 7 gives the same unit vector;
+// column 2 is constant (no information: stays zero); column 3 = (1, -1, -1, 1) / 2 is orthogonal to it.
+// So the columns are (u, u, 0, w): singular values sqrt(2), 1, 0, 0, and sum sigma^2 = 3 varying columns.
+TEST(TactileSvd, StandardizedFormOfAKnownMatrix) {
+  Eigen::MatrixXd g(4, 4);
+  g << 1, 9, 5, 1,  //
+      2, 11, 5, -1,  //
+      3, 13, 5, -1,  //
+      4, 15, 5, 1;
+  const Eigen::MatrixXd c = standardize_columns(g);
+  Eigen::Vector4d u(-1.5, -0.5, 0.5, 1.5);
+  u /= std::sqrt(5.0);
+  EXPECT_NEAR((c.col(0) - u).norm(), 0, 1e-12);
+  EXPECT_NEAR((c.col(1) - u).norm(), 0, 1e-12);
+  EXPECT_EQ(c.col(2), Eigen::Vector4d::Zero());  // constant: zero, not 0/0 or blown-up rounding noise
+  EXPECT_NEAR((c.col(3) - Eigen::Vector4d(0.5, -0.5, -0.5, 0.5)).norm(), 0, 1e-12);
+  const SvdSpectrum s = svd_spectrum(c, 1e-3, 0.99);
+  ASSERT_EQ(s.values.size(), 4);
+  EXPECT_NEAR(s.values(0), std::sqrt(2.0), 1e-12);
+  EXPECT_NEAR(s.values(1), 1.0, 1e-12);
+  EXPECT_NEAR(s.values(2), 0.0, 1e-12);
+  EXPECT_NEAR(s.values.squaredNorm(), 3.0, 1e-12);
+  EXPECT_EQ(s.rank_tol, 2u);
+  // A constant column that is not exactly representable still counts as constant.
+  Eigen::MatrixXd h = Eigen::MatrixXd::Constant(5, 1, 0.1);
+  EXPECT_EQ(standardize_columns(h), Eigen::MatrixXd::Zero(5, 1));
+  EXPECT_EQ(standardize_columns(Eigen::MatrixXd::Zero(3, 2)), Eigen::MatrixXd::Zero(3, 2));
 }
 
-Eigen::VectorXd simulated_bump_spectrum(double cap_radius_along) {
+TEST(TactileSvd, StandardizedSpectrumIsPartOfTheAnalysis) {
+  const auto map = rank2_map();
+  TactileSvdConfig cfg;
+  cfg.sensor = "s";
+  cfg.grid_step = 0.05;
+  cfg.k = 9;
+  const TactileSvd r = tactile_svd(*map, cfg);
+  ASSERT_EQ(r.standardized.values.size(), 5);
+  EXPECT_NEAR(r.standardized.values.squaredNorm(), 5.0, 1e-9);  // 5 varying channels, unit norm each
+  EXPECT_LE(r.standardized.rank_tol, 2u);                        // scaling columns keeps the rank
+  EXPECT_NEAR((r.standardized.values - svd_spectrum(standardize_columns(r.gamma), cfg.rank_rel_tol,
+                                                    cfg.rank_energy).values).norm(), 0, 1e-12);
+}
+
+TEST(TactileSvd, FourDominantShape) {
+  Eigen::VectorXd paper(7);
+  paper << 1.9361, 1.2055, 1.0716, 0.7418, 0.2446, 0.1883, 0.0664;
+  EXPECT_TRUE(four_dominant(paper / paper(0)));
+  Eigen::VectorXd three(5);
+  three << 1, 0.9, 0.6, 0.1, 0.05;
+  EXPECT_FALSE(four_dominant(three));
+  Eigen::VectorXd five(5);
+  five << 1, 0.9, 0.6, 0.4, 0.25;
+  EXPECT_FALSE(four_dominant(five));
+  EXPECT_TRUE(four_dominant(five, {0.3, 0.25}));
+  EXPECT_FALSE(four_dominant(Eigen::VectorXd::Ones(4)));  // too short to say
+}
+
+Eigen::VectorXd simulated_spectrum(const std::string& feature, std::uint64_t seed, double cap_radius_along) {
   sim::SimConfig cfg;
-  cfg.feature = "bump";
+  cfg.feature = feature;
   cfg.protocol.train_scans = 3;  // a small scan: ~12,500 rows
   cfg.hand.cap_radius_along = cap_radius_along;
-  const auto map = HapticMap::build(sim::SwipeSimulator(cfg, 5).training_corpus());
-  return standardized_spectrum(tactile_svd(*map).gamma);
+  const auto map = HapticMap::build(sim::SwipeSimulator(cfg, seed).training_corpus());
+  return tactile_svd(*map).standardized.normalized;
 }
 
 // Section III-D: four dominant dimensions (paper 1 : 0.62 : 0.55 : 0.38 : 0.13 ...). The fourth is
 // the twist torque of the R2 cap, curved more gently along the finger than across it; a spherical
 // cap (equal radii) cannot twist and leaves three.
 TEST(TactileSvd, SimulatedBumpHasTheFourDominantDimensionsOfThePaper) {
-  const Eigen::VectorXd s = simulated_bump_spectrum(sim::HandConfig{}.cap_radius_along);
-  ASSERT_EQ(s.size(), 8);
-  EXPECT_GE(s(3), 0.3) << s.transpose();
-  EXPECT_LE(s(4), 0.2) << s.transpose();
-  const Eigen::VectorXd sphere = simulated_bump_spectrum(sim::HandConfig{}.cap_radius);
+  for (std::uint64_t seed : {1, 5, 10}) {
+    const Eigen::VectorXd s = simulated_spectrum("bump", seed, sim::HandConfig{}.cap_radius_along);
+    ASSERT_EQ(s.size(), 8);
+    EXPECT_TRUE(four_dominant(s)) << "seed " << seed << ": " << s.transpose();
+  }
+  const Eigen::VectorXd sphere = simulated_spectrum("bump", 5, sim::HandConfig{}.cap_radius);
   EXPECT_LT(sphere(3), 0.2) << sphere.transpose();
 }
 

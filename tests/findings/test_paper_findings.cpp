@@ -29,10 +29,10 @@ void check_feature(const std::string& feature) {
   const ExperimentResult r = run_experiment(cfg);
   auto F = [&](const std::string& m, const std::string& k) { return fig(r, feature, m, k); };
 
-  // (1)-(5) by the library's criteria: the same paper_findings() that fills docs/results.md's "holds"
+  // (1)-(6) by the library's criteria: the same paper_findings() that fills docs/results.md's "holds"
   // column (tests/eval/test_findings.cpp checks those criteria on hand-made tables).
   const auto findings = paper_findings(r);
-  ASSERT_EQ(findings.size(), 5u);
+  ASSERT_EQ(findings.size(), 6u);
   for (const auto& f : findings) {
     EXPECT_TRUE(f.computable) << "finding " << f.id << " (" << feature << "): " << f.numbers;
     EXPECT_TRUE(f.holds) << "finding " << f.id << " (" << feature << "): " << f.claim << "; " << f.criterion << "; "

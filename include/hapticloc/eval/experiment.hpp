@@ -40,6 +40,7 @@ struct ExperimentRun {
   std::size_t train_rows = 0;
   Evaluation evaluation;
   SvdSpectrum svd_uncentred, svd_centred;  ///< empty unless config.svd
+  SvdSpectrum svd_standardized;            ///< the paper's form (TactileSvd::standardized); empty unless config.svd
   double wall_s = 0;                       ///< simulate + train + evaluate + SVD
 };
 

@@ -6,11 +6,12 @@
 #include <vector>
 
 #include "hapticloc/eval/experiment.hpp"
+#include "hapticloc/eval/tactile_svd.hpp"
 
 namespace hapticloc {
 
 struct Finding {
-  std::string id;         ///< "1".."5"
+  std::string id;         ///< "1".."6"
   std::string feature;    ///< "" for findings over all features
   std::string claim;      ///< the paper's statement
   std::string criterion;  ///< what is computed and compared
@@ -25,6 +26,8 @@ struct SvdFindingThresholds {
   /// free; the paper's middle fingertip: 0.7418 / 0.0664 = 11).
   double fourth_over_last_min = 3.0;
   double last_max = 0.1;     ///< sigma_last / sigma_1 below this: the tail is small
+  /// Finding 6: the paper's four dominant dimensions in its form of Gamma (standardized), every seed.
+  FourDominantShape four_dominant;
 };
 
 std::vector<Finding> paper_findings(const ExperimentResult& result, SvdFindingThresholds svd = {});

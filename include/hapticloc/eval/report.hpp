@@ -15,14 +15,15 @@ namespace hapticloc {
 /// The tactile SVD (Section III-D) of one feature over the seeds it ran with.
 struct SvdAggregate {
   std::string feature;
-  bool centred = false;
+  std::string form;                    ///< "uncentred", "centred" or "standardized" (the paper's form)
   std::uint64_t first_seed = 0;        ///< the seed of `first_values`
   Eigen::VectorXd first_values;        ///< singular values of the first run of the feature
   std::vector<Stat> normalized;        ///< sigma_i / sigma_1 over seeds, i = 0.. (longest spectrum)
   Stat rank_tol, rank_energy;          ///< SvdSpectrum::rank_tol / rank_energy over seeds
 };
 
-/// Per feature in order of first appearance: the uncentred, then the centred spectrum. Runs without
+/// Per feature in order of first appearance: the uncentred, the centred, then the standardized spectrum
+/// (the paper's form, TactileSvd::standardized). Runs without
 /// an SVD (empty spectra) contribute nothing; a feature with no SVD at all is left out.
 std::vector<SvdAggregate> aggregate_svd(const std::vector<ExperimentRun>& runs);
 

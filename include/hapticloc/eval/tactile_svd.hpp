@@ -4,9 +4,11 @@
 // say how many independent dimensions of tactile information the sensor carries (the paper:
 // 1.9361, 1.2055, 1.0716, 0.7418, 0.2446, 0.1883, 0.0664 for the middle fingertip on the bump).
 //
-// Gamma is analysed as the paper does, uncentred (the mean tactile vector is one of its
-// directions), and also with each channel's grid mean removed (the spread about the mean); both
-// spectra are reported. Pure functions over a const map: thread-safe.
+// Gamma is analysed in three forms: uncentred (the mean tactile vector is one of its directions),
+// centred (each channel's grid mean removed) and standardized, the paper's form: centred and each
+// column scaled to unit norm (its sigma_i^2 sum to 7.000 for its 7 channels, and its sigma_1^2 / 7 =
+// 0.54 rules out uncentred columns, where the mean direction dominates). Pure functions over a const
+// map: thread-safe.
 #include <cstddef>
 #include <string>
 #include <vector>
@@ -38,6 +40,22 @@ struct SvdSpectrum {
 /// BDCSVD of `m` (any shape). rank_rel_tol in (0, 1), rank_energy in (0, 1]; ConfigError otherwise.
 SvdSpectrum svd_spectrum(const Eigen::MatrixXd& m, double rank_rel_tol, double rank_energy);
 
+/// Gamma in the paper's form (Section III-D): each column's mean removed, then the column scaled to
+/// unit norm, so the sigma_i^2 of the result are the eigenvalues of the channels' correlation matrix
+/// over the grid and sum to the number of varying columns. A column that does not vary over the grid
+/// (centred norm <= 1e-12 times its uncentred norm, or zero) carries no information and stays all
+/// zero: it adds a zero singular value instead of blowing rounding noise up to a unit dimension.
+Eigen::MatrixXd standardize_columns(const Eigen::MatrixXd& gamma);
+
+/// The paper's shape of the standardized spectrum (Section III-D, bump: 1 : 0.62 : 0.55 : 0.38 : 0.13 :
+/// 0.10 : 0.03): four dominant dimensions, sigma_4/sigma_1 >= fourth_min and sigma_5/sigma_1 <= fifth_max.
+struct FourDominantShape {
+  double fourth_min = 0.3;
+  double fifth_max = 0.2;
+};
+/// Whether a normalized spectrum (sigma / sigma_1, largest first) has that shape; false with fewer than 5 values.
+bool four_dominant(const Eigen::VectorXd& normalized, const FourDominantShape& shape = {});
+
 struct TactileSvd {
   std::string sensor;
   std::vector<std::string> channels;  ///< the sensor's channel names, Gamma's column order
@@ -48,6 +66,7 @@ struct TactileSvd {
   Eigen::MatrixXd gamma;              ///< n x m: Eq. 6 at each cell (uncentred, as the paper)
   SvdSpectrum uncentred;              ///< spectrum of gamma (the paper's analysis)
   SvdSpectrum centred;                ///< spectrum of gamma minus its column means
+  SvdSpectrum standardized;           ///< spectrum of standardize_columns(gamma): the paper's form
   Eigen::MatrixXd left;               ///< n x vectors: leading left singular vectors of gamma (Fig. 8)
   Eigen::MatrixXd right;              ///< m x vectors: the matching channel-space directions
 };
