@@ -149,6 +149,20 @@ TEST(TactileSvd, StandardizedFormOfAKnownMatrix) {
   EXPECT_NEAR(s.values(2), 0.0, 1e-12);
   EXPECT_NEAR(s.values.squaredNorm(), 3.0, 1e-12);
   EXPECT_EQ(s.rank_tol, 2u);
+  // Invariant to each channel's unknown gain and offset (the paper's uncalibrated voltages), not to
+  // mixing channels: the form depends on how the load cell's gauges couple the loads (docs/simulator.md).
+  Eigen::MatrixXd scaled = g;
+  scaled.col(0) = -0.5 * g.col(0).array() + 3.0;  // a negative gain flips the column's sign only
+  scaled.col(3) *= 40.0;
+  const Eigen::MatrixXd cs = standardize_columns(scaled);
+  EXPECT_NEAR((cs.col(0) + c.col(0)).norm(), 0, 1e-12);
+  EXPECT_NEAR((cs.col(3) - c.col(3)).norm(), 0, 1e-12);
+  Eigen::MatrixXd mixed = g;
+  mixed.col(0) = 0.8 * g.col(0) + 0.6 * g.col(3);
+  mixed.col(3) = -0.6 * g.col(0) + 0.8 * g.col(3);
+  const SvdSpectrum sm = svd_spectrum(standardize_columns(mixed), 1e-3, 0.99);
+  EXPECT_GT((sm.values - s.values).norm(), 0.05) << sm.values.transpose();
+  EXPECT_NEAR(sm.values.squaredNorm(), 3.0, 1e-12);
   // A constant column that is not exactly representable still counts as constant.
   Eigen::MatrixXd h = Eigen::MatrixXd::Constant(5, 1, 0.1);
   EXPECT_EQ(standardize_columns(h), Eigen::MatrixXd::Zero(5, 1));
