@@ -248,6 +248,8 @@ def test_tactile_svd_gives_images(bump_map):
     assert s["left"].shape == (s["nx"] * s["ny"], 4)
     v = s["uncentred"]["values"]
     assert np.all(np.diff(v) <= 0) and v[0] > 0
+    # The paper's form (centred, unit-norm channels): its squared singular values sum to the channel count.
+    assert np.sum(s["standardized"]["values"] ** 2) == pytest.approx(len(s["channels"]), rel=1e-9)
 
 
 # ---- errors are exceptions
