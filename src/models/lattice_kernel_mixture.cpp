@@ -22,6 +22,9 @@ constexpr double kMaxScaled = 1e15;
 // Relative psi below exp(-kFloatFloor) is clamped there (compute_block); exp(-80) = 1.8e-35 is a
 // normal float.
 constexpr float kFloatFloor = 80.0f;
+// Blocks whose best pair's scaled |z - z_i|^2 is at most this store psi unscaled (compute_block):
+// exp(-(400 + kFloatFloor)) and sums of such values stay far inside double's range.
+constexpr float kCommonRange = 400.0f;
 
 // dz2[j] = sum_c (zq[c] - zt[c * stride + j])^2 for j < len: channel-major, so the inner loop runs
 // over pairs in SIMD lanes.
@@ -117,6 +120,8 @@ LatticeKernelMixture::LatticeKernelMixture(ExactKernelMixture exact, StateLattic
       const double w = weights_[static_cast<std::size_t>(y - yn + half_)];
       for (long xn = 0; xn < nx; ++xn) den_[lattice_.index(xn, yn)] += w * rows[lattice_.index(xn, y)];
     }
+  log_den_.resize(den_.size());
+  for (std::size_t c = 0; c < den_.size(); ++c) log_den_[c] = den_[c] > 0.0 ? std::log(den_[c]) : kNegInf;
 }
 
 double LatticeKernelMixture::rounding_bound() const {
@@ -136,6 +141,9 @@ LatticeKernelMixture::Scratch LatticeKernelMixture::make_scratch() const {
   s.row_ref.assign(lattice_.nodes(), kInf);
   s.run_acc.assign(3 * static_cast<std::size_t>(lattice_.nx), 0.0);
   s.row_stamp.assign(lattice_.nodes(), 0);
+  s.span_lo.assign(static_cast<std::size_t>(lattice_.ny), 0);
+  s.span_hi.assign(static_cast<std::size_t>(lattice_.ny), 0);
+  s.span_epoch.assign(static_cast<std::size_t>(lattice_.ny), 0);
   return s;
 }
 
@@ -150,6 +158,7 @@ void LatticeKernelMixture::prepare(const double* z, Scratch& s) const {
   if (++s.epoch == 0) {  // wrapped: clear the stamps once every 2^32 calls
     std::fill(s.block_stamp.begin(), s.block_stamp.end(), 0u);
     std::fill(s.row_stamp.begin(), s.row_stamp.end(), 0u);
+    std::fill(s.span_epoch.begin(), s.span_epoch.end(), 0u);
     s.epoch = 1;
   }
 }
@@ -171,7 +180,13 @@ void LatticeKernelMixture::compute_block(std::size_t b, Scratch& s) const {
   squared_distances(zt_.data() + j0, n, s.zq.data(), d, len, dz2);
   Eigen::Map<Eigen::ArrayXf> t(dz2, static_cast<Eigen::Index>(len));
   const float ref = t.minCoeff();
-  s.block_ref[b] = ref;
+  // A block whose best pair has psi >= exp(-kCommonRange) stores psi itself (reference 0, one
+  // multiply per pair), so rows and nodes whose blocks all do sum without a rescaling exp. Others
+  // keep their best pair as reference (psi spans ~1000 nats). The choice depends on the block and
+  // the measurement only, never on which nodes were asked for: values do not depend on the batch.
+  const bool common = ref <= kCommonRange;
+  const double scale = common ? std::exp(-static_cast<double>(ref)) : 1.0;
+  s.block_ref[b] = common ? 0.0 : static_cast<double>(ref);
   // psi / exp(-ref), in (0, 1]. Below exp(-kFloatFloor) a pair adds nothing at this block's scale
   // (< 1e-30 of its best pair, times at most 1 / A[H]^2 for the blur), and the clamp keeps exp's
   // results out of float's subnormal range, which the FPU handles ~100x slower.
@@ -183,13 +198,49 @@ void LatticeKernelMixture::compute_block(std::size_t b, Scratch& s) const {
   double run = 0.0;
   for (std::size_t j = 0; j < len; ++j) {
     if (node[j] != cur) {
-      s.cell_psi[cur] = run;
+      s.cell_psi[cur] = run * scale;
       cur = node[j];
       run = 0.0;
     }
     run += static_cast<double>(dz2[j]);
   }
-  s.cell_psi[cur] = run;
+  s.cell_psi[cur] = run * scale;
+}
+
+double LatticeKernelMixture::window_dot(long y, long xn, long lo, long hi, const Scratch& s) const {
+  return Eigen::Map<const Eigen::VectorXd>(weights_.data() + (lo - xn + half_), hi - lo + 1)
+      .dot(Eigen::Map<const Eigen::VectorXd>(s.cell_psi.data() + lattice_.index(lo, y), hi - lo + 1));
+}
+
+void LatticeKernelMixture::row_span(long y, long xa, long len, Scratch& s) const {
+  // row_value at (xa .. xa + len - 1, y), the blocks that the span's windows meet made sure of
+  // once. Where all of them store psi unscaled or are empty (the common case) each x-blur is
+  // row_value's shared dot without its per-node block lookups: the same values, bit for bit.
+  const long lo = std::max(0L, xa - half_), hi = std::min(lattice_.nx - 1, xa + len - 1 + half_);
+  const long by = y / block_;
+  bool shared = true;
+  for (long bx = lo / block_; bx <= hi / block_; ++bx) {
+    const auto b = static_cast<std::size_t>(by * nbx_ + bx);
+    if (s.block_stamp[b] != s.epoch) compute_block(b, s);
+    shared = shared && (s.block_ref[b] == 0.0 || s.block_ref[b] == kInf);
+  }
+  const std::size_t key0 = lattice_.index(xa, y);
+  for (long x = 0; x < len; ++x) {
+    const std::size_t key = key0 + static_cast<std::size_t>(x);
+    if (s.row_stamp[key] == s.epoch) continue;
+    const long xn = xa + x;
+    if (!shared) {
+      double r = 0.0;
+      row_value(y, xn, r, s);
+      continue;
+    }
+    const long l = std::max(0L, xn - half_), h = std::min(lattice_.nx - 1, xn + half_);
+    double ref = kInf;  // as row_value: 0 if a block of this window holds pairs, else +inf and 0
+    for (long bx = l / block_; bx <= h / block_; ++bx) ref = std::min(ref, s.block_ref[static_cast<std::size_t>(by * nbx_ + bx)]);
+    s.row_stamp[key] = s.epoch;
+    s.row_blur[key] = ref == 0.0 ? window_dot(y, xn, l, h, s) : 0.0;
+    s.row_ref[key] = ref;
+  }
 }
 
 double LatticeKernelMixture::row_value(long y, long xn, double& row_ref, Scratch& s) const {
@@ -201,7 +252,8 @@ double LatticeKernelMixture::row_value(long y, long xn, double& row_ref, Scratch
     return s.row_blur[key];
   }
   const long lo = std::max(0L, xn - half_), hi = std::min(lattice_.nx - 1, xn + half_);
-  const long by = y / block_, bxa = lo / block_, bxb = hi / block_;
+  const long by = y / block_, bxa = lo / block_;
+  long bxb = hi / block_;
   double ref[3];
   row_ref = kInf;
   for (long bx = bxa; bx <= bxb; ++bx) {
@@ -211,6 +263,13 @@ double LatticeKernelMixture::row_value(long y, long xn, double& row_ref, Scratch
     row_ref = std::min(row_ref, s.block_ref[b]);
   }
   double acc = 0.0;
+  // Every block of the window unscaled (reference 0) or empty (its cells cleared): one dot.
+  bool shared = row_ref == 0.0;
+  for (long bx = bxa; bx <= bxb; ++bx) shared = shared && (ref[bx - bxa] == 0.0 || ref[bx - bxa] == kInf);
+  if (shared) {
+    acc = window_dot(y, xn, lo, hi, s);
+    bxb = bxa - 1;  // skip the per-block loop
+  }
   for (long bx = bxa; bx <= bxb && row_ref < kInf; ++bx) {
     const double e = ref[bx - bxa] - row_ref;
     if (!(e < kMaxExponent)) continue;  // empty block (+inf) or below double range
@@ -252,7 +311,7 @@ double LatticeKernelMixture::node_value(long xn, long yn, Scratch& s) const {
     }
   }
   if (!(den > 0.0) || !(num > kUnderflow * den)) return exact_.log_density(lattice_.node(xn, yn), s.z, s.exact);
-  const double v = exact_.log_norm() - R + std::log(num) - std::log(den);
+  const double v = exact_.log_norm() - R + std::log(num) - log_den_[lattice_.index(xn, yn)];
   return std::isfinite(v) ? v : kNegInf;
 }
 
@@ -268,11 +327,22 @@ void LatticeKernelMixture::row_run(long xa, long yn, long len, double* out, Scra
   std::fill_n(acc, 3 * L, 0.0);
   for (long y = ylo; y <= yhi; ++y) {
     const std::size_t key0 = lattice_.index(xa, y);
-    for (long x = 0; x < len; ++x)
-      if (s.row_stamp[key0 + static_cast<std::size_t>(x)] != s.epoch) {
-        double r = 0.0;
-        row_value(y, xa + x, r, s);
+    // Row y's x-blurs over [span_lo, span_hi) are known this call: the dense box asks for the same
+    // columns at every node row, so each window row is checked once, not once per node row.
+    const auto yy = static_cast<std::size_t>(y);
+    if (!(s.span_epoch[yy] == s.epoch && s.span_lo[yy] <= xa && xa + len <= s.span_hi[yy])) {
+      row_span(y, xa, len, s);
+      if (s.span_epoch[yy] != s.epoch || xa + len < s.span_lo[yy] || s.span_hi[yy] < xa) {
+        if (s.span_epoch[yy] != s.epoch || len > s.span_hi[yy] - s.span_lo[yy]) {  // keep the longer span
+          s.span_lo[yy] = xa;
+          s.span_hi[yy] = xa + len;
+        }
+      } else {  // overlapping or adjacent: their union is known
+        s.span_lo[yy] = std::min(s.span_lo[yy], xa);
+        s.span_hi[yy] = std::max(s.span_hi[yy], xa + len);
       }
+      s.span_epoch[yy] = s.epoch;
+    }
     const double w = weights_[static_cast<std::size_t>(y - yn + half_)];
     double* a = acc + static_cast<std::size_t>(y / block_ - bya) * L;
     const double* rb = s.row_blur.data() + key0;
@@ -295,7 +365,7 @@ void LatticeKernelMixture::row_run(long xa, long yn, long len, double* out, Scra
       out[x] = exact_.log_density(lattice_.node(xn, yn), s.z, s.exact);
       continue;
     }
-    const double v = exact_.log_norm() - R + std::log(num) - std::log(den);
+    const double v = exact_.log_norm() - R + std::log(num) - log_den_[lattice_.index(xn, yn)];
     out[x] = std::isfinite(v) ? v : kNegInf;
   }
 }

@@ -8,8 +8,10 @@
 //   den = the same blur of the pair counts (measurement-independent, precomputed),
 //   log p = -(d/2) log(2 pi sigma_t) + log(num) - log(den),  psi_i = exp(-|z - z_i|^2 / (2 sigma_t)).
 // psi spans hundreds of nats over a map, so it is kept relative to a reference per block of
-// (H+1) x (H+1) nodes (the block's best pair), and sums are taken per block and rescaled; psi is
-// computed only for the blocks that the nodes asked for touch, once per measurement.
+// (H+1) x (H+1) nodes: none (psi itself) for the blocks whose best pair has psi >= exp(-400), so
+// sums across them need no rescaling, else the block's best pair; sums are taken per block and
+// rescaled where references differ; psi is computed only for the blocks that the nodes asked for
+// touch, once per measurement.
 //
 // Approximation (docs/models.md): moving a pair by at most h/sqrt(2) changes its log phi by at most
 // (r h/sqrt(2) + h^2/4) / sigma_x; rounding errors are zero-mean, so the mixture is, on average, Eq. 9
@@ -36,12 +38,14 @@ class LatticeKernelMixture {
     std::vector<float> zq;                    // the measurement, centred and scaled like the pairs
     std::vector<float> dz2;                   // per pair, for the blocks computed this call
     std::vector<double> cell_psi;             // per node: sum of psi / exp(-ref) of its block
-    std::vector<double> block_ref;            // per block: min scaled |z - z_i|^2, +inf if empty
+    std::vector<double> block_ref;            // per block: the reference its cell_psi is relative to, +inf if empty
     std::vector<std::uint32_t> block_stamp;   // == epoch: block computed this call
     std::vector<double> row_blur;             // per node: the x-blur of its row (see row_value)
     std::vector<double> row_ref;              // per node: the reference row_blur is relative to
     std::vector<double> run_acc;              // 3 x nx: per block row, the y-blur of a run of nodes
     std::vector<std::uint32_t> row_stamp;
+    std::vector<long> span_lo, span_hi;       // per lattice row: x-blurs known over [lo, hi) (row_run)
+    std::vector<std::uint32_t> span_epoch;
     std::uint32_t epoch = 0;
     const double* z = nullptr;                // the prepared measurement (double, for fallbacks)
     bool exact_only = false;                  // the measurement does not fit the float path
@@ -68,6 +72,8 @@ class LatticeKernelMixture {
  private:
   void compute_block(std::size_t b, Scratch& s) const;
   double row_value(long y, long xn, double& row_ref, Scratch& s) const;
+  void row_span(long y, long xa, long len, Scratch& s) const;
+  double window_dot(long y, long xn, long lo, long hi, const Scratch& s) const;
   double node_value(long xn, long yn, Scratch& s) const;
   void row_run(long xa, long yn, long len, double* out, Scratch& s) const;
 
@@ -76,6 +82,7 @@ class LatticeKernelMixture {
   long half_ = 0, block_ = 1, nbx_ = 0, nby_ = 0;
   std::vector<double> weights_;           // A[|k - H|] for k = 0..2H
   std::vector<double> den_;               // per node
+  std::vector<double> log_den_;           // per node: log den_ (-inf where 0), measurement-independent
   std::vector<std::uint32_t> block_start_;  // pairs of block b: block_start_[b] .. block_start_[b + 1]
   std::vector<std::uint32_t> pair_node_;  // per pair (block order): its node
   std::vector<std::uint32_t> pair_member_;  // per pair (block order): position in exact_
