@@ -167,6 +167,7 @@ FittedExperimentResult run_fitted_experiment(const FittedExperimentConfig& confi
         const TactileSvd svd = tactile_svd(*map, xc.svd_config);
         d.svd_uncentred = svd.uncentred;
         d.svd_centred = svd.centred;
+        d.svd_standardized = svd.standardized;
       }
       const double defaults_s = seconds_since(r0);
       const auto f0 = std::chrono::steady_clock::now();
@@ -246,7 +247,7 @@ std::string render_fitted_section(const FittedExperimentResult& r, const FittedE
        << c.fit.max_rows_per_fold << " rows, " << c.fit.max_swipes_per_fold << " swipes and " << c.fit.max_steps_per_fold
        << " filter steps per fold and candidate; docs/models.md, \"Fitting\"); each model (" << models
        << ") uses its own fitted values. The simulator is the same as for the defaults: nothing was tuned to make a "
-       << "finding hold. Finding 5 (the tactile SVD, with its own k on the same map) does not depend on the fit. The "
+       << "finding hold. Findings 5 and 6 (the tactile SVD, with its own k on the same map) do not depend on the fit. The "
        << "findings and figures are computed by the same code as the defaults' tables (`paper_findings`, "
        << "`summary_figures`).";
   }
