@@ -14,7 +14,9 @@ SvdSpectrum svd_spectrum(const Eigen::MatrixXd& m, double rank_rel_tol, double r
   if (!(rank_energy > 0 && rank_energy <= 1)) throw ConfigError("SVD energy share must be in (0, 1]");
   SvdSpectrum s;
   if (m.size() == 0) return s;
-  Eigen::BDCSVD<Eigen::MatrixXd> svd(m);
+  // JacobiSVD (QR-preconditioned): as accurate for these few-column matrices, and a third of
+  // BDCSVD's compile time (BDCSVD instantiates JacobiSVD too).
+  Eigen::JacobiSVD<Eigen::MatrixXd> svd(m);
   s.values = svd.singularValues();
   const double s1 = s.values.size() ? s.values(0) : 0.0;
   s.normalized = s1 > 0 ? Eigen::VectorXd(s.values / s1) : Eigen::VectorXd::Zero(s.values.size());
@@ -102,7 +104,7 @@ TactileSvd tactile_svd(const HapticMap& map, const TactileSvdConfig& cfg) {
   const Eigen::MatrixXd centred = r.gamma.rowwise() - r.gamma.colwise().mean();
   r.centred = svd_spectrum(centred, cfg.rank_rel_tol, cfg.rank_energy);
   r.standardized = svd_spectrum(standardize_columns(r.gamma), cfg.rank_rel_tol, cfg.rank_energy);
-  Eigen::BDCSVD<Eigen::MatrixXd> svd(r.gamma, Eigen::ComputeThinU | Eigen::ComputeThinV);
+  Eigen::JacobiSVD<Eigen::MatrixXd> svd(r.gamma, Eigen::ComputeThinU | Eigen::ComputeThinV);
   // The thin U has min(cells, channels) columns: a grid of fewer cells than `vectors` has fewer vectors.
   const auto v = std::min({static_cast<Eigen::Index>(cfg.vectors), svd.matrixU().cols(), svd.matrixV().cols()});
   r.left = svd.matrixU().leftCols(v);

@@ -37,7 +37,7 @@ struct SvdSpectrum {
   std::size_t rank_energy = 0; ///< smallest r with sum_{i<=r} sigma_i^2 >= rank_energy * sum sigma^2
 };
 
-/// BDCSVD of `m` (any shape). rank_rel_tol in (0, 1), rank_energy in (0, 1]; ConfigError otherwise.
+/// Singular values of `m` (any shape; Eigen's QR-preconditioned JacobiSVD). rank_rel_tol in (0, 1), rank_energy in (0, 1]; ConfigError otherwise.
 SvdSpectrum svd_spectrum(const Eigen::MatrixXd& m, double rank_rel_tol, double rank_energy);
 
 /// Gamma in the paper's form (Section III-D): each column's mean removed, then the column scaled to
