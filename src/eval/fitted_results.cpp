@@ -273,11 +273,11 @@ std::string render_fitted_section(const FittedExperimentResult& r, const FittedE
       if (ff[i].computable && !ff[i].holds) (fd[i].holds ? lost : never) += "\n  - " + name;
       if (ff[i].computable && ff[i].holds && fd[i].computable && !fd[i].holds) gained += "\n  - " + name;
     }
-    md << "**Does not reproduce with fitted parameters";
-    if (lost.empty() && never.empty()) md << ":** none; every finding that is computable holds with fitted values.\n";
-    else md << ":**" << lost << never << "\n";
-    if (!lost.empty() && never.empty()) md << "\nEach of these holds with the paper's defaults on the same runs.\n";
-    if (!never.empty()) md << "\nSome of these do not hold with the paper's defaults either (see the table).\n";
+    md << "**Findings of the paper that do not reproduce with fitted parameters** (they hold with the paper's defaults "
+          "on the same runs):"
+       << (lost.empty() ? " none." : lost) << "\n";
+    if (!never.empty())
+      md << "\n**Not reproduced with either** (they do not hold with the paper's defaults either):" << never << "\n";
     if (!gained.empty()) md << "\nHolds with fitted parameters but not with the defaults:" << gained << "\n";
     if (xc.seeds.size() == 1)
       md << "\nOne seed only: the spread over seeds is not measured here (the defaults' section above gives it, the "

@@ -118,7 +118,7 @@ TEST(FittedResults, SectionCarriesTheFittedValuesAndIsReplacedInPlace) {
   EXPECT_EQ(section.rfind(kFittedSectionBegin, 0), 0u);
   EXPECT_NE(section.find(kFittedSectionEnd), std::string::npos);
   EXPECT_NE(section.find("## Findings with fitted parameters"), std::string::npos);
-  EXPECT_NE(section.find("Does not reproduce with fitted parameters"), std::string::npos);
+  EXPECT_NE(section.find("Findings of the paper that do not reproduce with fitted parameters"), std::string::npos);
   EXPECT_NE(section.find("| 1 | bump | Tactile data helps (Fig. 9)"), std::string::npos);
   // Every fitted value appears in its row, as fitted (k, floor, Q, re-draw of both models).
   for (const auto& v : t.result.fits[0].fitted.values) {
