@@ -105,12 +105,16 @@ AtomicFile::AtomicFile(std::string path, bool binary) : path_(std::move(path)) {
     return;
   }
   tmp_ = path_ + ".tmp." + std::to_string(::getpid());
+  // Registered before it exists: a signal between creating and registering would leave it behind
+  // (the handler's unlink of a name not yet created is harmless).
+  slot_ = register_temporary(tmp_);
   out_.open(tmp_, std::ios::out | std::ios::trunc | std::ios::binary);
   if (!out_) {
     const int err = errno;
+    unregister_temporary(slot_);
+    slot_ = -1;
     throw OutputError(path_, "cannot write (temporary " + tmp_ + "): " + errno_text(err));
   }
-  slot_ = register_temporary(tmp_);
 }
 
 AtomicFile::~AtomicFile() {
