@@ -41,6 +41,15 @@ std::shared_ptr<const HapticMap> rank2_map() {
   return HapticMap::build(c);
 }
 
+// The grid the rank-2 map is analysed on (20 x 20 cells of 0.05 in, Eq. 6 over 9 neighbours).
+TactileSvdConfig rank2_config() {
+  TactileSvdConfig cfg;
+  cfg.sensor = "s";
+  cfg.grid_step = 0.05;
+  cfg.k = 9;
+  return cfg;
+}
+
 TEST(SvdSpectrum, RanksOfAKnownMatrix) {
   Eigen::MatrixXd m = Eigen::MatrixXd::Zero(6, 3);
   m(0, 0) = 4;
@@ -76,10 +85,7 @@ TEST(TactileSvd, GridOfFewerCellsThanVectorsKeepsOnlyTheVectorsThatExist) {
 
 TEST(TactileSvd, SyntheticMapHasItsKnownRank) {
   const auto map = rank2_map();
-  TactileSvdConfig cfg;
-  cfg.sensor = "s";
-  cfg.grid_step = 0.05;
-  cfg.k = 9;
+  const TactileSvdConfig cfg = rank2_config();
   const TactileSvd r = tactile_svd(*map, cfg);
   EXPECT_EQ(r.nx, 20u);
   EXPECT_EQ(r.ny, 20u);
@@ -171,10 +177,7 @@ TEST(TactileSvd, StandardizedFormOfAKnownMatrix) {
 
 TEST(TactileSvd, StandardizedSpectrumIsPartOfTheAnalysis) {
   const auto map = rank2_map();
-  TactileSvdConfig cfg;
-  cfg.sensor = "s";
-  cfg.grid_step = 0.05;
-  cfg.k = 9;
+  const TactileSvdConfig cfg = rank2_config();
   const TactileSvd r = tactile_svd(*map, cfg);
   ASSERT_EQ(r.standardized.values.size(), 5);
   EXPECT_NEAR(r.standardized.values.squaredNorm(), 5.0, 1e-9);  // 5 varying channels, unit norm each
