@@ -187,9 +187,9 @@ void LatticeKernelMixture::compute_block(std::size_t b, Scratch& s) const {
   const bool common = ref <= kCommonRange;
   const double scale = common ? std::exp(-static_cast<double>(ref)) : 1.0;
   s.block_ref[b] = common ? 0.0 : static_cast<double>(ref);
-  // psi / exp(-ref), in (0, 1]. Below exp(-kFloatFloor) a pair adds nothing at this block's scale
-  // (< 1e-30 of its best pair, times at most 1 / A[H]^2 for the blur), and the clamp keeps exp's
-  // results out of float's subnormal range, which the FPU handles ~100x slower.
+  // psi / exp(-ref), in (0, 1], floored at exp(-kFloatFloor) = 1.8e-35: a pair below it counts at
+  // the floor, a bias under 1e-30 of the block's best pair even after the blur's 1 / A[H]^2. The
+  // floor keeps exp's results out of float's subnormal range, which the FPU handles ~100x slower.
   t = (ref - t).max(-kFloatFloor).exp();
   // Pairs are sorted by node: sum each node's run in a register, then store once (a += through
   // memory would wait on the previous store of the same node).
