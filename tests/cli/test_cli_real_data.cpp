@@ -81,6 +81,13 @@ TEST_F(RealSensor, FitResultsWritesTheRecordingsSectionInPlace) {
   const auto bad = run_cli("fit-results --features '' --real-train '" + d + "/train.csv' --out '" + d + "/x.md'");
   EXPECT_EQ(bad.exit_code, 2);
   EXPECT_NE(bad.err.find("--real-train and --real-test go together"), std::string::npos) << bad.err;
+  // --out naming the recording's own test log is refused before anything is read or written.
+  const std::string before = read_text(d + "/test.csv");
+  const auto over = run_cli("fit-results --features '' --real-train '" + d + "/train.csv' --real-test '" + d +
+                            "/test.csv' --out '" + d + "/test.csv'");
+  EXPECT_EQ(over.exit_code, 2);
+  EXPECT_NE(over.err.find("refusing to overwrite an input"), std::string::npos) << over.err;
+  EXPECT_EQ(read_text(d + "/test.csv"), before);
 }
 
 TEST_F(RealSensor, ImporterSplitsPassesIntoTrainAndTest) {
