@@ -79,6 +79,11 @@ void add_fit_results(CLI::App& app) {
     if (!args->real_train.empty()) {
       require_input_file(args->real_train);
       require_input_file(args->real_test);
+      refuse_outputs_over_inputs({{"--out", args->out}},
+                                 {{"--real-train", args->real_train},
+                                  {"--real-train's sidecar", sidecar_path(args->real_train)},
+                                  {"--real-test", args->real_test},
+                                  {"--real-test's sidecar", sidecar_path(args->real_test)}});
       RealRecording rec;
       rec.label = args->real_label;
       rec.models = split_list(args->real_models);
