@@ -38,8 +38,9 @@ if [ "${HAPTICLOC_SKIP_ASAN:-0}" != "1" ]; then
   # than -O2 -g, which is most of this stage.
   cmake -S "$here" -B "$asan" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DHAPTICLOC_SANITIZE=ON \
         -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" -DHAPTICLOC_BUILD_BENCH=OFF -DHAPTICLOC_BUILD_PYTHON=OFF \
-        -DHAPTICLOC_CLI_TESTS=OFF >/dev/null
-  cmake --build "$asan" -j "$jobs"
+        -DHAPTICLOC_CLI_TESTS=OFF -DHAPTICLOC_SLOW_TESTS=OFF >/dev/null
+  # Only the library's test binaries: no test here runs the CLI, and the slow findings are not built.
+  cmake --build "$asan" -j "$jobs" --target hapticloc_library_tests
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
     ctest --test-dir "$asan" --output-on-failure -j "$jobs" -LE "slow|python"
   stage "asan+ubsan" "$t0"
