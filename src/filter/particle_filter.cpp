@@ -26,6 +26,7 @@ ParticleFilter::ParticleFilter(MeasurementModelPtr model, Box2 prior, FilterConf
     throw ConfigError("prior region is empty or not finite");
   if (config_.threads < 1) config_.threads = 1;
   ws_ = model_->make_workspace();
+  ws_->set_threads(config_.threads);
   const auto n = static_cast<Eigen::Index>(config_.particles);
   particles_.resize(n, 2);
   scratch_.resize(n, 2);
@@ -33,6 +34,7 @@ ParticleFilter::ParticleFilter(MeasurementModelPtr model, Box2 prior, FilterConf
   log_lik_.resize(n);
   w_.resize(n);
   noise_.resize(2 * config_.particles);
+  block_sum_.resize((config_.particles + kBlock - 1) / kBlock);
   reset();
 }
 
@@ -53,6 +55,7 @@ void ParticleFilter::reset() {
     draw_uniform(particles_.data() + 2 * lo, len, r);
   }
   log_w_.setConstant(-std::log(static_cast<double>(n)));
+  log_w_stale_ = false;
   fresh_ = true;
 }
 
@@ -107,16 +110,28 @@ Estimate ParticleFilter::step(Point2 u, const Measurement& z) {
   // posterior log weights are log_lik - logsumexp(log_lik) and the evidence is logsumexp - log n. One
   // exp pass; w_ (unnormalized, summing to w_sum_) is reused by the estimate and the next
   // resampling. The model's values are finite or -inf, so no NaN and no +inf reach the weights.
+  // Per block of kBlock particles (threads over blocks), the block sums added in block order: the
+  // same values for any thread count. The log weights are formed only when asked for (log_weights()).
   const double mx = log_lik_.maxCoeff();
   double evidence = kNegInf;
   if (mx > kNegInf) {
-    w_ = (log_lik_.array() - mx).exp();
-    w_sum_ = w_.sum();  // >= 1: the maximum contributes exp(0)
-    const double lse = mx + std::log(w_sum_);
-    log_w_ = log_lik_.array() - lse;
-    evidence = lse - std::log(static_cast<double>(n));
+    const auto blocks = static_cast<long>((n + kBlock - 1) / kBlock);
+#pragma omp parallel for schedule(static) num_threads(config_.threads) if (blocks > 1 && config_.threads > 1)
+    for (long b = 0; b < blocks; ++b) {
+      const auto lo = static_cast<Eigen::Index>(static_cast<std::size_t>(b) * kBlock);
+      const auto len = static_cast<Eigen::Index>(std::min(kBlock, n - static_cast<std::size_t>(lo)));
+      auto w = w_.segment(lo, len);
+      w = (log_lik_.segment(lo, len).array() - mx).exp();
+      block_sum_[static_cast<std::size_t>(b)] = w.sum();
+    }
+    w_sum_ = block_sum_[0];  // >= 1: the maximum contributes exp(0)
+    for (long b = 1; b < blocks; ++b) w_sum_ += block_sum_[static_cast<std::size_t>(b)];
+    lse_ = mx + std::log(w_sum_);
+    log_w_stale_ = true;
+    evidence = lse_ - std::log(static_cast<double>(n));
   } else {
     log_w_.setConstant(-std::log(static_cast<double>(n)));
+    log_w_stale_ = false;
     w_.setConstant(1.0);
     w_sum_ = static_cast<double>(n);
   }
@@ -138,7 +153,16 @@ Estimate ParticleFilter::predict_only(Point2 u) {
   return e;
 }
 
+const Eigen::VectorXd& ParticleFilter::log_weights() const {
+  if (log_w_stale_) {
+    log_w_ = log_lik_.array() - lse_;
+    log_w_stale_ = false;
+  }
+  return log_w_;
+}
+
 Estimate ParticleFilter::finish_estimate() {
+  log_weights();  // materialize before reading log_w_
   w_ = log_w_.array().exp();
   w_sum_ = w_.sum();
   return estimate_from_weights(particles_, w_);

@@ -156,9 +156,26 @@ void LocalGaussianModel::node_log_likelihood(std::span<const std::uint32_t> node
                                              ModelWorkspace& base) const {
   auto& ws = static_cast<Workspace&>(base);
   const std::size_t d = channels_.size();
-  for (std::size_t k = 0; k < nodes.size(); ++k) {
-    const double* rec = nodes_.data() + static_cast<std::size_t>(nodes[k]) * stride_;
-    out[k] = rec[0] > kNegInf ? packed_log_density(ws.zs.data(), rec + 1, rec + 1 + d, d, rec[0], ws.y.data()) : kNegInf;
+  const auto count = static_cast<std::ptrdiff_t>(nodes.size());
+  // Each node alone: threads (large calls only, and d small enough for a scratch on the stack)
+  // give bitwise the same values as one.
+  constexpr std::size_t kStackChannels = 128;
+  const int threads = nodes.size() >= 2048 && d <= kStackChannels ? ws.threads : 1;
+  if (threads <= 1) {
+    for (std::ptrdiff_t k = 0; k < count; ++k) {
+      const double* rec = nodes_.data() + static_cast<std::size_t>(nodes[static_cast<std::size_t>(k)]) * stride_;
+      out[k] = rec[0] > kNegInf ? packed_log_density(ws.zs.data(), rec + 1, rec + 1 + d, d, rec[0], ws.y.data()) : kNegInf;
+    }
+    return;
+  }
+#pragma omp parallel num_threads(threads)
+  {
+    double dz[kStackChannels];
+#pragma omp for schedule(static)
+    for (std::ptrdiff_t k = 0; k < count; ++k) {
+      const double* rec = nodes_.data() + static_cast<std::size_t>(nodes[static_cast<std::size_t>(k)]) * stride_;
+      out[k] = rec[0] > kNegInf ? packed_log_density(ws.zs.data(), rec + 1, rec + 1 + d, d, rec[0], dz) : kNegInf;
+    }
   }
 }
 

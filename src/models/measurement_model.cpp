@@ -10,6 +10,8 @@ namespace hapticloc {
 
 namespace {
 constexpr double kNegInf = -std::numeric_limits<double>::infinity();
+// Calls with fewer states run their loops on one thread: forking costs more than it saves there.
+constexpr std::size_t kParallelStates = 8192;
 
 // Bilinear interpolation of log values; a corner at -inf with positive weight gives -inf.
 inline double bilinear(double v00, double v10, double v01, double v11, double fx, double fy) {
@@ -100,20 +102,30 @@ void MeasurementModel::evaluate_prepared(const double* xy, std::size_t n, double
   const double gx_max = static_cast<double>(lat->nx - 1), gy_max = static_cast<double>(lat->ny - 1);
   const long cx_max = lat->nx - 2, cy_max = lat->ny - 2;
   long i0 = lat->nx, i1 = -1, j0 = lat->ny, j1 = -1;
-  for (std::size_t r = 0; r < n; ++r) {
+  const int threads = n >= kParallelStates ? ws.threads : 1;
+  const auto count = static_cast<std::ptrdiff_t>(n);
+  std::ptrdiff_t off = 0;
+  std::int64_t* cell = ws.cell.data();
+  double* frac = ws.frac.data();
+#pragma omp parallel for schedule(static) num_threads(threads) if (threads > 1) \
+    reduction(min : i0, j0) reduction(max : i1, j1) reduction(+ : off)
+  for (std::ptrdiff_t r = 0; r < count; ++r) {
     const double x = xy[2 * r], y = xy[2 * r + 1];
     if (!(std::isfinite(x) && std::isfinite(y)) || cx_max < 0 || cy_max < 0) {
-      ws.cell[r] = -1;
-      ws.off_rows.push_back(static_cast<std::uint32_t>(r));
+      cell[r] = -1;
+      ++off;
       continue;
     }
     const double gx = std::clamp(x * inv_h - ox, 0.0, gx_max), gy = std::clamp(y * inv_h - oy, 0.0, gy_max);
     const long i = std::min(static_cast<long>(gx), cx_max), j = std::min(static_cast<long>(gy), cy_max);
-    ws.cell[r] = (static_cast<std::int64_t>(j) << 32) | static_cast<std::int64_t>(i);
-    ws.frac[2 * r] = gx - static_cast<double>(i);
-    ws.frac[2 * r + 1] = gy - static_cast<double>(j);
+    cell[r] = (static_cast<std::int64_t>(j) << 32) | static_cast<std::int64_t>(i);
+    frac[2 * r] = gx - static_cast<double>(i);
+    frac[2 * r + 1] = gy - static_cast<double>(j);
     i0 = std::min(i0, i), i1 = std::max(i1, i), j0 = std::min(j0, j), j1 = std::max(j1, j);
   }
+  if (off > 0)  // in state order, as a serial pass would have listed them
+    for (std::size_t r = 0; r < n; ++r)
+      if (cell[r] < 0) ws.off_rows.push_back(static_cast<std::uint32_t>(r));
   const std::size_t located = n - ws.off_rows.size();
   // 2. The model at the nodes the cells use, once each. Two ways to find them:
   //  - dense, when particles outnumber the nodes of their cells' bounding box (many particles): every
@@ -131,11 +143,12 @@ void MeasurementModel::evaluate_prepared(const double* xy, std::size_t n, double
     for (std::size_t k = 0; k < ws.new_values.size(); ++k)
       if (std::isnan(v[k])) v[k] = kNegInf;
     const auto row = static_cast<std::size_t>(bw);
-    for (std::size_t r = 0; r < n; ++r) {
-      const std::int64_t c = ws.cell[r];
+#pragma omp parallel for schedule(static) num_threads(threads) if (threads > 1)
+    for (std::ptrdiff_t r = 0; r < count; ++r) {
+      const std::int64_t c = cell[r];
       if (c < 0) continue;
       const std::size_t u = static_cast<std::size_t>((c >> 32) - j0) * row + static_cast<std::size_t>((c & 0xFFFFFFFF) - i0);
-      out[r] = bilinear(v[u], v[u + 1], v[u + row], v[u + row + 1], ws.frac[2 * r], ws.frac[2 * r + 1]);
+      out[r] = bilinear(v[u], v[u + 1], v[u + row], v[u + row + 1], frac[2 * r], frac[2 * r + 1]);
     }
   } else {
     auto touch = [&](std::uint32_t node) {
@@ -163,12 +176,13 @@ void MeasurementModel::evaluate_prepared(const double* xy, std::size_t n, double
     }
     // 3. Each state: bilinear interpolation of its cell's log values.
     const ModelWorkspace::NodeSlot* nv = ws.node.data();
-    for (std::size_t r = 0; r < n; ++r) {
-      const std::int64_t c = ws.cell[r];
+#pragma omp parallel for schedule(static) num_threads(threads) if (threads > 1)
+    for (std::ptrdiff_t r = 0; r < count; ++r) {
+      const std::int64_t c = cell[r];
       if (c < 0) continue;
       const std::size_t u = lat->index(c & 0xFFFFFFFF, c >> 32);
-      out[r] = bilinear(nv[u].value, nv[u + 1].value, nv[u + nx].value, nv[u + nx + 1].value, ws.frac[2 * r],
-                        ws.frac[2 * r + 1]);
+      out[r] = bilinear(nv[u].value, nv[u + 1].value, nv[u + nx].value, nv[u + nx + 1].value, frac[2 * r],
+                        frac[2 * r + 1]);
     }
   }
   // 4. States off the lattice: exactly.

@@ -10,6 +10,10 @@ namespace {
 struct Workspace final : ModelWorkspace {
   std::vector<std::unique_ptr<ModelWorkspace>> parts;
   std::vector<double> part;
+  void set_threads(int t) override {
+    ModelWorkspace::set_threads(t);
+    for (auto& p : parts) p->set_threads(t);
+  }
 };
 bool same(const StateLattice& a, const StateLattice& b) {
   return a.spacing == b.spacing && a.ix0 == b.ix0 && a.iy0 == b.iy0 && a.nx == b.nx && a.ny == b.ny;

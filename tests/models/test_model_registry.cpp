@@ -111,6 +111,24 @@ TEST_P(Conformance, ConstCallsAreThreadSafe) {
   EXPECT_EQ(b, ref);
 }
 
+// The engine's threads (ModelWorkspace::set_threads) split its per-state and per-node loops only:
+// a call large enough to use them gives bitwise the values of one thread, NaN and far states included.
+TEST_P(Conformance, ThreadsGiveBitwiseTheSameValues) {
+  Rng rng(73);
+  std::uniform_real_distribution<double> u(-0.2, 2.2);
+  StateMatrix s(20000, 2);  // above the engine's threshold for threads
+  for (Eigen::Index i = 0; i < s.rows(); ++i) s.row(i) << u(rng), u(rng);
+  s.row(7) << std::nan(""), 0.5;
+  s.row(11) << 1e3, -1e3;
+  Eigen::VectorXd one(s.rows()), two(s.rows());
+  auto ws1 = model_->make_workspace(), ws2 = model_->make_workspace();
+  ws2->set_threads(2);
+  model_->log_likelihood(s, z_, one, *ws1);
+  model_->log_likelihood(s, z_, two, *ws2);
+  for (Eigen::Index i = 0; i < s.rows(); ++i) ASSERT_EQ(one(i), two(i)) << "state " << i;
+  EXPECT_FALSE(std::isnan(two(7)));
+}
+
 INSTANTIATE_TEST_SUITE_P(AllModels, Conformance, ::testing::ValuesIn(model_names()),
                          [](const ::testing::TestParamInfo<std::string>& info) {
                            std::string n = info.param;

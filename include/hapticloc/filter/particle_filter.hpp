@@ -52,7 +52,8 @@ class ParticleFilter {
   Estimate predict_only(Point2 u);
 
   const StateMatrix& particles() const { return particles_; }
-  const Eigen::VectorXd& log_weights() const { return log_w_; }
+  /// Normalized log weights of the particles (formed on the first call after a step).
+  const Eigen::VectorXd& log_weights() const;
   const FilterConfig& config() const { return config_; }
   const Box2& prior() const { return prior_; }
   std::size_t underflow_count() const { return underflows_; }
@@ -71,8 +72,12 @@ class ParticleFilter {
   GaussianMotionModel motion_;
   FastRng rng_;
   StateMatrix particles_, scratch_;
-  Eigen::VectorXd log_w_, log_lik_, w_;
-  double w_sum_ = 1.0;  ///< sum of w_
+  mutable Eigen::VectorXd log_w_;  ///< log_lik_ - lse_ once log_weights() forms it
+  Eigen::VectorXd log_lik_, w_;
+  std::vector<double> block_sum_;  ///< per kBlock particles: sum of w_ (fixed order for any thread count)
+  double w_sum_ = 1.0;             ///< sum of w_
+  double lse_ = 0.0;               ///< log-sum-exp of log_lik_ (the last step's)
+  mutable bool log_w_stale_ = false;
   std::vector<double> noise_;
   std::size_t underflows_ = 0;
   bool fresh_ = true, resampled_ = false;

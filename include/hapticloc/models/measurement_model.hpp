@@ -47,6 +47,12 @@ class ModelWorkspace {
   std::vector<double> off_xy, off_out;
   std::uint32_t epoch = 0;
   std::size_t reserved = 0;               ///< largest state count reserve() was called for
+
+  /// OpenMP threads the engine may use for its per-state and per-node loops on large calls (the
+  /// filter passes its FilterConfig::threads). Every state's and node's value is computed alone, so
+  /// results are bitwise the same for any count. A composite workspace passes it to its parts.
+  virtual void set_threads(int t) { threads = t < 1 ? 1 : t; }
+  int threads = 1;
 };
 
 class MeasurementModel {
