@@ -23,7 +23,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const unsigned which = data[0];
   const std::string text(reinterpret_cast<const char*>(data + 1), size - 1);
   try {
-    switch (which % 6) {
+    switch (which % 7) {
       case 0: {
         const auto v = parse_uint("--n", text, 3, 1000);
         if (v < 3 || v > 1000) __builtin_trap();
@@ -45,12 +45,19 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
           if (n < 1 || n > 1000) __builtin_trap();
         break;
       }
+      case 5: {
+        const auto seeds = parse_seed_list("--seeds", text, 1);
+        if (seeds.empty() || seeds.size() > 1000000) __builtin_trap();
+        for (const auto s : seeds)
+          if (s < 1) __builtin_trap();
+        break;
+      }
       default: {
         CLI::App app{"fuzz"};
         auto* sub = app.add_subcommand("run", "");
         FilterOptions o;
         add_filter_options(sub, o);
-        const std::string option = kOptions[(which / 6) % (sizeof kOptions / sizeof *kOptions)];
+        const std::string option = kOptions[(which / 7) % (sizeof kOptions / sizeof *kOptions)];
         std::vector<std::string> args = {text, option, "run"};  // CLI11 parses a reversed vector
         app.parse(args);
         const auto& f = o.localizer.filter;

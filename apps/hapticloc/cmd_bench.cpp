@@ -28,21 +28,6 @@ namespace {
 // Map-build timings (--build-pairs) beyond this are refused before any corpus is generated.
 constexpr std::size_t kMaxBuildPairs = 100'000'000;
 
-// "1-10,12" -> 1..10, 12.
-std::vector<std::uint64_t> parse_seeds(const std::string& list) {
-  std::vector<std::uint64_t> out;
-  for (const auto& item : split_list(list)) {
-    const auto dash = item.find('-', 1);
-    const std::uint64_t top = std::numeric_limits<std::uint64_t>::max();
-    const std::uint64_t lo = parse_uint("--seeds", item.substr(0, dash), 1, top);
-    const std::uint64_t hi = dash == std::string::npos ? lo : parse_uint("--seeds", item.substr(dash + 1), 1, top);
-    if (hi < lo || hi - lo > 100000)
-      throw ConfigError("--seeds: '" + item + "' is not a seed or a range A-B of at most 100001 positive seeds");
-    for (std::uint64_t i = 0; i <= hi - lo; ++i) out.push_back(lo + i);  // no s <= hi loop: hi may be 2^64-1
-  }
-  if (out.empty()) throw ConfigError("--seeds: no seed given");
-  return out;
-}
 
 // Checked and atomic: a full disk is an error, not an empty or cut file.
 void write_json(const std::string& path, const nlohmann::json& j) {
@@ -136,7 +121,7 @@ void add_bench(CLI::App& app) {
       if (!args->map.empty() || !args->log.empty()) throw ConfigError("bench: --matrix builds its own corpora; drop --map/--log");
       BenchMatrixConfig mc;
       mc.features = split_list(args->features);
-      mc.seeds = parse_seeds(args->seeds);
+      mc.seeds = parse_seed_list("--seeds", args->seeds, 1);
       mc.synthetic = !args->no_synthetic;
       mc.only = split_list(args->corpora);
       mc.quick = args->quick;

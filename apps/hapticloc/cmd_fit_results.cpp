@@ -20,12 +20,6 @@ namespace hapticloc::cli {
 
 namespace {
 
-std::vector<std::uint64_t> parse_seed_list(const std::string& s) {
-  std::vector<std::uint64_t> out;
-  for (const auto& item : split_list(s)) out.push_back(parse_uint("--seeds", item, 0, UINT64_MAX));
-  if (out.empty()) throw ConfigError("--seeds names no seed");
-  return out;
-}
 
 std::string read_document(const std::string& path) {
   if (!std::filesystem::exists(path)) return {};
@@ -48,7 +42,7 @@ void add_fit_results(CLI::App& app) {
   auto* sub = app.add_subcommand(
       "fit-results", "Rerun the paper's experiments with fitted parameters (and real recordings); write that section "
                      "of docs/results.md");
-  sub->add_option("--seeds", args->seeds, "Comma-separated seeds")->capture_default_str();
+  sub->add_option("--seeds", args->seeds, "Run seeds, e.g. 1,2,3 or 1-10")->capture_default_str();
   sub->add_option("--out", args->out, "Markdown file whose fitted-parameters section is replaced (or appended)")
       ->capture_default_str();
   sub->add_option("--features", args->features, "Comma-separated simulated features (empty: none)")->capture_default_str();
@@ -66,7 +60,7 @@ void add_fit_results(CLI::App& app) {
   add_count(sub, "--threads", args->threads, 0, 1024, "Worker threads of the fits and evaluations (0: all cores)");
   sub->callback([args] {
     FittedExperimentConfig cfg;
-    cfg.experiment.seeds = parse_seed_list(args->seeds);
+    cfg.experiment.seeds = parse_seed_list("--seeds", args->seeds);
     cfg.experiment.features = split_list(args->features);
     cfg.experiment.models = split_list(args->models);
     cfg.experiment.evaluation.threads = args->threads;

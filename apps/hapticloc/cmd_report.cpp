@@ -38,22 +38,20 @@ void add_report(CLI::App& app) {
   auto args = std::make_shared<Args>();
   auto* sub = app.add_subcommand("report", "Simulate, evaluate and draw the paper's figures into DIR/index.html");
   sub->add_option("--out", args->out, "Directory for index.html and the figures (created)")->required();
-  sub->add_option("--seeds", args->seeds, "Comma-separated run seeds (default 1,2,3; with --quick 1,2)");
+  sub->add_option("--seeds", args->seeds, "Run seeds, e.g. 1,2,3 or 1-3 (default 1,2,3; with --quick 1,2)");
   sub->add_option("--features", args->features, "Comma-separated features")->capture_default_str();
   sub->add_option("--models", args->models, "Comma-separated models (default: the paper's four)");
   sub->add_flag("--quick", args->quick, "Small runs (2 training scans, 6 test swipes, 40 particles): for tests");
   sub->callback([args] {
     check_output_directory(args->out);
-    if (!args->seeds.empty()) {
-      const auto seeds = split_list(args->seeds);
-      if (seeds.empty()) throw ConfigError("--seeds names no seed");
-      for (const auto& s : seeds) (void)parse_uint("--seeds", s, 0, UINT64_MAX);
-    }
+    std::string seeds;  // expanded (ranges included) for the Python module's comma-separated list
+    if (!args->seeds.empty())
+      for (const auto s : parse_seed_list("--seeds", args->seeds)) seeds += (seeds.empty() ? "" : ",") + std::to_string(s);
     // The module: where the build put it and where cmake --install puts it, before any PYTHONPATH given.
     std::string path = HAPTICLOC_PYTHON_DIRS;
     if (const char* p = std::getenv("PYTHONPATH"); p && *p) path += std::string(path.empty() ? "" : ":") + p;
     std::vector<std::string> argv{HAPTICLOC_PYTHON, "-m", "hapticloc.report", "--out", args->out, "--features", args->features};
-    if (!args->seeds.empty()) argv.insert(argv.end(), {"--seeds", args->seeds});
+    if (!seeds.empty()) argv.insert(argv.end(), {"--seeds", seeds});
     if (!args->models.empty()) argv.insert(argv.end(), {"--models", args->models});
     if (args->quick) argv.push_back("--quick");
     std::vector<char*> cargv;

@@ -5,7 +5,6 @@
 
 #include <cstdio>
 #include <filesystem>
-#include <sstream>
 
 #include "commands.hpp"
 #include "hapticloc/core/error.hpp"
@@ -17,17 +16,6 @@ namespace hapticloc::cli {
 
 namespace {
 
-std::vector<std::uint64_t> parse_seeds(const std::string& s) {
-  std::vector<std::uint64_t> out;
-  std::stringstream ss(s);
-  for (std::string item; std::getline(ss, item, ',');) {
-    if (item.empty() || item.find_first_not_of("0123456789") != std::string::npos || item.size() > 19)
-      throw ConfigError("--seeds '" + s + "': expected comma-separated non-negative integers, e.g. 1,2,3");
-    out.push_back(std::stoull(item));
-  }
-  if (out.empty()) throw ConfigError("--seeds names no seed");
-  return out;
-}
 
 }  // namespace
 
@@ -38,7 +26,7 @@ void add_results(CLI::App& app) {
   };
   auto args = std::make_shared<Args>();
   auto* sub = app.add_subcommand("results", "Rerun the paper's experiments over seeds and regenerate docs/results.md");
-  sub->add_option("--seeds", args->seeds, "Comma-separated seeds")->capture_default_str();
+  sub->add_option("--seeds", args->seeds, "Run seeds, e.g. 1,2,3 or 1-10")->capture_default_str();
   sub->add_option("--out", args->out, "Markdown file to write")->capture_default_str();
   sub->add_option("--work", args->work, "Also keep each run's train/test corpora under WORK/<feature>/seed<k>/");
   sub->add_option("--features", args->features, "Comma-separated features")->capture_default_str();
@@ -49,7 +37,7 @@ void add_results(CLI::App& app) {
   add_count(sub, "--threads", args->threads, 0, 1024, "Worker threads per evaluation (0: all cores)");
   sub->callback([args] {
     ExperimentConfig cfg;
-    cfg.seeds = parse_seeds(args->seeds);
+    cfg.seeds = parse_seed_list("--seeds", args->seeds);
     cfg.features = split_list(args->features);
     cfg.models = split_list(args->models);
     cfg.work_dir = args->work;

@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
+#include <limits>
 #include <sstream>
 
 #include "hapticloc/core/error.hpp"
@@ -135,6 +136,25 @@ std::vector<std::size_t> parse_counts(const std::string& option, const std::stri
   std::vector<std::size_t> out;
   for (const auto& item : split_list(text)) out.push_back(static_cast<std::size_t>(parse_uint(option, item, lo, hi)));
   if (out.empty()) throw CLI::ValidationError(option, "expected a comma-separated list of whole numbers, got " + shown(text));
+  return out;
+}
+
+std::vector<std::uint64_t> parse_seed_list(const std::string& option, const std::string& text, std::uint64_t lo) {
+  std::vector<std::uint64_t> out;
+  constexpr std::uint64_t kTop = std::numeric_limits<std::uint64_t>::max(), kMaxRange = 100000;
+  constexpr std::size_t kMaxSeeds = 1000000;  // bounds the list's memory (a million runs is beyond any use)
+  for (const auto& item : split_list(text)) {
+    const auto dash = item.find('-', 1);
+    const std::uint64_t a = parse_uint(option, item.substr(0, dash), lo, kTop);
+    const std::uint64_t b = dash == std::string::npos ? a : parse_uint(option, item.substr(dash + 1), lo, kTop);
+    if (b < a || b - a > kMaxRange)
+      throw CLI::ValidationError(option, shown(item) + " is not a seed or a range A-B of at most " +
+                                             std::to_string(kMaxRange + 1) + " seeds");
+    if (out.size() + (b - a) >= kMaxSeeds)
+      throw CLI::ValidationError(option, "more than " + std::to_string(kMaxSeeds) + " seeds in " + shown(text));
+    for (std::uint64_t i = 0; i <= b - a; ++i) out.push_back(a + i);  // not s <= b: b may be 2^64-1
+  }
+  if (out.empty()) throw CLI::ValidationError(option, "names no seed, got " + shown(text));
   return out;
 }
 

@@ -41,6 +41,11 @@ std::pair<std::string, std::size_t> parse_row_ref(const std::string& option, con
 /// A comma-separated list of integers in [lo, hi] (bench --particle-counts); at least one.
 std::vector<std::size_t> parse_counts(const std::string& option, const std::string& text, std::size_t lo, std::size_t hi);
 
+/// Run seeds (--seeds of bench, results, fit-results, report): comma-separated items, each a seed or
+/// an inclusive range A-B of at most 100,001 seeds, every seed >= lo ("1-10,12" -> 1..10, 12); at
+/// least one and at most 1,000,000 in all.
+std::vector<std::uint64_t> parse_seed_list(const std::string& option, const std::string& text, std::uint64_t lo = 0);
+
 /// Non-empty items of a comma-separated list ("a,b,,c" -> a, b, c).
 std::vector<std::string> split_list(const std::string& s);
 

@@ -97,3 +97,31 @@ TEST(ModelRejects, UnknownNameListsTheValidOnes) {
 
 }  // namespace
 }  // namespace hapticloc
+
+namespace hapticloc {
+namespace {
+
+// One --seeds grammar (a seed or a range A-B, comma-separated) for every command that runs seeds; a bad
+// list exits 2 naming the item before any work starts.
+TEST(SeedsRejects, TheSameGrammarInEveryCommand) {
+  TempDir d;
+  const std::string out = d.file("x.md");
+  for (const std::string cmd : {"results", "fit-results"}) {
+    auto r = run_cli(cmd + " --seeds 3-1 --out '" + out + "'");
+    EXPECT_EQ(r.exit_code, 2) << cmd;
+    EXPECT_THAT(r.err, HasSubstr("--seeds: '3-1' is not a seed or a range")) << cmd;
+    r = run_cli(cmd + " --seeds 1,x --out '" + out + "'");
+    EXPECT_EQ(r.exit_code, 2) << cmd;
+    EXPECT_THAT(r.err, HasSubstr("'x'")) << cmd;
+    r = run_cli(cmd + " --seeds , --out '" + out + "'");
+    EXPECT_EQ(r.exit_code, 2) << cmd;
+    EXPECT_THAT(r.err, HasSubstr("names no seed")) << cmd;
+  }
+  const auto r = run_cli("bench --matrix --no-python --seeds 0-2 --build-pairs 0");
+  EXPECT_EQ(r.exit_code, 2);  // bench's seeds are positive
+  EXPECT_THAT(r.err, HasSubstr("--seeds")) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(out));
+}
+
+}  // namespace
+}  // namespace hapticloc
