@@ -20,6 +20,8 @@ const char* const kOptions[] = {"--seed",  "--particles",      "--process-var", 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   using namespace hapticloc::cli;
   if (size < 1) return 0;
+  // data[0] picks the parser (mod 7) and, for the option layer (6), the option (div 7): the seeds in
+  // fuzz/corpus/options carry that byte.
   const unsigned which = data[0];
   const std::string text(reinterpret_cast<const char*>(data + 1), size - 1);
   try {
