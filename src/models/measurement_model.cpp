@@ -30,6 +30,18 @@ inline double bilinear(double v00, double v10, double v01, double v11, double fx
   }
   return acc;
 }
+// The sparse path's table: a power of two at least twice the nodes a call can touch (load <= 1/2).
+void grow_node_table(std::size_t nodes, ModelWorkspace& ws) {
+  std::size_t size = 16;
+  while (size < 2 * nodes) size *= 2;
+  if (ws.node_key.size() >= size) return;
+  ws.node_key.assign(size, 0);
+  ws.node_pos.assign(size, 0);
+}
+
+inline std::size_t node_hash(std::uint32_t node, std::size_t mask) {
+  return static_cast<std::size_t>((static_cast<std::uint64_t>(node) * 0x9E3779B97F4A7C15ULL) >> 32) & mask;
+}
 }  // namespace
 
 void MeasurementModel::log_likelihood(const StateMatrix& states, const Measurement& z,
@@ -60,11 +72,13 @@ void MeasurementModel::reserve(std::size_t n, ModelWorkspace& ws) const {
   ws.off_rows.reserve(n);
   ws.off_xy.reserve(2 * n);
   ws.off_out.reserve(n);
+  // A call lists at most 4n nodes: the sparse path 4 per state, the dense one its box (<= 2n nodes).
   ws.new_nodes.reserve(nodes);
   ws.new_values.reserve(nodes);
-  if (lattice() && ws.node.size() != lattice()->nodes()) {
-    ws.node.assign(lattice()->nodes(), {});
-    ws.epoch = 0;
+  if (lattice()) {
+    ws.used_slots.reserve(nodes);
+    ws.corner.reserve(4 * n);
+    grow_node_table(nodes, ws);
   }
 }
 
@@ -78,16 +92,6 @@ void MeasurementModel::evaluate_prepared(const double* xy, std::size_t n, double
     exact_log_likelihood(xy, n, out, ws);
     return;
   }
-  const std::size_t nodes = lat->nodes();
-  if (ws.node.size() != nodes) {
-    ws.node.assign(nodes, {});
-    ws.epoch = 0;
-  }
-  if (++ws.epoch == 0) {  // wrapped: stamps of 2^32 calls ago would look current
-    for (auto& slot : ws.node) slot.stamp = 0;
-    ws.epoch = 1;
-  }
-  const std::uint32_t epoch = ws.epoch;
   ws.cell.resize(n);
   ws.frac.resize(2 * n);
   ws.new_nodes.clear();
@@ -151,38 +155,50 @@ void MeasurementModel::evaluate_prepared(const double* xy, std::size_t n, double
       out[r] = bilinear(v[u], v[u + 1], v[u + row], v[u + row + 1], frac[2 * r], frac[2 * r + 1]);
     }
   } else {
-    auto touch = [&](std::uint32_t node) {
-      if (ws.node[node].stamp != epoch) {
-        ws.node[node].stamp = epoch;
-        ws.new_nodes.push_back(node);
+    // Only the nodes of occupied cells, each once: found through the hash table (its slots are
+    // emptied at the end, so the next call starts clean without clearing the table).
+    grow_node_table(std::min(lat->nodes(), 4 * located), ws);  // no-op after reserve()
+    const std::size_t mask = ws.node_key.size() - 1;
+    std::uint32_t* key = ws.node_key.data();
+    std::uint32_t* pos = ws.node_pos.data();
+    ws.used_slots.clear();
+    ws.corner.resize(4 * n);
+    auto touch = [&](std::uint32_t node) -> std::uint32_t {
+      for (std::size_t s = node_hash(node, mask);; s = (s + 1) & mask) {
+        if (key[s] == node + 1) return pos[s];
+        if (key[s] == 0) {
+          key[s] = node + 1;
+          pos[s] = static_cast<std::uint32_t>(ws.new_nodes.size());
+          ws.used_slots.push_back(static_cast<std::uint32_t>(s));
+          ws.new_nodes.push_back(node);
+          return pos[s];
+        }
       }
     };
+    std::uint32_t* corner = ws.corner.data();
     for (std::size_t r = 0; r < n; ++r) {
-      const std::int64_t c = ws.cell[r];
-      if (c < 0) continue;
-      const auto u = static_cast<std::uint32_t>(lat->index(c & 0xFFFFFFFF, c >> 32));
-      touch(u);
-      touch(u + 1);
-      touch(u + nx);
-      touch(u + nx + 1);
-    }
-    if (!ws.new_nodes.empty()) {
-      ws.new_values.resize(ws.new_nodes.size());
-      node_log_likelihood(ws.new_nodes, ws.new_values.data(), ws);
-      for (std::size_t k = 0; k < ws.new_nodes.size(); ++k) {
-        const double v = ws.new_values[k];
-        ws.node[ws.new_nodes[k]].value = std::isnan(v) ? kNegInf : v;
-      }
-    }
-    // 3. Each state: bilinear interpolation of its cell's log values.
-    const ModelWorkspace::NodeSlot* nv = ws.node.data();
-#pragma omp parallel for schedule(static) num_threads(threads) if (threads > 1)
-    for (std::ptrdiff_t r = 0; r < count; ++r) {
       const std::int64_t c = cell[r];
       if (c < 0) continue;
-      const std::size_t u = lat->index(c & 0xFFFFFFFF, c >> 32);
-      out[r] = bilinear(nv[u].value, nv[u + 1].value, nv[u + nx].value, nv[u + nx + 1].value, frac[2 * r],
-                        frac[2 * r + 1]);
+      const auto u = static_cast<std::uint32_t>(lat->index(c & 0xFFFFFFFF, c >> 32));
+      corner[4 * r] = touch(u);
+      corner[4 * r + 1] = touch(u + 1);
+      corner[4 * r + 2] = touch(u + nx);
+      corner[4 * r + 3] = touch(u + nx + 1);
+    }
+    for (const std::uint32_t s : ws.used_slots) key[s] = 0;
+    ws.new_values.resize(ws.new_nodes.size());
+    if (!ws.new_nodes.empty()) {
+      node_log_likelihood(ws.new_nodes, ws.new_values.data(), ws);
+      for (double& v : ws.new_values)
+        if (std::isnan(v)) v = kNegInf;
+    }
+    // 3. Each state: bilinear interpolation of its cell's log values.
+    const double* v = ws.new_values.data();
+#pragma omp parallel for schedule(static) num_threads(threads) if (threads > 1)
+    for (std::ptrdiff_t r = 0; r < count; ++r) {
+      if (cell[r] < 0) continue;
+      const std::uint32_t* q = corner + 4 * r;
+      out[r] = bilinear(v[q[0]], v[q[1]], v[q[2]], v[q[3]], frac[2 * r], frac[2 * r + 1]);
     }
   }
   // 4. States off the lattice: exactly.

@@ -11,8 +11,9 @@
 // touches (node_log_likelihood), and each particle's value is the bilinear interpolation of the log
 // likelihood of its cell's four nodes; so the per-step cost is bounded by the nodes the particles
 // occupy, not by their number. When the particles outnumber the nodes of their cells' bounding
-// box, every node of the box is evaluated, row by row, into a box-sized array (no stamps, no
-// lattice-sized access); otherwise only the touched nodes, found by stamps. A finite state beyond the lattice takes the value at the nearest
+// box, every node of the box is evaluated, row by row, into a box-sized array; otherwise only the
+// touched nodes, found through a hash table sized by the state count (nothing lattice-sized is
+// allocated or cleared in a workspace). A finite state beyond the lattice takes the value at the nearest
 // lattice point (the lattice extends well past the map, where every model already is the map edge's
 // nearest neighbourhood); non-finite states get exact_log_likelihood (-inf). A model without a
 // lattice is evaluated exactly at every state.
@@ -33,19 +34,18 @@ class ModelWorkspace {
  public:
   virtual ~ModelWorkspace() = default;
 
-  // Engine scratch (see MeasurementModel::log_likelihood).
-  struct NodeSlot {
-    double value = 0.0;
-    std::uint32_t stamp = 0;  ///< == epoch: value known this call
-  };
-  std::vector<NodeSlot> node;             ///< lattice-sized (stamp beside value: one cache miss per node)
-  std::vector<std::uint32_t> new_nodes;   ///< nodes first touched this call
-  std::vector<double> new_values;
+  // Engine scratch (see MeasurementModel::log_likelihood). Sized by the state count, never by the
+  // lattice: a workspace costs the same on any map, and its first call clears nothing lattice-sized.
+  std::vector<std::uint32_t> new_nodes;   ///< nodes the states' cells use, in first-touch order
+  std::vector<double> new_values;         ///< their values
+  std::vector<std::uint32_t> node_key;    ///< open-addressing table (sparse path): node + 1, 0 = empty
+  std::vector<std::uint32_t> node_pos;    ///< per table slot: the node's position in new_nodes
+  std::vector<std::uint32_t> used_slots;  ///< table slots filled this call (emptied at its end)
+  std::vector<std::uint32_t> corner;      ///< per state (sparse path): its 4 nodes' positions in new_nodes
   std::vector<std::int64_t> cell;         ///< per state: lower-left node (j << 32 | i), or -1 (off the lattice)
   std::vector<double> frac;               ///< per state: fx, fy
   std::vector<std::uint32_t> off_rows;    ///< states off the lattice
   std::vector<double> off_xy, off_out;
-  std::uint32_t epoch = 0;
   std::size_t reserved = 0;               ///< largest state count reserve() was called for
 
   /// OpenMP threads the engine may use for its per-state and per-node loops on large calls (the
