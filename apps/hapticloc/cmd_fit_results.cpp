@@ -21,15 +21,6 @@ namespace hapticloc::cli {
 namespace {
 
 
-std::string read_document(const std::string& path) {
-  if (!std::filesystem::exists(path)) return {};
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path, 0, "", "cannot read the document to update");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
 }  // namespace
 
 void add_fit_results(CLI::App& app) {

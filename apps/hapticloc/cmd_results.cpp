@@ -8,7 +8,9 @@
 
 #include "commands.hpp"
 #include "hapticloc/core/error.hpp"
+#include "hapticloc/eval/fitted_results.hpp"
 #include "hapticloc/eval/report.hpp"
+#include "hapticloc/eval/task_report.hpp"
 #include "hapticloc/io/atomic_file.hpp"
 #include "options.hpp"
 
@@ -50,6 +52,7 @@ void add_results(CLI::App& app) {
                      static_cast<unsigned long long>(seed), stage.c_str());
         std::fflush(stderr);
       };
+    const std::string before = read_document(args->out);  // before the work: an unreadable file fails now
     const ExperimentResult r = run_experiment(cfg);
     if (tty) std::fprintf(stderr, "\n");
     std::string command = "hapticloc results --seeds " + args->seeds;
@@ -57,7 +60,11 @@ void add_results(CLI::App& app) {
     const auto parent = std::filesystem::path(args->out).parent_path();
     if (!parent.empty()) make_output_directory(parent.string());
     AtomicFile f(args->out);
-    f.stream() << render_results_markdown(r, cfg, {command, utc_now(), machine_description()});
+    // The body is this command's; the task and fitted sections are other commands', kept as they were.
+    std::string doc = render_results_markdown(r, cfg, {command, utc_now(), machine_description()});
+    for (const auto& [begin, end] : {std::pair{kTaskSectionBegin, kTaskSectionEnd}, std::pair{kFittedSectionBegin, kFittedSectionEnd}})
+      if (const std::string kept = extract_section(before, begin, end); !kept.empty()) doc = splice_section(doc, kept, begin, end);
+    f.stream() << doc;
     f.commit();
     if (tty)
       std::fprintf(stderr, "hapticloc results: %zu runs in %.1f s -> %s\n", r.runs.size(), r.wall_s, args->out.c_str());

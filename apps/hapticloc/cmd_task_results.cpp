@@ -5,8 +5,6 @@
 
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
-#include <sstream>
 
 #include "commands.hpp"
 #include "hapticloc/core/error.hpp"
@@ -38,20 +36,13 @@ void add_task_results(CLI::App& app) {
     mc.progress = [&progress](std::size_t d, std::size_t t, const std::string& what) { progress.update(d, t, what); };
     const auto runs = run_task_matrix(mc);
     progress.finish();
-    std::string doc;
-    if (std::filesystem::exists(args->out)) {
-      std::ifstream in(args->out, std::ios::binary);
-      if (!in) throw InputError(args->out, 0, "", "cannot read the document to update");
-      std::ostringstream ss;
-      ss << in.rdbuf();
-      doc = ss.str();
-    }
+    const std::string doc = read_document(args->out);
     const std::string command = "hapticloc task-results --trials " + std::to_string(args->trials) + " --seed " +
                                 std::to_string(args->seed);
     const auto parent = std::filesystem::path(args->out).parent_path();
     if (!parent.empty()) make_output_directory(parent.string());
     AtomicFile f(args->out);
-    f.stream() << splice_task_section(doc, render_task_section(runs, mc, command, utc_now()));
+    f.stream() << splice_section(doc, render_task_section(runs, mc, command, utc_now()), kTaskSectionBegin, kTaskSectionEnd);
     f.commit();
     std::printf("hapticloc task-results: %zu rows -> %s\n", runs.size(), args->out.c_str());
   });

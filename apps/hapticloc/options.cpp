@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <limits>
 #include <sstream>
@@ -156,6 +157,15 @@ std::vector<std::uint64_t> parse_seed_list(const std::string& option, const std:
   }
   if (out.empty()) throw CLI::ValidationError(option, "names no seed, got " + shown(text));
   return out;
+}
+
+std::string read_document(const std::string& path) {
+  if (!std::filesystem::exists(path)) return {};
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path, 0, "", "cannot read the document to update");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
 }
 
 std::vector<std::string> split_list(const std::string& s) {

@@ -46,6 +46,10 @@ std::vector<std::size_t> parse_counts(const std::string& option, const std::stri
 /// least one and at most 1,000,000 in all.
 std::vector<std::uint64_t> parse_seed_list(const std::string& option, const std::string& text, std::uint64_t lo = 0);
 
+/// The text of a document a command updates in place (docs/results.md); empty if it does not exist,
+/// InputError if it cannot be read.
+std::string read_document(const std::string& path);
+
 /// Non-empty items of a comma-separated list ("a,b,,c" -> a, b, c).
 std::vector<std::string> split_list(const std::string& s);
 

@@ -353,18 +353,4 @@ std::string render_fitted_section(const FittedExperimentResult& r, const FittedE
   return md.str();
 }
 
-std::string splice_section(const std::string& doc, const std::string& section, const std::string& begin,
-                           const std::string& end) {
-  const auto a = doc.find(begin);
-  const auto e = a == std::string::npos ? std::string::npos : doc.find(end, a);
-  if (a == std::string::npos || e == std::string::npos) {
-    std::string out = doc;
-    if (!out.empty() && out.back() != '\n') out += '\n';
-    return out + (out.empty() ? "" : "\n") + section;
-  }
-  std::string tail = doc.substr(e + end.size());
-  if (!tail.empty() && tail.front() == '\n') tail.erase(0, 1);
-  return doc.substr(0, a) + section + tail;
-}
-
 }  // namespace hapticloc

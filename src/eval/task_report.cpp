@@ -165,17 +165,4 @@ std::string render_task_section(const std::vector<TaskMatrixRun>& runs, const Ta
   return os.str();
 }
 
-std::string splice_task_section(const std::string& doc, const std::string& section) {
-  const auto a = doc.find(kTaskSectionBegin);
-  const auto e = doc.find(kTaskSectionEnd);
-  if (a == std::string::npos || e == std::string::npos || e < a) {
-    std::string out = doc;
-    if (!out.empty() && out.back() != '\n') out += '\n';
-    return out + "\n" + section;
-  }
-  std::string tail = doc.substr(e + std::string(kTaskSectionEnd).size());
-  if (!tail.empty() && tail.front() == '\n') tail.erase(0, 1);
-  return doc.substr(0, a) + section + tail;
-}
-
 }  // namespace hapticloc

@@ -227,5 +227,24 @@ TEST_F(BumpPipeline, LocalizeAnswersEachRowBeforeTheNextIsSent) {
   EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
 }
 
+// docs/results.md has three writers: `results` replaces its body and keeps the sections that
+// task-results and fit-results own, byte for byte, in their order.
+TEST(ResultsCommand, KeepsTheTaskAndFittedSections) {
+  TempDir d;
+  const std::string doc = d.file("results.md");
+  const std::string task = "<!-- hapticloc task-results: begin -->\n## Tasks\nkept task\n<!-- hapticloc task-results: end -->\n";
+  const std::string fit = "<!-- hapticloc fit-results: begin -->\nkept fit\n<!-- hapticloc fit-results: end -->\n";
+  testing::write_text(doc, "# stale body\n\n" + task + "\n" + fit);
+  const auto r = run_cli("results --seeds 1 --features bump --models proprio --out '" + doc + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string after = read_text(doc);
+  EXPECT_EQ(after.find("stale body"), std::string::npos);
+  EXPECT_NE(after.find("## Findings"), std::string::npos);
+  const auto t = after.find(task), f = after.find(fit);
+  ASSERT_NE(t, std::string::npos) << after;
+  ASSERT_NE(f, std::string::npos) << after;
+  EXPECT_LT(t, f);
+}
+
 }  // namespace
 }  // namespace hapticloc

@@ -4,6 +4,7 @@
 // defaults' evaluation is run_experiment's, a recording is fitted and evaluated in its own unit, and the
 // section is written between its markers and replaced in place.
 #include "hapticloc/eval/fitted_results.hpp"
+#include "hapticloc/eval/report.hpp"
 
 #include <gtest/gtest.h>
 

@@ -173,5 +173,20 @@ TEST(ReportContext, DateAndMachineAreDescribed) {
   EXPECT_THAT(machine_description(), HasSubstr("hardware threads"));
 }
 
+// `results` rewrites the body of docs/results.md and keeps the other writers' sections: what it
+// takes out (extract_section) and puts back (splice_section) is that section, byte for byte.
+TEST(DocumentSections, ExtractedSectionsSpliceBackUnchanged) {
+  const std::string b = "<!-- s: begin -->", e = "<!-- s: end -->";
+  const std::string section = b + "\n| a | 1 |\n" + e + "\n";
+  const std::string doc = "# Results\n\nold body\n\n" + section + "\n<!-- t: begin -->\nx\n<!-- t: end -->\n";
+  EXPECT_EQ(extract_section(doc, b, e), section);
+  EXPECT_EQ(extract_section("no markers\n", b, e), "");
+  EXPECT_EQ(extract_section(b + " and no end\n", b, e), "");
+  const std::string rebuilt = splice_section("# Results\n\nnew body\n", extract_section(doc, b, e), b, e);
+  EXPECT_EQ(rebuilt, "# Results\n\nnew body\n\n" + section);
+  EXPECT_EQ(extract_section(rebuilt, b, e), section);
+  EXPECT_EQ(splice_section(rebuilt, section, b, e), rebuilt);  // in place, not twice
+}
+
 }  // namespace
 }  // namespace hapticloc

@@ -76,9 +76,5 @@ std::string render_fitted_section(const FittedExperimentResult& result, const Fi
                                   const std::string& command, const std::string& date, const std::string& machine);
 inline constexpr const char* kFittedSectionBegin = "<!-- hapticloc fit-results: begin -->";
 inline constexpr const char* kFittedSectionEnd = "<!-- hapticloc fit-results: end -->";
-/// `document` with the part from `begin` to `end` (markers included) replaced by `section`, which
-/// carries its own markers; appended if the document has none.
-std::string splice_section(const std::string& document, const std::string& section, const std::string& begin,
-                           const std::string& end);
 
 }  // namespace hapticloc

@@ -51,6 +51,15 @@ struct ReportContext {
 std::string utc_now();
 std::string machine_description();
 
+// docs/results.md is written by three commands: `results` the body, `task-results` and `fit-results`
+// a section each between their own markers, which every writer keeps.
+/// `document` with the part from `begin` to `end` (markers included) replaced by `section`, which
+/// carries its own markers; appended if the document has none.
+std::string splice_section(const std::string& document, const std::string& section, const std::string& begin,
+                           const std::string& end);
+/// The part of `document` from `begin` to `end`, markers included; empty if it has none.
+std::string extract_section(const std::string& document, const std::string& begin, const std::string& end);
+
 /// docs/results.md: the findings table (paper_findings), the summary figures, the curves, the SVD
 /// table (if config.svd) and the runs. The preamble states the configuration actually used: training
 /// scans and test swipes from config.sim, particles, Q, injection and k from config.evaluation.

@@ -55,7 +55,5 @@ std::string render_task_section(const std::vector<TaskMatrixRun>& runs, const Ta
                                 const std::string& command, const std::string& date);
 inline constexpr const char* kTaskSectionBegin = "<!-- hapticloc task-results: begin -->";
 inline constexpr const char* kTaskSectionEnd = "<!-- hapticloc task-results: end -->";
-/// `document` with its task section replaced by `section` (appended if it has none).
-std::string splice_task_section(const std::string& document, const std::string& section);
 
 }  // namespace hapticloc
