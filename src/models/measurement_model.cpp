@@ -161,6 +161,7 @@ void MeasurementModel::evaluate_prepared(const double* xy, std::size_t n, double
     const std::size_t mask = ws.node_key.size() - 1;
     std::uint32_t* key = ws.node_key.data();
     std::uint32_t* pos = ws.node_pos.data();
+    for (const std::uint32_t s : ws.used_slots) key[s] = 0;  // left by a call that threw, if any
     ws.used_slots.clear();
     ws.corner.resize(4 * n);
     auto touch = [&](std::uint32_t node) -> std::uint32_t {
@@ -186,6 +187,7 @@ void MeasurementModel::evaluate_prepared(const double* xy, std::size_t n, double
       corner[4 * r + 3] = touch(u + nx + 1);
     }
     for (const std::uint32_t s : ws.used_slots) key[s] = 0;
+    ws.used_slots.clear();
     ws.new_values.resize(ws.new_nodes.size());
     if (!ws.new_nodes.empty()) {
       node_log_likelihood(ws.new_nodes, ws.new_values.data(), ws);
