@@ -16,11 +16,6 @@
 
 namespace hapticloc::cli {
 
-namespace {
-
-
-}  // namespace
-
 void add_results(CLI::App& app) {
   struct Args {
     std::string seeds = "1,2,3", out = "docs/results.md", work, features = "bump,snap,grommet", models;
