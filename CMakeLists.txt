@@ -72,6 +72,13 @@ hapticloc_layer(map DEPS hapticloc_io)
 # Header-only and private to the neighbour index: not part of the installed interface.
 target_link_libraries(hapticloc_map PRIVATE $<BUILD_INTERFACE:nanoflann::nanoflann>)
 hapticloc_layer(models DEPS hapticloc_map)
+# glibc's vector math library (libmvec, part of libc6-dev): the Eq. 9 lattice's exp on 8 lanes where
+# the CPU has AVX2 (runtime dispatch; src/models/lattice_kernel_mixture.cpp).
+find_library(HAPTICLOC_LIBMVEC mvec)
+if(HAPTICLOC_LIBMVEC AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64" AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  target_compile_definitions(hapticloc_models PRIVATE HAPTICLOC_HAVE_LIBMVEC=1)
+  target_link_libraries(hapticloc_models PRIVATE ${HAPTICLOC_LIBMVEC})
+endif()
 # The Localizer steps over io's LogRow: io is named, not only reached through models -> map.
 hapticloc_layer(filter DEPS hapticloc_models hapticloc_io)
 foreach(_t hapticloc_models hapticloc_filter)

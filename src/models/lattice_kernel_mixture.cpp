@@ -8,6 +8,10 @@
 #include "hapticloc/core/error.hpp"
 #include "hapticloc/core/simd.hpp"
 
+#if HAPTICLOC_HAVE_LIBMVEC
+#include <immintrin.h>
+#endif
+
 namespace hapticloc {
 
 namespace {
@@ -41,6 +45,45 @@ void squared_distances(const float* zt, std::size_t stride, const float* zq, std
     }
   }
 }
+
+// sum_i a[i] b[i]: the x-blur of one window row. Four partial sums per vector lane (AVX2 where the CPU
+// has it): a scalar loop would wait on each add.
+HAPTICLOC_SIMD_CLONES
+double dot(const double* a, const double* b, long n) {
+  double acc = 0.0;
+#pragma omp simd reduction(+ : acc)
+  for (long i = 0; i < n; ++i) acc += a[i] * b[i];
+  return acc;
+}
+
+// dz2[j] <- exp(max(ref - dz2[j], -kFloatFloor)): psi / exp(-ref), in place. On CPUs with AVX2+FMA
+// (x86-64-v3) glibc's vector expf (libmvec, 8 lanes, max error 1 ulp per glibc's tables) does it;
+// elsewhere Eigen's 4-lane exp. Most of a 75-particle Eq. 9 call was this exp on 4 lanes. The two
+// differ in the last bit at most; every value comes from the same lane code wherever it sits in the
+// block (the tail is padded), so results do not depend on how pairs fall into blocks.
+#if HAPTICLOC_HAVE_LIBMVEC
+__attribute__((target("default")))
+#endif
+void relative_psi(float* dz2, std::size_t len, float ref) {
+  Eigen::Map<Eigen::ArrayXf> t(dz2, static_cast<Eigen::Index>(len));
+  t = (ref - t).max(-kFloatFloor).exp();
+}
+#if HAPTICLOC_HAVE_LIBMVEC
+extern "C" __m256 _ZGVdN8v_expf(__m256) __attribute__((target("avx2,fma")));
+__attribute__((target("arch=x86-64-v3")))
+void relative_psi(float* dz2, std::size_t len, float ref) {
+  const __m256 r = _mm256_set1_ps(ref), lo = _mm256_set1_ps(-kFloatFloor);
+  std::size_t j = 0;
+  for (; j + 8 <= len; j += 8)
+    _mm256_storeu_ps(dz2 + j, _ZGVdN8v_expf(_mm256_max_ps(_mm256_sub_ps(r, _mm256_loadu_ps(dz2 + j)), lo)));
+  if (j < len) {
+    alignas(32) float tail[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+    std::copy(dz2 + j, dz2 + len, tail);
+    _mm256_store_ps(tail, _ZGVdN8v_expf(_mm256_max_ps(_mm256_sub_ps(r, _mm256_load_ps(tail)), lo)));
+    std::copy(tail, tail + (len - j), dz2 + j);
+  }
+}
+#endif
 }  // namespace
 
 LatticeKernelMixture::LatticeKernelMixture(ExactKernelMixture exact, StateLattice lattice, long max_half_window)
@@ -190,7 +233,7 @@ void LatticeKernelMixture::compute_block(std::size_t b, Scratch& s) const {
   // psi / exp(-ref), in (0, 1], floored at exp(-kFloatFloor) = 1.8e-35: a pair below it counts at
   // the floor, a bias under 1e-30 of the block's best pair even after the blur's 1 / A[H]^2. The
   // floor keeps exp's results out of float's subnormal range, which the FPU handles ~100x slower.
-  t = (ref - t).max(-kFloatFloor).exp();
+  relative_psi(dz2, len, ref);
   // Pairs are sorted by node: sum each node's run in a register, then store once (a += through
   // memory would wait on the previous store of the same node).
   const std::uint32_t* node = pair_node_.data() + j0;
@@ -208,14 +251,13 @@ void LatticeKernelMixture::compute_block(std::size_t b, Scratch& s) const {
 }
 
 double LatticeKernelMixture::window_dot(long y, long xn, long lo, long hi, const Scratch& s) const {
-  return Eigen::Map<const Eigen::VectorXd>(weights_.data() + (lo - xn + half_), hi - lo + 1)
-      .dot(Eigen::Map<const Eigen::VectorXd>(s.cell_psi.data() + lattice_.index(lo, y), hi - lo + 1));
+  return dot(weights_.data() + (lo - xn + half_), s.cell_psi.data() + lattice_.index(lo, y), hi - lo + 1);
 }
 
 void LatticeKernelMixture::row_span(long y, long xa, long len, Scratch& s) const {
-  // row_value at (xa .. xa + len - 1, y), the blocks that the span's windows meet made sure of
+  // column_blur at (xa .. xa + len - 1, y), the blocks that the span's windows meet made sure of
   // once. Where all of them store psi unscaled or are empty (the common case) each x-blur is
-  // row_value's shared dot without its per-node block lookups: the same values, bit for bit.
+  // column_blur's shared dot without its per-node block lookups: the same values, bit for bit.
   const long lo = std::max(0L, xa - half_), hi = std::min(lattice_.nx - 1, xa + len - 1 + half_);
   const long by = y / block_;
   bool shared = true;
@@ -230,12 +272,11 @@ void LatticeKernelMixture::row_span(long y, long xa, long len, Scratch& s) const
     if (s.row_stamp[key] == s.epoch) continue;
     const long xn = xa + x;
     if (!shared) {
-      double r = 0.0;
-      row_value(y, xn, r, s);
+      column_blur(xn, y, y, s);
       continue;
     }
     const long l = std::max(0L, xn - half_), h = std::min(lattice_.nx - 1, xn + half_);
-    double ref = kInf;  // as row_value: 0 if a block of this window holds pairs, else +inf and 0
+    double ref = kInf;  // as column_blur: 0 if a block of this window holds pairs, else +inf and 0
     for (long bx = l / block_; bx <= h / block_; ++bx) ref = std::min(ref, s.block_ref[static_cast<std::size_t>(by * nbx_ + bx)]);
     s.row_stamp[key] = s.epoch;
     s.row_blur[key] = ref == 0.0 ? window_dot(y, xn, l, h, s) : 0.0;
@@ -243,47 +284,45 @@ void LatticeKernelMixture::row_span(long y, long xa, long len, Scratch& s) const
   }
 }
 
-double LatticeKernelMixture::row_value(long y, long xn, double& row_ref, Scratch& s) const {
-  // The x-blur at (xn, y) over the <= 3 blocks of row y that xn's window meets, relative to the
-  // best of their references (row_ref), cached with row_ref per (xn, y): it depends on nothing else.
-  const std::size_t key = lattice_.index(xn, y);
-  if (s.row_stamp[key] == s.epoch) {
-    row_ref = s.row_ref[key];
-    return s.row_blur[key];
-  }
+void LatticeKernelMixture::column_blur(long xn, long ylo, long yhi, Scratch& s) const {
+  // The x-blurs at (xn, ylo .. yhi), each over the <= 3 blocks of its row that xn's window meets,
+  // relative to the best of their references (row_ref), cached with row_ref per (xn, y): a value
+  // depends on nothing else. The rows of one block row share their blocks: looked up once per block row.
   const long lo = std::max(0L, xn - half_), hi = std::min(lattice_.nx - 1, xn + half_);
-  const long by = y / block_, bxa = lo / block_;
-  long bxb = hi / block_;
-  double ref[3];
-  row_ref = kInf;
-  for (long bx = bxa; bx <= bxb; ++bx) {
-    const auto b = static_cast<std::size_t>(by * nbx_ + bx);
-    if (s.block_stamp[b] != s.epoch) compute_block(b, s);
-    ref[bx - bxa] = s.block_ref[b];
-    row_ref = std::min(row_ref, s.block_ref[b]);
+  const long bxa = lo / block_, bxb = hi / block_;
+  for (long by = ylo / block_; by <= yhi / block_; ++by) {
+    double ref[3];
+    double row_ref = kInf;
+    for (long bx = bxa; bx <= bxb; ++bx) {
+      const auto b = static_cast<std::size_t>(by * nbx_ + bx);
+      if (s.block_stamp[b] != s.epoch) compute_block(b, s);
+      ref[bx - bxa] = s.block_ref[b];
+      row_ref = std::min(row_ref, s.block_ref[b]);
+    }
+    // Every block of the window unscaled (reference 0) or empty (its cells cleared): one dot.
+    bool shared = row_ref == 0.0;
+    for (long bx = bxa; bx <= bxb; ++bx) shared = shared && (ref[bx - bxa] == 0.0 || ref[bx - bxa] == kInf);
+    const long y0 = std::max(ylo, by * block_), y1 = std::min(yhi, by * block_ + block_ - 1);
+    for (long y = y0; y <= y1; ++y) {
+      const std::size_t key = lattice_.index(xn, y);
+      if (s.row_stamp[key] == s.epoch) continue;
+      double acc = 0.0;
+      if (shared) {
+        acc = window_dot(y, xn, lo, hi, s);
+      } else if (row_ref < kInf) {
+        for (long bx = bxa; bx <= bxb; ++bx) {
+          const double e = ref[bx - bxa] - row_ref;
+          if (!(e < kMaxExponent)) continue;  // empty block (+inf) or below double range
+          const long a = std::max(lo, bx * block_), c = std::min(hi, bx * block_ + block_ - 1);
+          const double part = dot(weights_.data() + (a - xn + half_), s.cell_psi.data() + lattice_.index(a, y), c - a + 1);
+          acc += (e == 0.0 ? 1.0 : std::exp(-e)) * part;
+        }
+      }
+      s.row_stamp[key] = s.epoch;
+      s.row_blur[key] = acc;
+      s.row_ref[key] = row_ref;
+    }
   }
-  double acc = 0.0;
-  // Every block of the window unscaled (reference 0) or empty (its cells cleared): one dot.
-  bool shared = row_ref == 0.0;
-  for (long bx = bxa; bx <= bxb; ++bx) shared = shared && (ref[bx - bxa] == 0.0 || ref[bx - bxa] == kInf);
-  if (shared) {
-    acc = window_dot(y, xn, lo, hi, s);
-    bxb = bxa - 1;  // skip the per-block loop
-  }
-  for (long bx = bxa; bx <= bxb && row_ref < kInf; ++bx) {
-    const double e = ref[bx - bxa] - row_ref;
-    if (!(e < kMaxExponent)) continue;  // empty block (+inf) or below double range
-    const long a = std::max(lo, bx * block_), c = std::min(hi, bx * block_ + block_ - 1);
-    const double* row = s.cell_psi.data() + lattice_.index(a, y);
-    const double* w = weights_.data() + (a - xn + half_);
-    // Eigen's dot keeps several partial sums in SIMD lanes: a scalar loop waits on each add.
-    const double part = Eigen::Map<const Eigen::VectorXd>(w, c - a + 1).dot(Eigen::Map<const Eigen::VectorXd>(row, c - a + 1));
-    acc += (e == 0.0 ? 1.0 : std::exp(-e)) * part;
-  }
-  s.row_stamp[key] = s.epoch;
-  s.row_blur[key] = acc;
-  s.row_ref[key] = row_ref;
-  return acc;
 }
 
 double LatticeKernelMixture::node_value(long xn, long yn, Scratch& s) const {
@@ -293,8 +332,11 @@ double LatticeKernelMixture::node_value(long xn, long yn, Scratch& s) const {
   if (den > 0.0) {
     // Rows of one block row share their reference: rescale once per block row (<= 3), not per row.
     double vals[2 * kMaxRows + 1], refs[2 * kMaxRows + 1];
+    column_blur(xn, ylo, yhi, s);
     for (long y = ylo; y <= yhi; ++y) {
-      vals[y - ylo] = row_value(y, xn, refs[y - ylo], s);
+      const std::size_t key = lattice_.index(xn, y);
+      vals[y - ylo] = s.row_blur[key];
+      refs[y - ylo] = s.row_ref[key];
       R = std::min(R, refs[y - ylo]);
     }
     if (R < kInf) {

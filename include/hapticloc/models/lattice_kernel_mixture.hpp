@@ -40,7 +40,7 @@ class LatticeKernelMixture {
     std::vector<double> cell_psi;             // per node: sum of psi / exp(-ref) of its block
     std::vector<double> block_ref;            // per block: the reference its cell_psi is relative to, +inf if empty
     std::vector<std::uint32_t> block_stamp;   // == epoch: block computed this call
-    std::vector<double> row_blur;             // per node: the x-blur of its row (see row_value)
+    std::vector<double> row_blur;             // per node: the x-blur of its row (see column_blur)
     std::vector<double> row_ref;              // per node: the reference row_blur is relative to
     std::vector<double> run_acc;              // 3 x nx: per block row, the y-blur of a run of nodes
     std::vector<std::uint32_t> row_stamp;
@@ -71,7 +71,7 @@ class LatticeKernelMixture {
 
  private:
   void compute_block(std::size_t b, Scratch& s) const;
-  double row_value(long y, long xn, double& row_ref, Scratch& s) const;
+  void column_blur(long xn, long ylo, long yhi, Scratch& s) const;
   void row_span(long y, long xa, long len, Scratch& s) const;
   double window_dot(long y, long xn, long lo, long hi, const Scratch& s) const;
   double node_value(long xn, long yn, Scratch& s) const;
