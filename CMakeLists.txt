@@ -66,19 +66,20 @@ endfunction()
 
 hapticloc_layer(core)
 target_link_libraries(hapticloc_core PUBLIC nlohmann_json::nlohmann_json)
+# glibc's vector math library (libmvec, part of libc6-dev): exp, log, sin and cos on 8 or 4 lanes where
+# the CPU has AVX2 (chosen at load time; src/core/vector_math.cpp). GCC only (its function
+# multiversioning); other compilers, and x86-64 CPUs without AVX2, use Eigen's packet math.
+find_library(HAPTICLOC_LIBMVEC mvec)
+if(HAPTICLOC_LIBMVEC AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64" AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  set_source_files_properties(${PROJECT_SOURCE_DIR}/src/core/vector_math.cpp PROPERTIES COMPILE_DEFINITIONS HAPTICLOC_HAVE_LIBMVEC=1)
+  target_link_libraries(hapticloc_core PRIVATE mvec)  # by name: installed consumers link -lmvec
+endif()
 hapticloc_layer(io DEPS hapticloc_core)
 hapticloc_layer(sim DEPS hapticloc_io)
 hapticloc_layer(map DEPS hapticloc_io)
 # Header-only and private to the neighbour index: not part of the installed interface.
 target_link_libraries(hapticloc_map PRIVATE $<BUILD_INTERFACE:nanoflann::nanoflann>)
 hapticloc_layer(models DEPS hapticloc_map)
-# glibc's vector math library (libmvec, part of libc6-dev): the Eq. 9 lattice's exp on 8 lanes where
-# the CPU has AVX2 (runtime dispatch; src/models/lattice_kernel_mixture.cpp).
-find_library(HAPTICLOC_LIBMVEC mvec)
-if(HAPTICLOC_LIBMVEC AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64" AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
-  target_compile_definitions(hapticloc_models PRIVATE HAPTICLOC_HAVE_LIBMVEC=1)
-  target_link_libraries(hapticloc_models PRIVATE ${HAPTICLOC_LIBMVEC})
-endif()
 # The Localizer steps over io's LogRow: io is named, not only reached through models -> map.
 hapticloc_layer(filter DEPS hapticloc_models hapticloc_io)
 foreach(_t hapticloc_models hapticloc_filter)

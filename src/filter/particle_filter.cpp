@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "hapticloc/core/error.hpp"
+#include "hapticloc/core/vector_math.hpp"
 #include "hapticloc/filter/resampling.hpp"
 
 namespace hapticloc {
@@ -121,7 +122,8 @@ Estimate ParticleFilter::step(Point2 u, const Measurement& z) {
       const auto lo = static_cast<Eigen::Index>(static_cast<std::size_t>(b) * kBlock);
       const auto len = static_cast<Eigen::Index>(std::min(kBlock, n - static_cast<std::size_t>(lo)));
       auto w = w_.segment(lo, len);
-      w = (log_lik_.segment(lo, len).array() - mx).exp();
+      w = log_lik_.segment(lo, len).array() - mx;
+      exp_inplace(w.data(), static_cast<std::size_t>(len));
       block_sum_[static_cast<std::size_t>(b)] = w.sum();
     }
     w_sum_ = block_sum_[0];  // >= 1: the maximum contributes exp(0)

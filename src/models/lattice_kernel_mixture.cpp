@@ -7,10 +7,7 @@
 
 #include "hapticloc/core/error.hpp"
 #include "hapticloc/core/simd.hpp"
-
-#if HAPTICLOC_HAVE_LIBMVEC
-#include <immintrin.h>
-#endif
+#include "hapticloc/core/vector_math.hpp"
 
 namespace hapticloc {
 
@@ -56,34 +53,13 @@ double dot(const double* a, const double* b, long n) {
   return acc;
 }
 
-// dz2[j] <- exp(max(ref - dz2[j], -kFloatFloor)): psi / exp(-ref), in place. On CPUs with AVX2+FMA
-// (x86-64-v3) glibc's vector expf (libmvec, 8 lanes, max error 1 ulp per glibc's tables) does it;
-// elsewhere Eigen's 4-lane exp. Most of a 75-particle Eq. 9 call was this exp on 4 lanes. The two
-// differ in the last bit at most; every value comes from the same lane code wherever it sits in the
-// block (the tail is padded), so results do not depend on how pairs fall into blocks.
-#if HAPTICLOC_HAVE_LIBMVEC
-__attribute__((target("default")))
-#endif
+// dz2[j] <- exp(max(ref - dz2[j], -kFloatFloor)): psi / exp(-ref), in place (exp on 8 lanes where
+// the CPU has AVX2: most of a 75-particle Eq. 9 call was this exp on 4).
 void relative_psi(float* dz2, std::size_t len, float ref) {
   Eigen::Map<Eigen::ArrayXf> t(dz2, static_cast<Eigen::Index>(len));
-  t = (ref - t).max(-kFloatFloor).exp();
+  t = (ref - t).max(-kFloatFloor);
+  exp_inplace(dz2, len);
 }
-#if HAPTICLOC_HAVE_LIBMVEC
-extern "C" __m256 _ZGVdN8v_expf(__m256) __attribute__((target("avx2,fma")));
-__attribute__((target("arch=x86-64-v3")))
-void relative_psi(float* dz2, std::size_t len, float ref) {
-  const __m256 r = _mm256_set1_ps(ref), lo = _mm256_set1_ps(-kFloatFloor);
-  std::size_t j = 0;
-  for (; j + 8 <= len; j += 8)
-    _mm256_storeu_ps(dz2 + j, _ZGVdN8v_expf(_mm256_max_ps(_mm256_sub_ps(r, _mm256_loadu_ps(dz2 + j)), lo)));
-  if (j < len) {
-    alignas(32) float tail[8] = {0, 0, 0, 0, 0, 0, 0, 0};
-    std::copy(dz2 + j, dz2 + len, tail);
-    _mm256_store_ps(tail, _ZGVdN8v_expf(_mm256_max_ps(_mm256_sub_ps(r, _mm256_load_ps(tail)), lo)));
-    std::copy(tail, tail + (len - j), dz2 + j);
-  }
-}
-#endif
 }  // namespace
 
 LatticeKernelMixture::LatticeKernelMixture(ExactKernelMixture exact, StateLattice lattice, long max_half_window)

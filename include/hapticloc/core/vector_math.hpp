@@ -1,0 +1,24 @@
+#pragma once
+// Elementwise exp, log, sin and cos over arrays, the transcendental part of the hot loops (Eq. 9's
+// psi, the filter's weights, Box-Muller draws). Where the CPU has AVX2+FMA (x86-64-v3) and glibc's
+// vector math library (libmvec) was found at build time, they run on its 8-lane (float) or 4-lane
+// (double) functions, chosen at load time; elsewhere on Eigen's packet math. glibc documents both
+// within a few ulp of the correctly rounded value, so results may differ between the two in the
+// last bits, never more. Every element gets the same lane code wherever it sits in the array (tails
+// are padded), so a value does not depend on the array's length or alignment.
+#include <cstddef>
+
+namespace hapticloc {
+
+/// v[i] <- exp(v[i]) for i < n.
+void exp_inplace(float* v, std::size_t n);
+void exp_inplace(double* v, std::size_t n);
+/// v[i] <- log(v[i]) for i < n.
+void log_inplace(double* v, std::size_t n);
+/// s[i] = sin(a[i]), c[i] = cos(a[i]) for i < n.
+void sin_cos(const float* a, float* s, float* c, std::size_t n);
+
+/// True if this process uses the libmvec (AVX2) versions.
+bool vector_math_uses_libmvec();
+
+}  // namespace hapticloc

@@ -1,0 +1,85 @@
+#include "hapticloc/core/vector_math.hpp"
+
+#include <Eigen/Core>
+#include <algorithm>
+
+#if HAPTICLOC_HAVE_LIBMVEC
+#include <immintrin.h>
+// glibc's vector ABI names (libmvec): 'd' = AVX2, N8/N4 = lanes, v = one vector argument.
+extern "C" {
+__m256 _ZGVdN8v_expf(__m256) __attribute__((target("avx2,fma")));
+__m256d _ZGVdN4v_exp(__m256d) __attribute__((target("avx2,fma")));
+__m256d _ZGVdN4v_log(__m256d) __attribute__((target("avx2,fma")));
+__m256 _ZGVdN8v_sinf(__m256) __attribute__((target("avx2,fma")));
+__m256 _ZGVdN8v_cosf(__m256) __attribute__((target("avx2,fma")));
+}
+#define HAPTICLOC_BASELINE __attribute__((target("default")))
+#define HAPTICLOC_V3 __attribute__((target("arch=x86-64-v3")))
+#else
+#define HAPTICLOC_BASELINE
+#endif
+
+namespace hapticloc {
+
+namespace {
+
+// Baseline: Eigen's packet math (SSE2 on x86-64).
+HAPTICLOC_BASELINE void expf_lanes(float* v, std::size_t n) {
+  Eigen::Map<Eigen::ArrayXf> a(v, static_cast<Eigen::Index>(n));
+  a = a.exp();
+}
+HAPTICLOC_BASELINE void exp_lanes(double* v, std::size_t n) {
+  Eigen::Map<Eigen::ArrayXd> a(v, static_cast<Eigen::Index>(n));
+  a = a.exp();
+}
+HAPTICLOC_BASELINE void log_lanes(double* v, std::size_t n) {
+  Eigen::Map<Eigen::ArrayXd> a(v, static_cast<Eigen::Index>(n));
+  a = a.log();
+}
+HAPTICLOC_BASELINE void sincos_lanes(const float* a, float* s, float* c, std::size_t n) {
+  Eigen::Map<const Eigen::ArrayXf> x(a, static_cast<Eigen::Index>(n));
+  Eigen::Map<Eigen::ArrayXf>(s, static_cast<Eigen::Index>(n)) = x.sin();
+  Eigen::Map<Eigen::ArrayXf>(c, static_cast<Eigen::Index>(n)) = x.cos();
+}
+HAPTICLOC_BASELINE bool libmvec_lanes() { return false; }
+
+#if HAPTICLOC_HAVE_LIBMVEC
+// Full vectors in place, then the tail through a padded vector (padding 0: finite for every
+// function here).
+template <class V, std::size_t L, class T, class F>
+HAPTICLOC_V3 inline void lanes(T* v, std::size_t n, F f, V (*load)(const T*), void (*store)(T*, V)) {
+  std::size_t i = 0;
+  for (; i + L <= n; i += L) store(v + i, f(load(v + i)));
+  if (i == n) return;
+  alignas(32) T tail[L] = {};
+  std::copy(v + i, v + n, tail);
+  store(tail, f(load(tail)));
+  std::copy(tail, tail + (n - i), v + i);
+}
+
+HAPTICLOC_V3 __m256 load8(const float* p) { return _mm256_loadu_ps(p); }
+HAPTICLOC_V3 void store8(float* p, __m256 x) { _mm256_storeu_ps(p, x); }
+HAPTICLOC_V3 __m256d load4(const double* p) { return _mm256_loadu_pd(p); }
+HAPTICLOC_V3 void store4(double* p, __m256d x) { _mm256_storeu_pd(p, x); }
+
+HAPTICLOC_V3 void expf_lanes(float* v, std::size_t n) { lanes<__m256, 8>(v, n, _ZGVdN8v_expf, load8, store8); }
+HAPTICLOC_V3 void exp_lanes(double* v, std::size_t n) { lanes<__m256d, 4>(v, n, _ZGVdN4v_exp, load4, store4); }
+HAPTICLOC_V3 void log_lanes(double* v, std::size_t n) { lanes<__m256d, 4>(v, n, _ZGVdN4v_log, load4, store4); }
+HAPTICLOC_V3 void sincos_lanes(const float* a, float* s, float* c, std::size_t n) {
+  std::copy(a, a + n, s);
+  std::copy(a, a + n, c);
+  lanes<__m256, 8>(s, n, _ZGVdN8v_sinf, load8, store8);
+  lanes<__m256, 8>(c, n, _ZGVdN8v_cosf, load8, store8);
+}
+HAPTICLOC_V3 bool libmvec_lanes() { return true; }
+#endif
+
+}  // namespace
+
+void exp_inplace(float* v, std::size_t n) { expf_lanes(v, n); }
+void exp_inplace(double* v, std::size_t n) { exp_lanes(v, n); }
+void log_inplace(double* v, std::size_t n) { log_lanes(v, n); }
+void sin_cos(const float* a, float* s, float* c, std::size_t n) { sincos_lanes(a, s, c, n); }
+bool vector_math_uses_libmvec() { return libmvec_lanes(); }
+
+}  // namespace hapticloc
