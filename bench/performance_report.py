@@ -37,7 +37,8 @@ def main():
     w("(one core), ≥ 100 × the NumPy/SciPy baseline, map build of 25,000 pairs < 1 s and 2,500,000 pairs < 60 s.")
     w("")
     w(f"- Run: {env.get('PERF_DATE', '?')}, commit `{env.get('PERF_COMMIT', '?')}`, machine: {env.get('PERF_CPU', '?')}, "
-      f"{hw['cpus_allowed']} CPU(s) allowed to the run; the whole run took {j['seconds'] / 60:.1f} min.")
+      f"{hw['cpus_allowed']} CPU(s) allowed to the run, elementwise exp/log/sin/cos by "
+      f"{hw.get('vector_math', '?')}; the whole run took {j['seconds'] / 60:.1f} min.")
     w(f"- Each measurement: {cfg['steps']} filter steps (log rows cycled), stopped early after ≥ 3 steps once "
       f"{cfg['max_seconds']} s are spent; the baseline: the same steps, ≥ 2, budget {cfg['baseline_max_seconds']} s. "
       f"Lattice spacing (state_grid) {cfg['state_grid']} in; `exact` is state_grid = 0, the reference path.")

@@ -9,6 +9,7 @@
 #include <random>
 
 #include "hapticloc/core/error.hpp"
+#include "hapticloc/core/vector_math.hpp"
 #include "hapticloc/eval/python_baseline.hpp"
 #include "hapticloc/eval/resource_probe.hpp"
 #include "hapticloc/models/model_registry.hpp"
@@ -289,6 +290,7 @@ json bench_matrix(const BenchMatrixConfig& cfg, const std::function<void(const M
   // particle count's working set (kBytesPerParticleStep per particle, over the triad's 3 arrays).
   std::map<std::size_t, double> bandwidth;
   json hw = {{"bytes_per_particle_step", kBytesPerParticleStep}, {"cpus_allowed", cpus_allowed()},
+             {"vector_math", vector_math_uses_libmvec() ? "libmvec (AVX2)" : "Eigen"},
              {"bandwidth", json::array()}};
   if (cfg.measure_bandwidth) {
     report("memory bandwidth");

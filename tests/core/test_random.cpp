@@ -64,5 +64,21 @@ TEST(FillStandardNormal, MomentsAndTailsOfAStandardNormal) {
   EXPECT_NEAR(c / dn, 0.0, 0.011);
 }
 
+TEST(FillStandardNormal, ReproducibleAndAShorterCallIsAPrefix) {
+  // The lanes are seeded from the caller's generator: the same seed gives the same draws, a call
+  // for fewer draws gives the first of them (a block's noise does not depend on its length), and
+  // the caller's generator moves on, so the next call draws new values.
+  FastRng a(5), b(5);
+  std::vector<double> x(1001), y(13), z(1001);
+  fill_standard_normal(a, x.data(), x.size());
+  fill_standard_normal(b, y.data(), y.size());
+  for (std::size_t i = 0; i < y.size(); ++i) EXPECT_EQ(x[i], y[i]) << i;
+  EXPECT_EQ(a(), b());
+  fill_standard_normal(a, z.data(), z.size());
+  int same = 0;
+  for (std::size_t i = 0; i < z.size(); ++i) same += z[i] == x[i];
+  EXPECT_EQ(same, 0);
+}
+
 }  // namespace
 }  // namespace hapticloc
