@@ -35,6 +35,7 @@ ParticleFilter::ParticleFilter(MeasurementModelPtr model, Box2 prior, FilterConf
   log_lik_.resize(n);
   w_.resize(n);
   noise_.resize(2 * config_.particles);
+  pick_.resize(config_.particles);
   block_sum_.resize((config_.particles + kBlock - 1) / kBlock);
   reset();
 }
@@ -94,7 +95,7 @@ Estimate ParticleFilter::step(Point2 u, const Measurement& z) {
     // w_ holds the last step's (or predict_only's) weights, summing to w_sum_: no second exp pass.
     const double u0 = FastRng(step_seed, ~0ULL).uniform();
     systematic_resample_rows(std::span<const double>(w_.data(), n), w_sum_, u0, particles_.data(), scratch_.data(),
-                             n - m);
+                             n - m, pick_);
     const std::size_t blocks = (n + kBlock - 1) / kBlock;
     for (std::size_t b = 0; b < blocks; ++b) {  // injected particles: [n - m, n), per block stream
       const std::size_t lo = std::max(b * kBlock, n - m), hi = std::min((b + 1) * kBlock, n);

@@ -1,5 +1,7 @@
 #include "hapticloc/filter/resampling.hpp"
 
+#include "hapticloc/core/random.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -109,7 +111,8 @@ TEST(SystematicResample, RowsFormCopiesTheStatesTheIndexFormPicks) {
     std::vector<std::size_t> idx(20);
     systematic_resample(wn, u, idx);
     std::vector<double> dst(2 * idx.size(), -1.0);
-    systematic_resample_rows(w, 10.0, u, xy.data(), dst.data(), idx.size());
+    std::vector<std::uint32_t> pick(idx.size());
+    systematic_resample_rows(w, 10.0, u, xy.data(), dst.data(), idx.size(), pick);
     for (std::size_t i = 0; i < idx.size(); ++i) {
       EXPECT_EQ(dst[2 * i], static_cast<double>(idx[i])) << "u " << u << " i " << i;
       EXPECT_EQ(dst[2 * i + 1], -static_cast<double>(idx[i]));
@@ -117,6 +120,76 @@ TEST(SystematicResample, RowsFormCopiesTheStatesTheIndexFormPicks) {
       EXPECT_NE(idx[i], 4u);
     }
   }
+}
+
+// The branch-free form against the merge it replaces (written out here), pointer by pointer, on
+// weights that stress it: zeros, one dominant state, ties at the pointers, and a total above or
+// below the weights' sum (pointers beyond the sum go to the last state; fewer are drawn otherwise).
+TEST(SystematicResample, RowsFormTakesTheMergesStateForEveryPointer) {
+  auto merge = [](const std::vector<double>& w, double total, double u, std::size_t count) {
+    std::vector<std::uint32_t> out(count);
+    const double step = total / static_cast<double>(count);
+    std::size_t j = 0;
+    double cum = w[0];
+    for (std::size_t i = 0; i < count; ++i) {
+      const double target = (u + static_cast<double>(i)) * step;
+      while (target > cum && j + 1 < w.size()) cum += w[++j];
+      out[i] = static_cast<std::uint32_t>(j);
+    }
+    return out;
+  };
+  FastRng rng(17);
+  int cases = 0;
+  for (int trial = 0; trial < 400; ++trial) {
+    const std::size_t n = 1 + rng() % 300, count = 1 + rng() % 400;
+    std::vector<double> w(n);
+    for (auto& v : w) {
+      const auto kind = rng() % 4;
+      v = kind == 0 ? 0.0 : kind == 1 ? 1.0 : rng.uniform();  // zeros, ties, and the rest
+    }
+    if (trial % 5 == 0) w[rng() % n] = 1e6;  // one dominant state
+    double sum = 0.0;
+    for (double v : w) sum += v;
+    if (!(sum > 0.0)) continue;
+    const double total = sum * (trial % 3 == 0 ? 1.0 : trial % 3 == 1 ? 1.0 + 1e-12 : 1.0 - 1e-3);
+    // u at a pointer tie (integer weights with count dividing the total) as well as anywhere.
+    for (double u : {0.0, 0.5, rng.uniform()}) {
+      std::vector<double> xy(2 * n), dst(2 * count);
+      for (std::size_t i = 0; i < n; ++i) xy[2 * i] = static_cast<double>(i), xy[2 * i + 1] = 0.5;
+      std::vector<std::uint32_t> pick(count);
+      systematic_resample_rows(w, total, u, xy.data(), dst.data(), count, pick);
+      const auto want = merge(w, total, u, count);
+      for (std::size_t i = 0; i < count; ++i)
+        ASSERT_EQ(dst[2 * i], static_cast<double>(want[i])) << "trial " << trial << " u " << u << " pointer " << i;
+      ++cases;
+    }
+  }
+  EXPECT_GT(cases, 1000);
+  // Running sums that land exactly on pointers, where c / step - u is an integer in exact arithmetic
+  // and rounding decides which side the division lands: the merge's comparison must decide it.
+  int ties = 0;
+  for (int trial = 0; trial < 2000; ++trial) {
+    const std::size_t count = 2 + rng() % 200;
+    const double total = 0.1 + 10.0 * rng.uniform(), u = rng.uniform(), step = total / static_cast<double>(count);
+    std::vector<double> w;
+    double cum = 0.0;
+    for (std::size_t k = 0; k < count; k += 1 + rng() % 3) {
+      const double target = (u + static_cast<double>(k)) * step, v = target - cum;
+      if (!(v >= 0.0) || cum + v != target) continue;
+      w.push_back(v);
+      cum += v;
+      ++ties;
+    }
+    w.push_back(total - cum > 0.0 ? total - cum : 0.0);
+    std::vector<double> xy(2 * w.size()), dst(2 * count);
+    for (std::size_t i = 0; i < w.size(); ++i) xy[2 * i] = static_cast<double>(i);
+    std::vector<std::uint32_t> pick(count);
+    systematic_resample_rows(w, total, u, xy.data(), dst.data(), count, pick);
+    const auto want = merge(w, total, u, count);
+    for (std::size_t i = 0; i < count; ++i)
+      ASSERT_EQ(dst[2 * i], static_cast<double>(want[i])) << "tie trial " << trial << " pointer " << i;
+  }
+  EXPECT_GT(ties, 10000);
 }
 
 }  // namespace

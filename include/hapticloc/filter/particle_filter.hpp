@@ -79,6 +79,7 @@ class ParticleFilter {
   double lse_ = 0.0;               ///< log-sum-exp of log_lik_ (the last step's)
   mutable bool log_w_stale_ = false;
   std::vector<double> noise_;
+  std::vector<std::uint32_t> pick_;  ///< resampling's scratch
   std::size_t underflows_ = 0;
   bool fresh_ = true, resampled_ = false;
 };

@@ -1,6 +1,7 @@
 #pragma once
 // Pure steps on plain arrays of log weights; tested alone.
 #include <cstddef>
+#include <cstdint>
 #include <span>
 #include <vector>
 
@@ -25,8 +26,10 @@ void systematic_resample(std::span<const double> w, double u, std::span<std::siz
 /// systematic_resample fused with the copy of the chosen states: `count` rows of the interleaved
 /// (x, y) states `src` (w.size() of them) into `dst`, pointers at (u + i) * total / count, where
 /// `total` is the sum of the (unnormalized, non-negative) weights w. The filter's resampling.
+/// `pick` (>= count entries, < 2^32 states) is its scratch; O(w.size() + count) without
+/// data-dependent branches, the same states as the merge.
 void systematic_resample_rows(std::span<const double> w, double total, double u, const double* src, double* dst,
-                              std::size_t count);
+                              std::size_t count, std::span<std::uint32_t> pick);
 
 /// The same from normalized log weights, u drawn from rng (out.size() indices).
 void systematic_resample(const Eigen::Ref<const Eigen::VectorXd>& normalized_log_w, Rng& rng,
