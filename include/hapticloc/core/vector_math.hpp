@@ -2,9 +2,11 @@
 // Elementwise exp, log, sin and cos over arrays, the transcendental part of the hot loops (Eq. 9's
 // psi, the filter's weights, Box-Muller draws). Where the CPU has AVX2+FMA (x86-64-v3) and glibc's
 // vector math library (libmvec) was found at build time, they run on its 8-lane (float) or 4-lane
-// (double) functions, chosen at load time; elsewhere on Eigen's packet math. glibc documents both
-// within a few ulp of the correctly rounded value, so results may differ between the two in the
-// last bits, never more. Every element gets the same lane code wherever it sits in the array (tails
+// (double) functions, chosen at load time; elsewhere on Eigen's packet math. Both are within a few
+// ulp of the correctly rounded value wherever it is a normal number, so results may differ between
+// the two in the last bits. Below that they part: for exp of x < -709 (-inf included) Eigen 3.4
+// returns ~5.6e-309 where libmvec returns the subnormal or 0; the callers here use such values only
+// as negligible weights. Every element gets the same lane code wherever it sits in the array (tails
 // are padded), so a value does not depend on the array's length or alignment.
 #include <cstddef>
 
