@@ -23,23 +23,34 @@ namespace hapticloc {
 
 namespace {
 
-// Baseline: Eigen's packet math (SSE2 on x86-64).
+// Baseline: Eigen's packet math (SSE2 on x86-64), kChunk elements at a time through an aligned
+// fixed-size buffer, the tail padded: Eigen's own loop over an array takes its unaligned head and tail
+// through std::exp, so a value would depend on where it sits.
+template <class T, class F>
+void eigen_chunks(const T* in, T* out, std::size_t n, T pad, F f) {
+  constexpr int kChunk = 8;
+  alignas(32) Eigen::Array<T, kChunk, 1> buf;
+  for (std::size_t i = 0; i < n; i += kChunk) {
+    const std::size_t len = std::min<std::size_t>(kChunk, n - i);
+    buf.setConstant(pad);
+    std::copy(in + i, in + i + len, buf.data());
+    buf = f(buf);
+    std::copy(buf.data(), buf.data() + len, out + i);
+  }
+}
+
 HAPTICLOC_BASELINE void expf_lanes(float* v, std::size_t n) {
-  Eigen::Map<Eigen::ArrayXf> a(v, static_cast<Eigen::Index>(n));
-  a = a.exp();
+  eigen_chunks(v, v, n, 0.0f, [](const auto& x) { return x.exp().eval(); });
 }
 HAPTICLOC_BASELINE void exp_lanes(double* v, std::size_t n) {
-  Eigen::Map<Eigen::ArrayXd> a(v, static_cast<Eigen::Index>(n));
-  a = a.exp();
+  eigen_chunks(v, v, n, 0.0, [](const auto& x) { return x.exp().eval(); });
 }
 HAPTICLOC_BASELINE void log_lanes(double* v, std::size_t n) {
-  Eigen::Map<Eigen::ArrayXd> a(v, static_cast<Eigen::Index>(n));
-  a = a.log();
+  eigen_chunks(v, v, n, 1.0, [](const auto& x) { return x.log().eval(); });
 }
 HAPTICLOC_BASELINE void sincos_lanes(const float* a, float* s, float* c, std::size_t n) {
-  Eigen::Map<const Eigen::ArrayXf> x(a, static_cast<Eigen::Index>(n));
-  Eigen::Map<Eigen::ArrayXf>(s, static_cast<Eigen::Index>(n)) = x.sin();
-  Eigen::Map<Eigen::ArrayXf>(c, static_cast<Eigen::Index>(n)) = x.cos();
+  eigen_chunks(a, s, n, 0.0f, [](const auto& x) { return x.sin().eval(); });
+  eigen_chunks(a, c, n, 0.0f, [](const auto& x) { return x.cos().eval(); });
 }
 HAPTICLOC_BASELINE bool libmvec_lanes() { return false; }
 

@@ -5,8 +5,9 @@
 // (double) functions, chosen at load time; elsewhere on Eigen's packet math. Both are within a few
 // ulp of the correctly rounded value wherever it is a normal number, so results may differ between
 // the two in the last bits. Below that they part: for exp of x < -709 (-inf included) Eigen 3.4
-// returns ~5.6e-309 where libmvec returns the subnormal or 0; the callers here use such values only
-// as negligible weights. Every element gets the same lane code wherever it sits in the array (tails
+// returns ~5.6e-309 where libmvec returns the subnormal or 0 (the callers here use such values only
+// as negligible weights), and Eigen's log of a subnormal is wrong (no caller here passes one: the
+// normal draws' u1 >= 2^-52). Every element gets the same lane code wherever it sits in the array (tails
 // are padded), so a value does not depend on the array's length or alignment.
 #include <cstddef>
 
