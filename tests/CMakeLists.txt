@@ -46,6 +46,15 @@ if(HAPTICLOC_CLI_TESTS)
   hapticloc_layer_tests(cli CLI hapticloc::eval)
   hapticloc_layer_tests(robustness_cli CLI hapticloc::eval)
 endif()
+# The vector math's Eigen path, which CPUs without AVX2 run and a CI machine with AVX2 never reaches: the
+# same tests over src/core/vector_math.cpp compiled here, where the top level's HAPTICLOC_HAVE_LIBMVEC (a
+# property of that source in the top directory only) does not apply.
+add_executable(test_vector_math_eigen ${CMAKE_CURRENT_SOURCE_DIR}/core/test_vector_math.cpp
+               ${PROJECT_SOURCE_DIR}/src/core/vector_math.cpp)
+target_include_directories(test_vector_math_eigen PRIVATE ${PROJECT_SOURCE_DIR}/include)
+target_link_libraries(test_vector_math_eigen PRIVATE Eigen3::Eigen GTest::gtest GTest::gtest_main hapticloc_options)
+set_property(GLOBAL APPEND PROPERTY HAPTICLOC_LIBRARY_TESTS test_vector_math_eigen)
+gtest_discover_tests(test_vector_math_eigen DISCOVERY_TIMEOUT 60 TEST_PREFIX eigen_path. PROPERTIES LABELS core)
 # Every test binary that does not run the CLI: what the sanitizer stage of scripts/test.sh builds, so it
 # does not compile the CLI (with HAPTICLOC_CLI_TESTS=OFF nothing there needs it).
 get_property(_lib_tests GLOBAL PROPERTY HAPTICLOC_LIBRARY_TESTS)
