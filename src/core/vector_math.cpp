@@ -55,8 +55,8 @@ HAPTICLOC_BASELINE void sincos_lanes(const float* a, float* s, float* c, std::si
 HAPTICLOC_BASELINE bool libmvec_lanes() { return false; }
 
 #if HAPTICLOC_HAVE_LIBMVEC
-// Full vectors in place, then the tail through a padded vector (padding 0: finite for every
-// function here).
+// Full vectors in place, then the tail through a padded vector (the padding's results, log(0) = -inf
+// among them, are discarded).
 template <class V, std::size_t L, class T, class F>
 HAPTICLOC_V3 inline void lanes(T* v, std::size_t n, F f, V (*load)(const T*), void (*store)(T*, V)) {
   std::size_t i = 0;
