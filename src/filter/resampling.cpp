@@ -2,8 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
-#include <stdexcept>
 #include <limits>
+#include <string>
+
+#include "hapticloc/core/error.hpp"
 
 namespace hapticloc {
 
@@ -52,7 +54,9 @@ void systematic_resample_rows(std::span<const double> w, double total, double u,
                               std::size_t count, std::span<std::uint32_t> pick) {
   const std::size_t n_in = w.size();
   if (count == 0 || n_in == 0) return;
-  if (pick.size() < count) throw std::invalid_argument("systematic_resample_rows: pick holds fewer than count entries");
+  if (pick.size() < count)
+    throw ConfigError("systematic_resample_rows: scratch holds " + std::to_string(pick.size()) + " entries for " +
+                      std::to_string(count) + " pointers");
   const double step = total / static_cast<double>(count);
   // The merge of the pointers t_i = (u + i) * step with the running sum C_j (systematic_resample)
   // without its data-dependent branches: pointer i takes the first j with t_i <= C_j, so the
