@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "hapticloc/core/error.hpp"
+#include "hapticloc/core/parallel.hpp"
 #include "hapticloc/core/vector_math.hpp"
 #include "hapticloc/filter/resampling.hpp"
 
@@ -76,12 +77,11 @@ void ParticleFilter::predict(Point2 u, std::uint64_t step_seed) {
   // Eq. 1, 3, per block of particles with the block's own noise stream.
   const std::size_t n = config_.particles;
   const auto blocks = static_cast<long>((n + kBlock - 1) / kBlock);
-#pragma omp parallel for schedule(static) num_threads(config_.threads) if (blocks > 1 && config_.threads > 1)
-  for (long b = 0; b < blocks; ++b) {
+  parallel_for(blocks, config_.threads, [&](long b) {
     const std::size_t lo = static_cast<std::size_t>(b) * kBlock, len = std::min(kBlock, n - lo);
     FastRng r(step_seed, 2 * static_cast<std::uint64_t>(b) + kNoiseStream);
     motion_.predict(particles_.data() + 2 * lo, len, u, r, noise_.data() + 2 * lo);
-  }
+  });
 }
 
 Estimate ParticleFilter::step(Point2 u, const Measurement& z) {
@@ -118,15 +118,14 @@ Estimate ParticleFilter::step(Point2 u, const Measurement& z) {
   double evidence = kNegInf;
   if (mx > kNegInf) {
     const auto blocks = static_cast<long>((n + kBlock - 1) / kBlock);
-#pragma omp parallel for schedule(static) num_threads(config_.threads) if (blocks > 1 && config_.threads > 1)
-    for (long b = 0; b < blocks; ++b) {
+    parallel_for(blocks, config_.threads, [&](long b) {
       const auto lo = static_cast<Eigen::Index>(static_cast<std::size_t>(b) * kBlock);
       const auto len = static_cast<Eigen::Index>(std::min(kBlock, n - static_cast<std::size_t>(lo)));
       auto w = w_.segment(lo, len);
       w = log_lik_.segment(lo, len).array() - mx;
       exp_inplace(w.data(), static_cast<std::size_t>(len));
       block_sum_[static_cast<std::size_t>(b)] = w.sum();
-    }
+    });
     w_sum_ = block_sum_[0];  // >= 1: the maximum contributes exp(0)
     for (long b = 1; b < blocks; ++b) w_sum_ += block_sum_[static_cast<std::size_t>(b)];
     lse_ = mx + std::log(w_sum_);

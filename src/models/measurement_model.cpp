@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "hapticloc/core/error.hpp"
+#include "hapticloc/core/parallel.hpp"
 
 namespace hapticloc {
 
@@ -111,21 +112,26 @@ void MeasurementModel::evaluate_prepared(const double* xy, std::size_t n, double
   std::ptrdiff_t off = 0;
   std::int64_t* cell = ws.cell.data();
   double* frac = ws.frac.data();
-#pragma omp parallel for schedule(static) num_threads(threads) if (threads > 1) \
-    reduction(min : i0, j0) reduction(max : i1, j1) reduction(+ : off)
-  for (std::ptrdiff_t r = 0; r < count; ++r) {
+  auto locate = [&](std::ptrdiff_t r, long& lo_i, long& hi_i, long& lo_j, long& hi_j, std::ptrdiff_t& outside) {
     const double x = xy[2 * r], y = xy[2 * r + 1];
     if (!(std::isfinite(x) && std::isfinite(y)) || cx_max < 0 || cy_max < 0) {
       cell[r] = -1;
-      ++off;
-      continue;
+      ++outside;
+      return;
     }
     const double gx = std::clamp(x * inv_h - ox, 0.0, gx_max), gy = std::clamp(y * inv_h - oy, 0.0, gy_max);
     const long i = std::min(static_cast<long>(gx), cx_max), j = std::min(static_cast<long>(gy), cy_max);
     cell[r] = (static_cast<std::int64_t>(j) << 32) | static_cast<std::int64_t>(i);
     frac[2 * r] = gx - static_cast<double>(i);
     frac[2 * r + 1] = gy - static_cast<double>(j);
-    i0 = std::min(i0, i), i1 = std::max(i1, i), j0 = std::min(j0, j), j1 = std::max(j1, j);
+    lo_i = std::min(lo_i, i), hi_i = std::max(hi_i, i), lo_j = std::min(lo_j, j), hi_j = std::max(hi_j, j);
+  };
+  if (threads > 1) {  // parallel.hpp: a one-thread call never enters OpenMP
+#pragma omp parallel for schedule(static) num_threads(threads) reduction(min : i0, j0) reduction(max : i1, j1) \
+    reduction(+ : off)
+    for (std::ptrdiff_t r = 0; r < count; ++r) locate(r, i0, i1, j0, j1, off);
+  } else {
+    for (std::ptrdiff_t r = 0; r < count; ++r) locate(r, i0, i1, j0, j1, off);
   }
   if (off > 0)  // in state order, as a serial pass would have listed them
     for (std::size_t r = 0; r < n; ++r)
@@ -147,13 +153,12 @@ void MeasurementModel::evaluate_prepared(const double* xy, std::size_t n, double
     for (std::size_t k = 0; k < ws.new_values.size(); ++k)
       if (std::isnan(v[k])) v[k] = kNegInf;
     const auto row = static_cast<std::size_t>(bw);
-#pragma omp parallel for schedule(static) num_threads(threads) if (threads > 1)
-    for (std::ptrdiff_t r = 0; r < count; ++r) {
+    parallel_for(count, threads, [&](std::ptrdiff_t r) {
       const std::int64_t c = cell[r];
-      if (c < 0) continue;
+      if (c < 0) return;
       const std::size_t u = static_cast<std::size_t>((c >> 32) - j0) * row + static_cast<std::size_t>((c & 0xFFFFFFFF) - i0);
       out[r] = bilinear(v[u], v[u + 1], v[u + row], v[u + row + 1], frac[2 * r], frac[2 * r + 1]);
-    }
+    });
   } else {
     // Only the nodes of occupied cells, each once: found through the hash table (its slots are
     // emptied at the end, so the next call starts clean without clearing the table).
@@ -196,12 +201,11 @@ void MeasurementModel::evaluate_prepared(const double* xy, std::size_t n, double
     }
     // 3. Each state: bilinear interpolation of its cell's log values.
     const double* v = ws.new_values.data();
-#pragma omp parallel for schedule(static) num_threads(threads) if (threads > 1)
-    for (std::ptrdiff_t r = 0; r < count; ++r) {
-      if (cell[r] < 0) continue;
+    parallel_for(count, threads, [&](std::ptrdiff_t r) {
+      if (cell[r] < 0) return;
       const std::uint32_t* q = corner + 4 * r;
       out[r] = bilinear(v[q[0]], v[q[1]], v[q[2]], v[q[3]], frac[2 * r], frac[2 * r + 1]);
-    }
+    });
   }
   // 4. States off the lattice: exactly.
   if (!ws.off_rows.empty()) {
