@@ -82,7 +82,8 @@ target_link_libraries(hapticloc_map PRIVATE $<BUILD_INTERFACE:nanoflann::nanofla
 hapticloc_layer(models DEPS hapticloc_map)
 # The Localizer steps over io's LogRow: io is named, not only reached through models -> map.
 hapticloc_layer(filter DEPS hapticloc_models hapticloc_io)
-foreach(_t hapticloc_models hapticloc_filter)
+# core/parallel.hpp is core's: every layer (and its tests) compiles its loops with OpenMP.
+foreach(_t hapticloc_core hapticloc_models hapticloc_filter)
   if(OpenMP_CXX_FOUND)
     target_link_libraries(${_t} PUBLIC OpenMP::OpenMP_CXX)
   else()

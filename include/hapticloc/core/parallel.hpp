@@ -9,11 +9,15 @@ namespace hapticloc {
 
 template <class Body>
 void parallel_for(long n, int threads, Body&& body) {
+#ifdef _OPENMP
   if (threads > 1 && n > 1) {
 #pragma omp parallel for schedule(static) num_threads(threads)
     for (long i = 0; i < n; ++i) body(i);
     return;
   }
+#else
+  (void)threads;  // a build without OpenMP has one thread
+#endif
   for (long i = 0; i < n; ++i) body(i);
 }
 
