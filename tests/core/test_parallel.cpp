@@ -36,9 +36,11 @@ TEST(ParallelFor, OneThreadRunsInOrderOnTheCallingThreadOutsideAnyParallelRegion
 
 #ifdef _OPENMP
 TEST(ParallelFor, SeveralThreadsRunInsideOneParallelRegion) {
+  // omp_get_level, not omp_in_parallel: the runtime may give the region fewer threads
+  // (OMP_THREAD_LIMIT, OMP_DYNAMIC), and it is still the one region.
   std::atomic<bool> all_inside{true};
   parallel_for(64, 2, [&](long) {
-    if (!omp_in_parallel()) all_inside = false;
+    if (omp_get_level() != 1) all_inside = false;
   });
   EXPECT_TRUE(all_inside.load());
 }
