@@ -17,87 +17,94 @@ constexpr std::size_t kLanes = 4;
 // Four 64-bit lanes (GCC/Clang vector extension): one AVX2 register, two SSE2 ones.
 using U64x4 = std::uint64_t __attribute__((vector_size(32)));
 
-// Four xoshiro256++ generators stepped together, lane l of word w in s[w][l]: the same integer
-// operations per lane as FastRng.
+// Eight xoshiro256++ generators stepped together, as two groups of four lanes (one AVX2 register
+// each) whose updates interleave: one group's chain of dependent integer operations would leave the
+// vector units idle. Lane l of group g, word w is s[g][w][l]: the same operations per lane as FastRng.
 struct LaneState {
-  U64x4 s[4];
+  U64x4 s[2][4];
 };
 
-// kLanes outputs per step, out[kLanes * i + l] = the i-th output of lane l (n a multiple of kLanes).
+// Inlined into fill_bits, so it is compiled for each of fill_bits' targets.
+[[gnu::always_inline]] inline void advance(U64x4& s0, U64x4& s1, U64x4& s2, U64x4& s3, U64x4& r) {
+  const U64x4 q = s0 + s3;  // rotl(q, 23), written out: a vector-typed helper would change the ABI
+  r = ((q << 23) | (q >> 41)) + s0;
+  const U64x4 t = s1 << 17;
+  s2 ^= s0;
+  s3 ^= s1;
+  s1 ^= s2;
+  s0 ^= s3;
+  s2 ^= t;
+  s3 = (s3 << 45) | (s3 >> 19);
+}
+
+// 2 kLanes outputs per step, out[2 kLanes i + kLanes g + l] = the i-th output of lane l of group g
+// (n a multiple of 2 kLanes).
 HAPTICLOC_SIMD_CLONES
 void fill_bits(LaneState& st, std::uint64_t* out, std::size_t n) {
-  U64x4 s0 = st.s[0], s1 = st.s[1], s2 = st.s[2], s3 = st.s[3];
-  for (std::size_t i = 0; i < n; i += kLanes) {
-    const U64x4 q = s0 + s3;  // rotl(q, 23), written out: a vector-typed helper would change the ABI
-    const U64x4 r = ((q << 23) | (q >> 41)) + s0;
-    std::memcpy(out + i, &r, sizeof r);
-    const U64x4 t = s1 << 17;
-    s2 ^= s0;
-    s3 ^= s1;
-    s1 ^= s2;
-    s0 ^= s3;
-    s2 ^= t;
-    s3 = (s3 << 45) | (s3 >> 19);
+  U64x4 a0 = st.s[0][0], a1 = st.s[0][1], a2 = st.s[0][2], a3 = st.s[0][3];
+  U64x4 b0 = st.s[1][0], b1 = st.s[1][1], b2 = st.s[1][2], b3 = st.s[1][3];
+  for (std::size_t i = 0; i < n; i += 2 * kLanes) {
+    U64x4 ra, rb;
+    advance(a0, a1, a2, a3, ra);
+    advance(b0, b1, b2, b3, rb);
+    std::memcpy(out + i, &ra, sizeof ra);
+    std::memcpy(out + i + kLanes, &rb, sizeof rb);
   }
-  st.s[0] = s0;
-  st.s[1] = s1;
-  st.s[2] = s2;
-  st.s[3] = s3;
+  st.s[0][0] = a0, st.s[0][1] = a1, st.s[0][2] = a2, st.s[0][3] = a3;
+  st.s[1][0] = b0, st.s[1][1] = b1, st.s[1][2] = b2, st.s[1][3] = b3;
 }
 
-// Uniforms from bits by exponent tricks (no int-to-float conversion, which AVX2 lacks for 64 bits):
-// u1 = 2 - [1, 2) in (0, 1] with 52 bits, the angle [0, 1) * 2 pi with 23 bits.
+// One 64-bit draw per Box-Muller pair: the high 31 bits give u1 = (k + 1/2) 2^-31 in [2^-32, 1]
+// (never 0, so the log is finite), the low word's top 24 bits the angle k 2^-24 * 2 pi. Both
+// conversions are from 32-bit integers, which AVX2 has (64-bit ones it lacks).
 HAPTICLOC_SIMD_CLONES
-void uniforms(const std::uint64_t* bits, std::size_t n, double* u1, float* angle) {
-  constexpr float kTurn = static_cast<float>(2.0 * std::numbers::pi);
+void uniforms(const std::uint64_t* bits, std::size_t n, float* u1, float* angle) {
+  constexpr float kTurn = static_cast<float>(2.0 * std::numbers::pi) * 0x1.0p-24f;
   for (std::size_t i = 0; i < n; ++i) {
-    const std::uint64_t m = (bits[i] >> 12) | 0x3FF0000000000000ULL;
-    double x;
-    std::memcpy(&x, &m, sizeof x);
-    u1[i] = 2.0 - x;
-    const auto f = static_cast<std::uint32_t>(bits[n + i] >> 41) | 0x3F800000U;
-    float y;
-    std::memcpy(&y, &f, sizeof y);
-    angle[i] = (y - 1.0f) * kTurn;
+    const auto hi = static_cast<std::int32_t>(bits[i] >> 33);
+    const auto lo = static_cast<std::int32_t>((bits[i] & 0xFFFFFFFFULL) >> 8);
+    u1[i] = (static_cast<float>(hi) + 0.5f) * 0x1.0p-31f;
+    angle[i] = static_cast<float>(lo) * kTurn;
   }
 }
 
-// out = r cos, r sin interleaved.
+// out = r cos, r sin interleaved, widened to double.
 HAPTICLOC_SIMD_CLONES
-void polar(const double* radius, const float* s, const float* c, std::size_t pairs, double* out) {
+void polar(const float* radius, const float* s, const float* c, std::size_t pairs, double* out) {
   for (std::size_t i = 0; i < pairs; ++i) {
-    const double r = radius[i];
-    out[2 * i] = r * static_cast<double>(c[i]);
-    out[2 * i + 1] = r * static_cast<double>(s[i]);
+    out[2 * i] = static_cast<double>(radius[i] * c[i]);
+    out[2 * i + 1] = static_cast<double>(radius[i] * s[i]);
   }
 }
 
 }  // namespace
 
 void fill_standard_normal(FastRng& rng, double* out, std::size_t n) {
-  // Box-Muller on batches of kBatch pairs: r = sqrt(-2 log u1) in double, the angle in float (23 bits
-  // of angle are far finer than any use of the draws), both outputs of a pair used. The uniforms
-  // come from four xoshiro256++ lanes seeded from rng (four of its outputs through splitmix64), so
-  // the generator vectorizes like the transcendental part (vector_math); rng advances by four draws
-  // per call. u1 keeps 52 bits, so the largest radius is sqrt(2 * 52 ln 2) = 8.5 sigma.
+  // Box-Muller on batches of kBatch pairs, in float (8 lanes where the CPU has AVX2), both outputs of
+  // a pair used. Float suffices: a draw is exact to ~1e-7 of itself, far below any use of it (the
+  // process noise is a fraction of the map's extent), and u1 >= 2^-32 caps the radius at
+  // sqrt(2 * 32 ln 2) = 6.66 sigma, beyond which a pair falls with probability exp(-22.2) = 2e-10.
+  // The bits come from eight xoshiro256++ lanes seeded from rng (eight of its outputs through
+  // splitmix64), so the generator vectorizes like the transcendental part (vector_math); rng
+  // advances by eight draws per call.
   if (n == 0) return;
   constexpr std::size_t kBatch = 64;
   LaneState st;
-  for (std::size_t l = 0; l < kLanes; ++l) {
-    std::uint64_t z = rng();
-    for (std::size_t w = 0; w < 4; ++w) st.s[w][l] = mix64(z += 0x9E3779B97F4A7C15ULL);
-  }
-  alignas(32) std::uint64_t bits[2 * kBatch];
-  alignas(32) double r[kBatch], pair_out[2 * kBatch];
-  alignas(32) float a[kBatch], sa[kBatch], ca[kBatch];
+  for (std::size_t g = 0; g < 2; ++g)
+    for (std::size_t l = 0; l < kLanes; ++l) {
+      std::uint64_t z = rng();
+      for (std::size_t w = 0; w < 4; ++w) st.s[g][w][l] = mix64(z += 0x9E3779B97F4A7C15ULL);
+    }
+  alignas(32) std::uint64_t bits[kBatch];
+  alignas(32) double pair_out[2 * kBatch];
+  alignas(32) float r[kBatch], a[kBatch], sa[kBatch], ca[kBatch];
   std::size_t done = 0;
   while (done < n) {
-    fill_bits(st, bits, 2 * kBatch);
+    fill_bits(st, bits, kBatch);
     uniforms(bits, kBatch, r, a);
     log_inplace(r, kBatch);
-    // Eigen's sqrt: std::sqrt would keep a scalar errno check (log u1 <= 0, so none is needed).
-    Eigen::Map<Eigen::Array<double, kBatch, 1>> radius(r);
-    radius = (-2.0 * radius).sqrt();
+    Eigen::Map<Eigen::Array<float, kBatch, 1>> radius(r);
+    radius = (-2.0f * radius).sqrt();  // Eigen's sqrt: no scalar errno check (log u1 <= 0)
     sin_cos(a, sa, ca, kBatch);
     const std::size_t take = std::min(2 * kBatch, n - done);
     if (take == 2 * kBatch) {

@@ -10,6 +10,7 @@ extern "C" {
 __m256 _ZGVdN8v_expf(__m256) __attribute__((target("avx2,fma")));
 __m256d _ZGVdN4v_exp(__m256d) __attribute__((target("avx2,fma")));
 __m256d _ZGVdN4v_log(__m256d) __attribute__((target("avx2,fma")));
+__m256 _ZGVdN8v_logf(__m256) __attribute__((target("avx2,fma")));
 __m256 _ZGVdN8v_sinf(__m256) __attribute__((target("avx2,fma")));
 __m256 _ZGVdN8v_cosf(__m256) __attribute__((target("avx2,fma")));
 }
@@ -48,6 +49,9 @@ HAPTICLOC_BASELINE void exp_lanes(double* v, std::size_t n) {
 HAPTICLOC_BASELINE void log_lanes(double* v, std::size_t n) {
   eigen_chunks(v, v, n, 1.0, [](const auto& x) { return x.log().eval(); });
 }
+HAPTICLOC_BASELINE void logf_lanes(float* v, std::size_t n) {
+  eigen_chunks(v, v, n, 1.0f, [](const auto& x) { return x.log().eval(); });
+}
 HAPTICLOC_BASELINE void sincos_lanes(const float* a, float* s, float* c, std::size_t n) {
   eigen_chunks(a, s, n, 0.0f, [](const auto& x) { return x.sin().eval(); });
   eigen_chunks(a, c, n, 0.0f, [](const auto& x) { return x.cos().eval(); });
@@ -76,6 +80,7 @@ HAPTICLOC_V3 void store4(double* p, __m256d x) { _mm256_storeu_pd(p, x); }
 HAPTICLOC_V3 void expf_lanes(float* v, std::size_t n) { lanes<__m256, 8>(v, n, _ZGVdN8v_expf, load8, store8); }
 HAPTICLOC_V3 void exp_lanes(double* v, std::size_t n) { lanes<__m256d, 4>(v, n, _ZGVdN4v_exp, load4, store4); }
 HAPTICLOC_V3 void log_lanes(double* v, std::size_t n) { lanes<__m256d, 4>(v, n, _ZGVdN4v_log, load4, store4); }
+HAPTICLOC_V3 void logf_lanes(float* v, std::size_t n) { lanes<__m256, 8>(v, n, _ZGVdN8v_logf, load8, store8); }
 HAPTICLOC_V3 void sincos_lanes(const float* a, float* s, float* c, std::size_t n) {
   std::copy(a, a + n, s);
   std::copy(a, a + n, c);
@@ -89,6 +94,7 @@ HAPTICLOC_V3 bool libmvec_lanes() { return true; }
 
 void exp_inplace(float* v, std::size_t n) { expf_lanes(v, n); }
 void exp_inplace(double* v, std::size_t n) { exp_lanes(v, n); }
+void log_inplace(float* v, std::size_t n) { logf_lanes(v, n); }
 void log_inplace(double* v, std::size_t n) { log_lanes(v, n); }
 void sin_cos(const float* a, float* s, float* c, std::size_t n) { sincos_lanes(a, s, c, n); }
 bool vector_math_uses_libmvec() { return libmvec_lanes(); }

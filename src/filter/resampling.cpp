@@ -6,6 +6,7 @@
 #include <string>
 
 #include "hapticloc/core/error.hpp"
+#include "hapticloc/core/simd.hpp"
 
 namespace hapticloc {
 
@@ -50,6 +51,35 @@ void systematic_resample(std::span<const double> w, double u, std::span<std::siz
   }
 }
 
+namespace {
+
+// Pointer counts F(c) = #{i < count : (u + i) * step <= c} for a chunk of running sums, in SIMD lanes
+// (AVX2 where the CPU has it): k[j] = floor(g) + 1 clamped to [0, count] with g = c[j] / step - u,
+// certain when g is more than kMargin from an integer and from the ends. Returns whether some lane
+// is not, which the caller decides by the merge's own comparisons (almost never: near-ties only).
+constexpr double kMargin = 1e-6;
+
+HAPTICLOC_SIMD_CLONES
+bool pointer_counts(const double* c, std::size_t len, double inv_step, double u, double span_end, double* k) {
+  // Written as min/max/copysign (a branch, or a select GCC must keep under -ftrapping-math, would
+  // keep the loop scalar). r = g rounded to nearest by the 2^52 trick (std::floor does not vectorize
+  // there), exact for |g| < 2^51; floor(g) + 1 = r + 1 above r, r below. Below the first pointer that
+  // is <= 0 and beyond the last > count, so the clamp gives both ends. A lane is sure where g is
+  // outside [-kMargin, count + kMargin] or more than kMargin from an integer.
+  double margin = 1.0;
+#pragma omp simd reduction(min : margin)
+  for (std::size_t j = 0; j < len; ++j) {
+    const double g = c[j] * inv_step - u, r = (g + 0x1.0p52) - 0x1.0p52, d = g - r;
+    k[j] = std::min(std::max(r + 0.5 + std::copysign(0.5, d), 0.0), span_end);
+    const double outside = std::max(-kMargin - g, g - (span_end + kMargin));
+    const double inside = std::min(std::abs(d) - kMargin, (span_end - kMargin) - g);
+    margin = std::min(margin, std::max(outside, inside));
+  }
+  return !(margin > 0.0);
+}
+
+}  // namespace
+
 void systematic_resample_rows(std::span<const double> w, double total, double u, const double* src, double* dst,
                               std::size_t count, std::span<std::uint32_t> pick) {
   const std::size_t n_in = w.size();
@@ -62,34 +92,33 @@ void systematic_resample_rows(std::span<const double> w, double total, double u,
   // without its data-dependent branches: pointer i takes the first j with t_i <= C_j, so the
   // pointers up to j number F(C_j) = #{i : t_i <= C_j}; state j is stored at pick[F(C_(j-1))] (a
   // later j with the same start overwrites an earlier one that takes no pointer), and a running
-  // maximum fills the repeats. F starts from a division and is corrected by the merge's own
-  // comparison, so every pointer takes exactly the state the merge gives it (the corrections are
-  // almost never taken).
+  // maximum fills the repeats. Per chunk: the running sums (the one serial chain, in the merge's
+  // order, so the same values), F of each from a division (pointer_counts, in lanes), corrected by
+  // the merge's own comparison where the division is within kMargin of an integer, then the stores.
   const auto last = static_cast<long>(count);
   const double inv_step = step > 0.0 ? 1.0 / step : 0.0;
-  // g = c / step - u is within ~1e-11 of exact here (|g| <= count < 2^32): away from an integer by
-  // more than kMargin, floor(g) + 1 is the count for certain; near one, the comparisons decide.
-  constexpr double kMargin = 1e-6;
+  // g = c / step - u is within ~1e-11 of exact here (|g| <= count < 2^32), far inside kMargin.
   const double span_end = static_cast<double>(count);
-  auto pointers_up_to = [&](double c) -> long {
-    const double g = c * inv_step - u;
-    if (g < -kMargin) return 0;
-    if (g >= span_end + kMargin) return last;
-    const auto t = static_cast<long>(g);  // floor for g >= 0; g in [-kMargin, 0) goes to the comparisons
-    const double f = g - static_cast<double>(t);
-    long k = std::clamp(t + 1, 0L, last);
-    if (f > kMargin && f < 1.0 - kMargin && g < span_end - kMargin) return k;
+  auto exact_count = [&](double c, long k) -> long {
+    k = std::clamp(k, 0L, last);
     while (k > 0 && (u + static_cast<double>(k - 1)) * step > c) --k;
     while (k < last && (u + static_cast<double>(k)) * step <= c) ++k;
     return k;
   };
   std::fill_n(pick.data(), count, 0u);
+  constexpr std::size_t kChunk = 256;
+  alignas(32) double cs[kChunk], ks[kChunk];
   double cum = 0.0;
   long start = 0;
-  for (std::size_t j = 0; j + 1 < n_in && start < last; ++j) {
-    cum += w[j];
-    pick[static_cast<std::size_t>(start)] = static_cast<std::uint32_t>(j);
-    start = pointers_up_to(cum);
+  for (std::size_t j0 = 0; j0 + 1 < n_in && start < last; j0 += kChunk) {
+    const std::size_t len = std::min(kChunk, n_in - 1 - j0);
+    for (std::size_t j = 0; j < len; ++j) cs[j] = cum += w[j0 + j];
+    const bool unsure = pointer_counts(cs, len, inv_step, u, span_end, ks);
+    for (std::size_t j = 0; j < len && start < last; ++j) {
+      pick[static_cast<std::size_t>(start)] = static_cast<std::uint32_t>(j0 + j);
+      start = static_cast<long>(ks[j]);
+      if (unsure) start = exact_count(cs[j], start);
+    }
   }
   // The last state takes every pointer beyond the others (the round-off of the sum), as in the merge.
   if (start < last) pick[static_cast<std::size_t>(start)] = static_cast<std::uint32_t>(n_in - 1);

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -62,6 +63,26 @@ TEST(FillStandardNormal, MomentsAndTailsOfAStandardNormal) {
   double c = 0;
   for (std::size_t i = 0; i + 1 < n; ++i) c += x[i] * x[i + 1];
   EXPECT_NEAR(c / dn, 0.0, 0.011);
+}
+
+TEST(FillStandardNormal, TailsReachFourSigmaAtTheNormalRateAndStopAtTheStatedCap) {
+  // The draws are computed in float from 32-bit uniforms: the tail beyond 4 sigma must still come
+  // at its rate, P(|x| > 4) = 6.334e-5 (expected 126.7 of 2e6, sd 11.3), and no draw may pass the
+  // radius cap sqrt(2 * 32 ln 2) = 6.66 (u1 >= 2^-32).
+  FastRng r(23);
+  const std::size_t n = 2000000;
+  std::vector<double> x(n);
+  fill_standard_normal(r, x.data(), n);
+  int beyond4 = 0;
+  double largest = 0.0;
+  for (double v : x) {
+    beyond4 += std::abs(v) > 4.0;
+    largest = std::max(largest, std::abs(v));
+  }
+  EXPECT_GT(beyond4, 80);
+  EXPECT_LT(beyond4, 180);
+  EXPECT_LE(largest, std::sqrt(2.0 * 32.0 * std::log(2.0)) + 1e-6);
+  EXPECT_GT(largest, 4.5);
 }
 
 TEST(FillStandardNormal, ReproducibleAndAShorterCallIsAPrefix) {

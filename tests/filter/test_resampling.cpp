@@ -141,7 +141,8 @@ TEST(SystematicResample, RowsFormTakesTheMergesStateForEveryPointer) {
   FastRng rng(17);
   int cases = 0;
   for (int trial = 0; trial < 400; ++trial) {
-    const std::size_t n = 1 + rng() % 300, count = 1 + rng() % 400;
+    // Every tenth trial longer than several of the fast path's chunks (256 running sums).
+    const std::size_t n = 1 + rng() % (trial % 10 == 0 ? 3000 : 300), count = 1 + rng() % 400;
     std::vector<double> w(n);
     for (auto& v : w) {
       const auto kind = rng() % 4;

@@ -7,7 +7,7 @@
 // the two in the last bits. Below that they part: for exp of x < -709 (-inf included) Eigen 3.4
 // returns ~5.6e-309 where libmvec returns the subnormal or 0 (the callers here use such values only
 // as negligible weights), and Eigen's log of a subnormal is wrong (no caller here passes one: the
-// normal draws' u1 >= 2^-52). Every element gets the same lane code wherever it sits in the array (tails
+// normal draws' u1 >= 2^-32). Every element gets the same lane code wherever it sits in the array (tails
 // are padded), so a value does not depend on the array's length or alignment.
 #include <cstddef>
 
@@ -17,6 +17,7 @@ namespace hapticloc {
 void exp_inplace(float* v, std::size_t n);
 void exp_inplace(double* v, std::size_t n);
 /// v[i] <- log(v[i]) for i < n.
+void log_inplace(float* v, std::size_t n);
 void log_inplace(double* v, std::size_t n);
 /// s[i] = sin(a[i]), c[i] = cos(a[i]) for i < n.
 void sin_cos(const float* a, float* s, float* c, std::size_t n);
