@@ -1,11 +1,13 @@
 #include "hapticloc/models/measurement_model.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 
 #include "hapticloc/core/error.hpp"
 #include "hapticloc/core/parallel.hpp"
+#include "hapticloc/core/simd.hpp"
 
 namespace hapticloc {
 
@@ -31,6 +33,84 @@ inline double bilinear(double v00, double v10, double v01, double v11, double fx
   }
   return acc;
 }
+// The lattice as the locate kernel sees it: lattice coordinates g = x / h - origin, clamped to the
+// lattice, cells 0..c_max.
+struct CellGeometry {
+  double inv_h, ox, oy, gx_max, gy_max;
+  std::int32_t cx_max, cy_max;
+};
+// The cells' bounding box and the count of states off the lattice (non-finite).
+struct CellBox {
+  std::int32_t i0 = std::numeric_limits<std::int32_t>::max(), i1 = -1;
+  std::int32_t j0 = std::numeric_limits<std::int32_t>::max(), j1 = -1;
+  long off = 0;
+  void merge(const CellBox& o) {
+    i0 = std::min(i0, o.i0), i1 = std::max(i1, o.i1), j0 = std::min(j0, o.j0), j1 = std::max(j1, o.j1);
+    off += o.off;
+  }
+};
+
+// One state's bilinear cell (i, j) and fractions; finite = false for a non-finite coordinate (off
+// the lattice). Used inside the SIMD loops below (AVX2 where the CPU has it), so written with
+// integer selects only (GCC keeps a double select on a compare as a branch) and 32-bit cells (AVX2
+// converts doubles to 32-bit integers only). std::max(0.0, NaN) is 0.0 (the first argument unless
+// it is below the second): the clamp maps NaN into the lattice too, so the conversion is defined.
+[[gnu::always_inline]] inline void cell_of(double x, double y, const CellGeometry& g, bool& finite, std::int32_t& i,
+                                           std::int32_t& j, double& fx, double& fy) {
+  finite = (x - x == 0.0) & (y - y == 0.0);
+  const double gx = std::min(std::max(0.0, x * g.inv_h - g.ox), g.gx_max);
+  const double gy = std::min(std::max(0.0, y * g.inv_h - g.oy), g.gy_max);
+  i = std::min(static_cast<std::int32_t>(gx), g.cx_max);
+  j = std::min(static_cast<std::int32_t>(gy), g.cy_max);
+  fx = gx - static_cast<double>(i);
+  fy = gy - static_cast<double>(j);
+}
+
+constexpr std::int32_t kBig = std::numeric_limits<std::int32_t>::max();
+
+// Locates states [lo, hi): cell_i, cell_j (cell_i = -1 off the lattice), fractions, and the box.
+HAPTICLOC_SIMD_CLONES
+CellBox locate_cells(const double* xy, std::ptrdiff_t lo, std::ptrdiff_t hi, CellGeometry g, std::int32_t* ci,
+                     std::int32_t* cj, double* frac) {
+  std::int32_t i0 = kBig, i1 = -1, j0 = kBig, j1 = -1, off = 0;
+#pragma omp simd reduction(min : i0, j0) reduction(max : i1, j1) reduction(+ : off)
+  for (std::ptrdiff_t r = lo; r < hi; ++r) {
+    bool finite;
+    std::int32_t i, j;
+    cell_of(xy[2 * r], xy[2 * r + 1], g, finite, i, j, frac[2 * r], frac[2 * r + 1]);
+    ci[r] = finite ? i : -1;
+    cj[r] = j;
+    i0 = std::min(i0, finite ? i : kBig), i1 = std::max(i1, finite ? i : -1);
+    j0 = std::min(j0, finite ? j : kBig), j1 = std::max(j1, finite ? j : -1);
+    off += finite ? 0 : 1;
+  }
+  CellBox b;
+  b.i0 = i0, b.i1 = i1, b.j0 = j0, b.j1 = j1, b.off = off;
+  return b;
+}
+
+// The dense path's interpolation of states [lo, hi) from the box's node values v (row-major, `row`
+// nodes a row, lower-left node (i0, j0)), lerp form, in SIMD lanes (the four corners gathered;
+// recomputing the cells here instead of storing them was slower: more registers than AVX2 has).
+// Off-lattice states read the box's first cell (overwritten later). Returns false if some result
+// is not finite: a -inf corner makes the lerp -inf or NaN, and the caller redoes those by bilinear().
+HAPTICLOC_SIMD_CLONES
+bool interpolate_box(const std::int32_t* ci, const std::int32_t* cj, const double* frac, std::ptrdiff_t lo,
+                     std::ptrdiff_t hi, const double* v, std::int32_t i0, std::int32_t j0, std::int32_t row,
+                     double* out) {
+  double all_finite = 1.0;
+#pragma omp simd reduction(min : all_finite)
+  for (std::ptrdiff_t r = lo; r < hi; ++r) {
+    const std::int32_t u = ci[r] >= 0 ? (cj[r] - j0) * row + (ci[r] - i0) : 0;
+    const double v00 = v[u], v10 = v[u + 1], v01 = v[u + row], v11 = v[u + row + 1];
+    const double fx = frac[2 * r], fy = frac[2 * r + 1];
+    const double a = v00 + fx * (v10 - v00), b = v01 + fx * (v11 - v01), res = a + fy * (b - a);
+    out[r] = res;
+    all_finite = std::min(all_finite, res > -std::numeric_limits<double>::infinity() ? 1.0 : 0.0);
+  }
+  return all_finite > 0.0;
+}
+
 // The sparse path's table: a power of two at least twice the nodes a call can touch (load <= 1/2).
 void grow_node_table(std::size_t nodes, ModelWorkspace& ws) {
   std::size_t size = 16;
@@ -68,7 +148,8 @@ void MeasurementModel::log_likelihood(const StateMatrix& states, const Measureme
 
 void MeasurementModel::reserve(std::size_t n, ModelWorkspace& ws) const {
   const std::size_t nodes = lattice() ? std::min(lattice()->nodes(), 4 * n) : 0;
-  ws.cell.reserve(n);
+  ws.cell_i.reserve(n);
+  ws.cell_j.reserve(n);
   ws.frac.reserve(2 * n);
   ws.off_rows.reserve(n);
   ws.off_xy.reserve(2 * n);
@@ -93,49 +174,52 @@ void MeasurementModel::evaluate_prepared(const double* xy, std::size_t n, double
     exact_log_likelihood(xy, n, out, ws);
     return;
   }
-  ws.cell.resize(n);
-  ws.frac.resize(2 * n);
   ws.new_nodes.clear();
   ws.off_rows.clear();
   const auto nx = static_cast<std::uint32_t>(lat->nx);
-  // 1. Locate every state: its cell's lower-left node and fractions, and the cells' bounding box.
-  // Beyond the lattice (a quarter of the map's extent past its training states, see choose_lattice)
-  // a finite state takes the value at the nearest point of the lattice: the model there is already
-  // the map edge's nearest neighbourhood. Keeps the per-step cost bounded by nodes. Lattice
-  // coordinates by one multiply (not StateLattice::locate's division), clamped, so truncation is floor.
-  const double inv_h = 1.0 / lat->spacing, ox = static_cast<double>(lat->ix0), oy = static_cast<double>(lat->iy0);
-  const double gx_max = static_cast<double>(lat->nx - 1), gy_max = static_cast<double>(lat->ny - 1);
-  const long cx_max = lat->nx - 2, cy_max = lat->ny - 2;
-  long i0 = lat->nx, i1 = -1, j0 = lat->ny, j1 = -1;
+  // 1. Locate every state: its cell's lower-left node and fractions (cell_of), and the cells'
+  // bounding box. Beyond the lattice (a quarter of the map's extent past its training states, see
+  // choose_lattice) a finite state takes the value at the nearest point of the lattice: the model
+  // there is already the map edge's nearest neighbourhood. Keeps the per-step cost bounded by nodes.
+  // Lattice coordinates by one multiply (not StateLattice::locate's division), clamped, so
+  // truncation is floor.
   const int threads = n >= kParallelStates ? ws.threads : 1;
   const auto count = static_cast<std::ptrdiff_t>(n);
-  std::ptrdiff_t off = 0;
-  std::int64_t* cell = ws.cell.data();
+  // Per thread a contiguous range of states (the same ranges for any call of this size and thread
+  // count); the boxes merge in range order.
+  constexpr int kMaxRanges = 256;
+  const int ranges = std::clamp(threads, 1, kMaxRanges);
+  auto range_lo = [&](long k) { return count * k / ranges; };
+  const bool has_cells = lat->nx >= 2 && lat->ny >= 2 && lat->nx <= std::numeric_limits<std::int32_t>::max() &&
+                         lat->ny <= std::numeric_limits<std::int32_t>::max();
+  const CellGeometry geo{1.0 / lat->spacing,
+                         static_cast<double>(lat->ix0),
+                         static_cast<double>(lat->iy0),
+                         static_cast<double>(lat->nx - 1),
+                         static_cast<double>(lat->ny - 1),
+                         static_cast<std::int32_t>(std::min<long>(lat->nx - 2, kBig)),
+                         static_cast<std::int32_t>(std::min<long>(lat->ny - 2, kBig))};
+  ws.cell_i.resize(n);
+  ws.cell_j.resize(n);
+  ws.frac.resize(2 * n);
+  std::int32_t* ci = ws.cell_i.data();
+  std::int32_t* cj = ws.cell_j.data();
   double* frac = ws.frac.data();
-  auto locate = [&](std::ptrdiff_t r, long& lo_i, long& hi_i, long& lo_j, long& hi_j, std::ptrdiff_t& outside) {
-    const double x = xy[2 * r], y = xy[2 * r + 1];
-    if (!(std::isfinite(x) && std::isfinite(y)) || cx_max < 0 || cy_max < 0) {
-      cell[r] = -1;
-      ++outside;
-      return;
-    }
-    const double gx = std::clamp(x * inv_h - ox, 0.0, gx_max), gy = std::clamp(y * inv_h - oy, 0.0, gy_max);
-    const long i = std::min(static_cast<long>(gx), cx_max), j = std::min(static_cast<long>(gy), cy_max);
-    cell[r] = (static_cast<std::int64_t>(j) << 32) | static_cast<std::int64_t>(i);
-    frac[2 * r] = gx - static_cast<double>(i);
-    frac[2 * r + 1] = gy - static_cast<double>(j);
-    lo_i = std::min(lo_i, i), hi_i = std::max(hi_i, i), lo_j = std::min(lo_j, j), hi_j = std::max(hi_j, j);
-  };
-  if (threads > 1) {  // parallel.hpp: a one-thread call never enters OpenMP
-#pragma omp parallel for schedule(static) num_threads(threads) reduction(min : i0, j0) reduction(max : i1, j1) \
-    reduction(+ : off)
-    for (std::ptrdiff_t r = 0; r < count; ++r) locate(r, i0, i1, j0, j1, off);
+  CellBox box;
+  if (!has_cells) {
+    std::fill_n(ci, n, -1);  // no bilinear cell: every state is evaluated exactly
+    box.off = count;
   } else {
-    for (std::ptrdiff_t r = 0; r < count; ++r) locate(r, i0, i1, j0, j1, off);
+    std::array<CellBox, kMaxRanges> part;
+    parallel_for(ranges, threads, [&](long k) {
+      part[static_cast<std::size_t>(k)] = locate_cells(xy, range_lo(k), range_lo(k + 1), geo, ci, cj, frac);
+    });
+    for (int k = 0; k < ranges; ++k) box.merge(part[static_cast<std::size_t>(k)]);
   }
-  if (off > 0)  // in state order, as a serial pass would have listed them
+  const long i0 = box.i0, i1 = box.i1, j0 = box.j0, j1 = box.j1;
+  if (box.off > 0)  // in state order
     for (std::size_t r = 0; r < n; ++r)
-      if (cell[r] < 0) ws.off_rows.push_back(static_cast<std::uint32_t>(r));
+      if (ci[r] < 0) ws.off_rows.push_back(static_cast<std::uint32_t>(r));
   const std::size_t located = n - ws.off_rows.size();
   // 2. The model at the nodes the cells use, once each. Two ways to find them:
   //  - dense, when particles outnumber the nodes of their cells' bounding box (many particles): every
@@ -152,13 +236,20 @@ void MeasurementModel::evaluate_prepared(const double* xy, std::size_t n, double
     double* v = ws.new_values.data();
     for (std::size_t k = 0; k < ws.new_values.size(); ++k)
       if (std::isnan(v[k])) v[k] = kNegInf;
-    const auto row = static_cast<std::size_t>(bw);
-    parallel_for(count, threads, [&](std::ptrdiff_t r) {
-      const std::int64_t c = cell[r];
-      if (c < 0) return;
-      const std::size_t u = static_cast<std::size_t>((c >> 32) - j0) * row + static_cast<std::size_t>((c & 0xFFFFFFFF) - i0);
-      out[r] = bilinear(v[u], v[u + 1], v[u + row], v[u + row + 1], frac[2 * r], frac[2 * r + 1]);
+    // The box holds at most 2n + 2 nodes (dense's condition), so its offsets fit 32 bits.
+    const auto row = static_cast<std::int32_t>(bw);
+    std::array<bool, kMaxRanges> finite;
+    parallel_for(ranges, threads, [&](long k) {
+      finite[static_cast<std::size_t>(k)] = interpolate_box(ci, cj, frac, range_lo(k), range_lo(k + 1), v,
+                                                            static_cast<std::int32_t>(i0), static_cast<std::int32_t>(j0), row, out);
     });
+    if (!std::all_of(finite.begin(), finite.begin() + ranges, [](bool f) { return f; }))
+      for (std::size_t r = 0; r < n; ++r) {
+        if (ci[r] < 0 || out[r] > kNegInf) continue;
+        const auto w = static_cast<std::size_t>(row);
+        const std::size_t u = static_cast<std::size_t>(cj[r] - j0) * w + static_cast<std::size_t>(ci[r] - i0);
+        out[r] = bilinear(v[u], v[u + 1], v[u + w], v[u + w + 1], frac[2 * r], frac[2 * r + 1]);
+      }
   } else {
     // Only the nodes of occupied cells, each once: found through the hash table (its slots are
     // emptied at the end, so the next call starts clean without clearing the table).
@@ -183,9 +274,8 @@ void MeasurementModel::evaluate_prepared(const double* xy, std::size_t n, double
     };
     std::uint32_t* corner = ws.corner.data();
     for (std::size_t r = 0; r < n; ++r) {
-      const std::int64_t c = cell[r];
-      if (c < 0) continue;
-      const auto u = static_cast<std::uint32_t>(lat->index(c & 0xFFFFFFFF, c >> 32));
+      if (ci[r] < 0) continue;
+      const auto u = static_cast<std::uint32_t>(lat->index(ci[r], cj[r]));
       corner[4 * r] = touch(u);
       corner[4 * r + 1] = touch(u + 1);
       corner[4 * r + 2] = touch(u + nx);
@@ -202,7 +292,7 @@ void MeasurementModel::evaluate_prepared(const double* xy, std::size_t n, double
     // 3. Each state: bilinear interpolation of its cell's log values.
     const double* v = ws.new_values.data();
     parallel_for(count, threads, [&](std::ptrdiff_t r) {
-      if (cell[r] < 0) return;
+      if (ci[r] < 0) return;
       const std::uint32_t* q = corner + 4 * r;
       out[r] = bilinear(v[q[0]], v[q[1]], v[q[2]], v[q[3]], frac[2 * r], frac[2 * r + 1]);
     });

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cctype>
 #include <cmath>
 #include <cstdio>
@@ -142,6 +143,58 @@ TEST_P(ModelLattice, DenseAndSparseEvaluationAgree) {
       EXPECT_NEAR(dense(r), v(0), 1e-12 * std::max(1.0, std::abs(v(0)))) << "state " << r;
   }
   EXPECT_EQ(dense(9), -std::numeric_limits<double>::infinity());
+}
+
+// A node whose model failed (-inf) poisons exactly the cells where it has weight: the engine's SIMD
+// interpolation cannot tell -inf x 0 from -inf, so it redoes those states by the scalar rule. A
+// lattice model with known node values (i + 10 j, node (2, 2) at -inf), on both paths.
+class KnownNodes final : public MeasurementModel {
+ public:
+  KnownNodes() { lattice_.spacing = 1.0, lattice_.nx = 5, lattice_.ny = 5; }
+  std::string name() const override { return "known-nodes"; }
+  const std::vector<std::size_t>& channels() const override { return channels_; }
+  const StateLattice* lattice() const override { return &lattice_; }
+  void prepare(const Measurement&, ModelWorkspace&) const override {}
+  void exact_log_likelihood(const double*, std::size_t n, double* out, ModelWorkspace&) const override {
+    std::fill_n(out, n, -std::numeric_limits<double>::infinity());
+  }
+  void node_log_likelihood(std::span<const std::uint32_t> nodes, double* out, ModelWorkspace&) const override {
+    for (std::size_t k = 0; k < nodes.size(); ++k) {
+      const long i = static_cast<long>(nodes[k]) % lattice_.nx, j = static_cast<long>(nodes[k]) / lattice_.nx;
+      out[k] = i == 2 && j == 2 ? -std::numeric_limits<double>::infinity() : static_cast<double>(i + 10 * j);
+    }
+  }
+
+ private:
+  StateLattice lattice_;
+  std::vector<std::size_t> channels_;
+};
+
+TEST(ModelLatticeEngine, AFailedNodeGivesMinusInfinityOnlyWhereItHasWeight) {
+  const KnownNodes m;
+  const Measurement z(0);
+  // (state, value): the failed node with weight 1/4, with weight 0 on a cell edge (x = 1 and y = 3:
+  // the lerp alone would give NaN there), and a cell away from it.
+  const std::vector<std::array<double, 3>> cases = {{1.5, 1.5, -std::numeric_limits<double>::infinity()},
+                                                    {1.0, 1.5, 16.0},
+                                                    {2.5, 3.0, 32.5},
+                                                    {0.25, 0.5, 5.25}};
+  StateMatrix many(400, 2);  // 400 states in a 5 x 5 box: the dense path
+  for (Eigen::Index r = 0; r < many.rows(); ++r) {
+    const auto& c = cases[static_cast<std::size_t>(r) % cases.size()];
+    many.row(r) << c[0], c[1];
+  }
+  auto ws = m.make_workspace();
+  Eigen::VectorXd out(many.rows());
+  m.log_likelihood(many, z, out, *ws);
+  for (Eigen::Index r = 0; r < many.rows(); ++r) {
+    const auto& c = cases[static_cast<std::size_t>(r) % cases.size()];
+    EXPECT_EQ(out(r), c[2]) << "dense, state " << r;
+    StateMatrix one = many.row(r);
+    Eigen::VectorXd v(1);
+    m.log_likelihood(one, z, v, *ws);  // one state: the sparse path
+    EXPECT_EQ(v(0), c[2]) << "sparse, state " << r;
+  }
 }
 
 std::string test_name(const ::testing::TestParamInfo<std::string>& info) {

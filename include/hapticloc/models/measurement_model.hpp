@@ -42,7 +42,7 @@ class ModelWorkspace {
   std::vector<std::uint32_t> node_pos;    ///< per table slot: the node's position in new_nodes
   std::vector<std::uint32_t> used_slots;  ///< table slots filled this call (emptied at its end)
   std::vector<std::uint32_t> corner;      ///< per state (sparse path): its 4 nodes' positions in new_nodes
-  std::vector<std::int64_t> cell;         ///< per state: lower-left node (j << 32 | i), or -1 (off the lattice)
+  std::vector<std::int32_t> cell_i, cell_j;  ///< per state: lower-left node (i, j); cell_i -1 = off the lattice
   std::vector<double> frac;               ///< per state: fx, fy
   std::vector<std::uint32_t> off_rows;    ///< states off the lattice
   std::vector<double> off_xy, off_out;
