@@ -4,8 +4,10 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <utility>
 
 #include "hapticloc/core/error.hpp"
+#include "hapticloc/core/parallel.hpp"
 #include "hapticloc/models/gaussian.hpp"
 #include "model_common.hpp"
 
@@ -68,6 +70,41 @@ double packed_log_density(const double* z, const double* mean, const double* W, 
   }
   const double v = log_c - 0.5 * maha;
   return std::isfinite(v) ? v : kNegInf;
+}
+
+// The same for a channel count known at compile time: the loops unroll, so the rows' short dot
+// products overlap instead of each waiting on its loop (the proprioceptive and small tactile parts).
+template <std::size_t D>
+double packed_log_density_fixed(const double* z, const double* mean, const double* W, double log_c) {
+  double dz[D];
+  for (std::size_t r = 0; r < D; ++r) dz[r] = z[r] - mean[r];
+  double maha = 0.0;
+  for (std::size_t r = 0; r < D; ++r) {
+    const double* Wr = W + r * (r + 1) / 2;
+    double y = 0.0;
+    for (std::size_t q = 0; q <= r; ++q) y += Wr[q] * dz[q];
+    maha += y * y;
+  }
+  const double v = log_c - 0.5 * maha;
+  return std::isfinite(v) ? v : kNegInf;
+}
+
+// Node records (log_c, mean, W) at nodes[k] * stride, nodes [0, count).
+template <std::size_t D>
+void node_densities_fixed(const std::uint32_t* nodes, std::ptrdiff_t count, const double* records, std::size_t stride,
+                          const double* z, double* out) {
+  for (std::ptrdiff_t k = 0; k < count; ++k) {
+    const double* rec = records + static_cast<std::size_t>(nodes[k]) * stride;
+    out[k] = rec[0] > kNegInf ? packed_log_density_fixed<D>(z, rec + 1, rec + 1 + D, rec[0]) : kNegInf;
+  }
+}
+
+// node_densities_fixed<d> for d <= kFixedChannels; false otherwise (the caller takes the general loop).
+constexpr std::size_t kFixedChannels = 8;
+template <std::size_t... D>
+bool node_densities_dispatch(std::index_sequence<D...>, std::size_t d, const std::uint32_t* nodes, std::ptrdiff_t count,
+                             const double* records, std::size_t stride, const double* z, double* out) {
+  return ((d == D + 1 ? (node_densities_fixed<D + 1>(nodes, count, records, stride, z, out), true) : false) || ...);
 }
 }  // namespace
 
@@ -162,10 +199,21 @@ void LocalGaussianModel::node_log_likelihood(std::span<const std::uint32_t> node
   constexpr std::size_t kStackChannels = 128;
   const int threads = nodes.size() >= 2048 && d <= kStackChannels ? ws.threads : 1;
   if (threads <= 1) {
+    if (node_densities_dispatch(std::make_index_sequence<kFixedChannels>{}, d, nodes.data(), count, nodes_.data(), stride_,
+                                ws.zs.data(), out))
+      return;
     for (std::ptrdiff_t k = 0; k < count; ++k) {
       const double* rec = nodes_.data() + static_cast<std::size_t>(nodes[static_cast<std::size_t>(k)]) * stride_;
       out[k] = rec[0] > kNegInf ? packed_log_density(ws.zs.data(), rec + 1, rec + 1 + d, d, rec[0], ws.y.data()) : kNegInf;
     }
+    return;
+  }
+  if (d <= kFixedChannels) {
+    parallel_for(threads, threads, [&](long t) {  // one contiguous range per thread
+      const std::ptrdiff_t lo = count * t / threads, hi = count * (t + 1) / threads;
+      node_densities_dispatch(std::make_index_sequence<kFixedChannels>{}, d, nodes.data() + lo, hi - lo, nodes_.data(),
+                              stride_, ws.zs.data(), out + lo);
+    });
     return;
   }
 #pragma omp parallel num_threads(threads)
