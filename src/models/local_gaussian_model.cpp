@@ -57,9 +57,20 @@ void knn_moments(const HapticMap& map, const MeasurementMatrix& zc, const Eigen:
 
 // log N(z; mean, Sigma) with W = L^-1 (Sigma = L L^T) packed row by row and log_c = -(log|Sigma| +
 // d log 2 pi) / 2: maha = |W (z - mean)|^2. Each row of W (z - mean) is an independent dot product
-// (no division, no chain through earlier rows as in a triangular solve), so the rows overlap.
-double packed_log_density(const double* z, const double* mean, const double* W, std::size_t d, double log_c,
-                          double* dz) {
+// (no division, no chain through earlier rows as in a triangular solve), so the rows overlap. `Dim`
+// is std::size_t, or std::integral_constant for a channel count known at compile time: then the
+// loops unroll and the rows' short dot products overlap instead of each waiting on its loop.
+template <class Dim>
+constexpr std::size_t kFixedSize = 0;  // a run-time channel count: the caller's scratch
+template <std::size_t D>
+constexpr std::size_t kFixedSize<std::integral_constant<std::size_t, D>> = D;
+
+template <class Dim>
+double packed_log_density(const double* z, const double* mean, const double* W, Dim dim, double log_c,
+                          double* scratch) {
+  const std::size_t d = dim;
+  double local[std::max<std::size_t>(kFixedSize<Dim>, 1)];  // a fixed count: in registers
+  double* dz = kFixedSize<Dim> > 0 ? local : scratch;
   for (std::size_t r = 0; r < d; ++r) dz[r] = z[r] - mean[r];
   double maha = 0.0;
   for (std::size_t r = 0; r < d; ++r) {
@@ -72,39 +83,28 @@ double packed_log_density(const double* z, const double* mean, const double* W, 
   return std::isfinite(v) ? v : kNegInf;
 }
 
-// The same for a channel count known at compile time: the loops unroll, so the rows' short dot
-// products overlap instead of each waiting on its loop (the proprioceptive and small tactile parts).
-template <std::size_t D>
-double packed_log_density_fixed(const double* z, const double* mean, const double* W, double log_c) {
-  double dz[D];
-  for (std::size_t r = 0; r < D; ++r) dz[r] = z[r] - mean[r];
-  double maha = 0.0;
-  for (std::size_t r = 0; r < D; ++r) {
-    const double* Wr = W + r * (r + 1) / 2;
-    double y = 0.0;
-    for (std::size_t q = 0; q <= r; ++q) y += Wr[q] * dz[q];
-    maha += y * y;
-  }
-  const double v = log_c - 0.5 * maha;
-  return std::isfinite(v) ? v : kNegInf;
-}
-
-// Node records (log_c, mean, W) at nodes[k] * stride, nodes [0, count).
-template <std::size_t D>
-void node_densities_fixed(const std::uint32_t* nodes, std::ptrdiff_t count, const double* records, std::size_t stride,
-                          const double* z, double* out) {
+// Node records (log_c, mean, W) at nodes[k] * stride, nodes [0, count); dz: d doubles of scratch
+// (unused for a fixed count).
+template <class Dim>
+void node_densities(const std::uint32_t* nodes, std::ptrdiff_t count, const double* records, std::size_t stride,
+                    const double* z, Dim dim, double* out, double* dz) {
+  const std::size_t d = dim;
   for (std::ptrdiff_t k = 0; k < count; ++k) {
     const double* rec = records + static_cast<std::size_t>(nodes[k]) * stride;
-    out[k] = rec[0] > kNegInf ? packed_log_density_fixed<D>(z, rec + 1, rec + 1 + D, rec[0]) : kNegInf;
+    out[k] = rec[0] > kNegInf ? packed_log_density(z, rec + 1, rec + 1 + d, dim, rec[0], dz) : kNegInf;
   }
 }
 
-// node_densities_fixed<d> for d <= kFixedChannels; false otherwise (the caller takes the general loop).
+// node_densities with the channel count as a constant for d <= kFixedChannels, else the general loop.
 constexpr std::size_t kFixedChannels = 8;
 template <std::size_t... D>
-bool node_densities_dispatch(std::index_sequence<D...>, std::size_t d, const std::uint32_t* nodes, std::ptrdiff_t count,
-                             const double* records, std::size_t stride, const double* z, double* out) {
-  return ((d == D + 1 ? (node_densities_fixed<D + 1>(nodes, count, records, stride, z, out), true) : false) || ...);
+void node_densities_any(std::index_sequence<D...>, std::size_t d, const std::uint32_t* nodes, std::ptrdiff_t count,
+                        const double* records, std::size_t stride, const double* z, double* out, double* dz) {
+  const bool fixed =
+      ((d == D + 1 &&
+        (node_densities(nodes, count, records, stride, z, std::integral_constant<std::size_t, D + 1>{}, out, dz), true)) ||
+       ...);
+  if (!fixed) node_densities(nodes, count, records, stride, z, d, out, dz);
 }
 }  // namespace
 
@@ -199,32 +199,16 @@ void LocalGaussianModel::node_log_likelihood(std::span<const std::uint32_t> node
   constexpr std::size_t kStackChannels = 128;
   const int threads = nodes.size() >= 2048 && d <= kStackChannels ? ws.threads : 1;
   if (threads <= 1) {
-    if (node_densities_dispatch(std::make_index_sequence<kFixedChannels>{}, d, nodes.data(), count, nodes_.data(), stride_,
-                                ws.zs.data(), out))
-      return;
-    for (std::ptrdiff_t k = 0; k < count; ++k) {
-      const double* rec = nodes_.data() + static_cast<std::size_t>(nodes[static_cast<std::size_t>(k)]) * stride_;
-      out[k] = rec[0] > kNegInf ? packed_log_density(ws.zs.data(), rec + 1, rec + 1 + d, d, rec[0], ws.y.data()) : kNegInf;
-    }
+    node_densities_any(std::make_index_sequence<kFixedChannels>{}, d, nodes.data(), count, nodes_.data(), stride_,
+                       ws.zs.data(), out, ws.y.data());
     return;
   }
-  if (d <= kFixedChannels) {
-    parallel_for(threads, threads, [&](long t) {  // one contiguous range per thread
-      const std::ptrdiff_t lo = count * t / threads, hi = count * (t + 1) / threads;
-      node_densities_dispatch(std::make_index_sequence<kFixedChannels>{}, d, nodes.data() + lo, hi - lo, nodes_.data(),
-                              stride_, ws.zs.data(), out + lo);
-    });
-    return;
-  }
-#pragma omp parallel num_threads(threads)
-  {
+  parallel_for(threads, threads, [&](long t) {  // one contiguous range per thread
     double dz[kStackChannels];
-#pragma omp for schedule(static)
-    for (std::ptrdiff_t k = 0; k < count; ++k) {
-      const double* rec = nodes_.data() + static_cast<std::size_t>(nodes[static_cast<std::size_t>(k)]) * stride_;
-      out[k] = rec[0] > kNegInf ? packed_log_density(ws.zs.data(), rec + 1, rec + 1 + d, d, rec[0], dz) : kNegInf;
-    }
-  }
+    const std::ptrdiff_t lo = count * t / threads, hi = count * (t + 1) / threads;
+    node_densities_any(std::make_index_sequence<kFixedChannels>{}, d, nodes.data() + lo, hi - lo, nodes_.data(), stride_,
+                       ws.zs.data(), out + lo, dz);
+  });
 }
 
 void LocalGaussianModel::moments(Point2 x, Eigen::VectorXd& mean_out, Eigen::MatrixXd& cov_out) const {

@@ -205,41 +205,22 @@ std::string test_name(const ::testing::TestParamInfo<std::string>& info) {
 INSTANTIATE_TEST_SUITE_P(AllModels, ModelLattice, ::testing::ValuesIn(model_names()), test_name);
 
 // The local Gaussians (Eq. 4-7) at a lattice node are the exact model at the node.
-TEST(LocalGaussianLattice, EqualsTheExactModelAtNodes) {
-  const auto m = HapticMap::build(testing::synthetic_corpus(31));
-  const auto lat = StateLattice::covering(m->bounds(), 0.03, 0.1, 1e6);
-  ASSERT_TRUE(lat);
-  const LocalGaussianModel fast(m, {0, 1, 2}, {12, 0.05}, lat), exact(m, {0, 1, 2}, {12, 0.05});
-  Rng rng(5);
-  const Measurement z = testing::synthetic_measurement(testing::true_state(), rng);
-  StateMatrix nodes(0, 2);
-  for (long j = 0; j < lat->ny; j += 7)
-    for (long i = 0; i < lat->nx; i += 5) {
-      nodes.conservativeResize(nodes.rows() + 1, 2);
-      nodes.row(nodes.rows() - 1) << lat->node(i, j).x, lat->node(i, j).y;
-    }
-  Eigen::VectorXd of(nodes.rows()), oe(nodes.rows());
-  fast.log_likelihood(nodes, z, of);
-  exact.log_likelihood(nodes, z, oe);
-  for (Eigen::Index r = 0; r < nodes.rows(); ++r) EXPECT_NEAR(of(r), oe(r), 1e-9 * std::max(1.0, std::abs(oe(r))));
-}
-
 // Parts of up to 8 channels take a kernel unrolled for their channel count, larger ones the general
-// loop: both against the exact model at nodes (19 channels: all of the corpus's; 1 channel).
-TEST(LocalGaussianLattice, EveryChannelCountsKernelEqualsTheExactModelAtNodes) {
+// loop: both against the exact model at nodes (3 channels, 1, and all 19 of the corpus's).
+TEST(LocalGaussianLattice, EqualsTheExactModelAtNodes) {
   const auto m = HapticMap::build(testing::synthetic_corpus(31));
   const auto lat = StateLattice::covering(m->bounds(), 0.03, 0.1, 1e6);
   ASSERT_TRUE(lat);
   std::vector<std::size_t> all(m->channels().size());
   for (std::size_t c = 0; c < all.size(); ++c) all[c] = c;
   ASSERT_GT(all.size(), 8u);
-  for (const std::vector<std::size_t>& channels : {all, std::vector<std::size_t>{4}}) {
+  for (const std::vector<std::size_t>& channels : {std::vector<std::size_t>{0, 1, 2}, std::vector<std::size_t>{4}, all}) {
     const LocalGaussianModel fast(m, channels, {12, 0.05}, lat), exact(m, channels, {12, 0.05});
-    Rng rng(6);
+    Rng rng(5);
     const Measurement z = testing::synthetic_measurement(testing::true_state(), rng);
     StateMatrix nodes(0, 2);
-    for (long j = 0; j < lat->ny; j += 9)
-      for (long i = 0; i < lat->nx; i += 6) {
+    for (long j = 0; j < lat->ny; j += 7)
+      for (long i = 0; i < lat->nx; i += 5) {
         nodes.conservativeResize(nodes.rows() + 1, 2);
         nodes.row(nodes.rows() - 1) << lat->node(i, j).x, lat->node(i, j).y;
       }
