@@ -227,7 +227,10 @@ void MeasurementModel::evaluate_prepared(const double* xy, std::size_t n, double
   //  - sparse otherwise (few particles spread out): only the nodes of occupied cells, found by the
   //    lattice-sized stamps.
   const long bw = i1 - i0 + 2, bh = j1 - j0 + 2;
-  const bool dense = located > 0 && static_cast<double>(bw) * static_cast<double>(bh) <= 2.0 * static_cast<double>(located);
+  // The dense box's offsets are 32-bit (interpolate_box): a box beyond that takes the sparse path.
+  const double box_nodes = static_cast<double>(bw) * static_cast<double>(bh);
+  const bool dense = located > 0 && box_nodes <= 2.0 * static_cast<double>(located) &&
+                     box_nodes < static_cast<double>(std::numeric_limits<std::int32_t>::max());
   if (dense) {
     for (long j = j0; j < j0 + bh; ++j)
       for (long i = i0; i < i0 + bw; ++i) ws.new_nodes.push_back(static_cast<std::uint32_t>(lat->index(i, j)));
@@ -236,7 +239,7 @@ void MeasurementModel::evaluate_prepared(const double* xy, std::size_t n, double
     double* v = ws.new_values.data();
     for (std::size_t k = 0; k < ws.new_values.size(); ++k)
       if (std::isnan(v[k])) v[k] = kNegInf;
-    // The box holds at most 2n + 2 nodes (dense's condition), so its offsets fit 32 bits.
+    // The box's offsets fit 32 bits (dense's condition).
     const auto row = static_cast<std::int32_t>(bw);
     std::array<bool, kMaxRanges> finite;
     parallel_for(ranges, threads, [&](long k) {
