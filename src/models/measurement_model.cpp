@@ -39,11 +39,12 @@ struct CellGeometry {
   double inv_h, ox, oy, gx_max, gy_max;
   std::int32_t cx_max, cy_max;
 };
-// The cells' bounding box and the count of states off the lattice (non-finite).
+// The cells' bounding box and the count of states off the lattice (non-finite). Trivially
+// constructible, so the per-range array of a call costs nothing to declare; none() is the empty box.
 struct CellBox {
-  std::int32_t i0 = std::numeric_limits<std::int32_t>::max(), i1 = -1;
-  std::int32_t j0 = std::numeric_limits<std::int32_t>::max(), j1 = -1;
-  long off = 0;
+  std::int32_t i0, i1, j0, j1;
+  long off;
+  static CellBox none() { return {std::numeric_limits<std::int32_t>::max(), -1, std::numeric_limits<std::int32_t>::max(), -1, 0}; }
   void merge(const CellBox& o) {
     i0 = std::min(i0, o.i0), i1 = std::max(i1, o.i1), j0 = std::min(j0, o.j0), j1 = std::max(j1, o.j1);
     off += o.off;
@@ -84,9 +85,7 @@ CellBox locate_cells(const double* xy, std::ptrdiff_t lo, std::ptrdiff_t hi, Cel
     j0 = std::min(j0, finite ? j : kBig), j1 = std::max(j1, finite ? j : -1);
     off += finite ? 0 : 1;
   }
-  CellBox b;
-  b.i0 = i0, b.i1 = i1, b.j0 = j0, b.j1 = j1, b.off = off;
-  return b;
+  return {i0, i1, j0, j1, off};
 }
 
 // The dense path's interpolation of states [lo, hi) from the box's node values v (row-major, `row`
@@ -205,7 +204,7 @@ void MeasurementModel::evaluate_prepared(const double* xy, std::size_t n, double
   std::int32_t* ci = ws.cell_i.data();
   std::int32_t* cj = ws.cell_j.data();
   double* frac = ws.frac.data();
-  CellBox box;
+  CellBox box = CellBox::none();
   if (!has_cells) {
     std::fill_n(ci, n, -1);  // no bilinear cell: every state is evaluated exactly
     box.off = count;
