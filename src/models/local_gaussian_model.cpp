@@ -8,6 +8,7 @@
 
 #include "hapticloc/core/error.hpp"
 #include "hapticloc/core/parallel.hpp"
+#include "hapticloc/core/simd.hpp"
 #include "hapticloc/models/gaussian.hpp"
 #include "model_common.hpp"
 
@@ -36,7 +37,9 @@ struct Work {
 
 struct Workspace final : ModelWorkspace {
   Eigen::VectorXd zs;  // z gathered to the model's channels
-  std::vector<double> y;
+  Eigen::VectorXd zt;  // zs scaled (z~)
+  Eigen::VectorXd zf;  // node_dots' measurement features
+  Eigen::VectorXd dz;  // direct_density's scratch
   Work work;
 };
 
@@ -55,22 +58,48 @@ void knn_moments(const HapticMap& map, const MeasurementMatrix& zc, const Eigen:
   w.cov.diagonal() += floor;
 }
 
-// log N(z; mean, Sigma) with W = L^-1 (Sigma = L L^T) packed row by row and log_c = -(log|Sigma| +
-// d log 2 pi) / 2: maha = |W (z - mean)|^2. Each row of W (z - mean) is an independent dot product
-// (no division, no chain through earlier rows as in a triangular solve), so the rows overlap. `Dim`
-// is std::size_t, or std::integral_constant for a channel count known at compile time: then the
-// loops unroll and the rows' short dot products overlap instead of each waiting on its loop.
-template <class Dim>
-constexpr std::size_t kFixedSize = 0;  // a run-time channel count: the caller's scratch
-template <std::size_t D>
-constexpr std::size_t kFixedSize<std::integral_constant<std::size_t, D>> = D;
+// Eq. 6 at a node as one dot product (F, zf) in scaled channels z~ = (z - m) / s (m, s: the corpus
+// mean and std per channel): log N = log_c - (z~ - mu~)^T P~ (z~ - mu~) / 2 with P~ = S Sigma^-1 S
+// expands to F . zf, F = (-P~_rr / 2 and -P~_rq for q < r packed by rows, P~ mu~, log_c - mu~^T P~
+// mu~ / 2), zf = (z~_r z~_q, z~, 1) formed once per measurement. A node costs d(d+1)/2 + d + 1
+// multiply-adds in SIMD lanes, four nodes at a time, instead of d triangular dot products. The
+// expansion's rounding is ~1e-16 |F| |zf|: at the default floor (P~ <= 400) below 1e-10 nats
+// (tests/models/test_model_lattice.cpp measures it against the exact density at nodes). A node
+// where it could be larger (an ill-conditioned neighbourhood: no floor and k <= d, or unit-vector
+// channels, see needs_direct_form) keeps the direct form instead: F = (its index among them, 0, ...,
+// 0, NaN), so its dot is NaN and the caller evaluates its record (direct_density). A failed
+// factorization stores F = (0, ..., 0, -inf): the node is -inf for every z.
+HAPTICLOC_SIMD_CLONES
+void node_dots(const std::uint32_t* nodes, std::size_t count, const double* F, std::size_t len, const double* zf,
+               double* out) {
+  std::size_t k = 0;
+  for (; k + 4 <= count; k += 4) {
+    const double* f0 = F + static_cast<std::size_t>(nodes[k]) * len;
+    const double* f1 = F + static_cast<std::size_t>(nodes[k + 1]) * len;
+    const double* f2 = F + static_cast<std::size_t>(nodes[k + 2]) * len;
+    const double* f3 = F + static_cast<std::size_t>(nodes[k + 3]) * len;
+    double a0 = 0.0, a1 = 0.0, a2 = 0.0, a3 = 0.0;
+#pragma omp simd reduction(+ : a0, a1, a2, a3)
+    for (std::size_t q = 0; q < len; ++q) {
+      const double z = zf[q];
+      a0 += f0[q] * z, a1 += f1[q] * z, a2 += f2[q] * z, a3 += f3[q] * z;
+    }
+    out[k] = a0, out[k + 1] = a1, out[k + 2] = a2, out[k + 3] = a3;
+  }
+  for (; k < count; ++k) {
+    const double* f0 = F + static_cast<std::size_t>(nodes[k]) * len;
+    double a0 = 0.0;
+#pragma omp simd reduction(+ : a0)
+    for (std::size_t q = 0; q < len; ++q) a0 += f0[q] * zf[q];
+    out[k] = a0;
+  }
+}
 
-template <class Dim>
-double packed_log_density(const double* z, const double* mean, const double* W, Dim dim, double log_c,
-                          double* scratch) {
-  const std::size_t d = dim;
-  double local[std::max<std::size_t>(kFixedSize<Dim>, 1)];  // a fixed count: in registers
-  double* dz = kFixedSize<Dim> > 0 ? local : scratch;
+// log N(z; mean, Sigma) from a direct-form record (log_c, mean, W = L^-1 packed by rows, Sigma = L
+// L^T): log_c - |W (z - mean)|^2 / 2. dz: d doubles of scratch.
+double direct_density(const double* rec, const double* z, std::size_t d, double* dz) {
+  const double* mean = rec + 1;
+  const double* W = rec + 1 + d;
   for (std::size_t r = 0; r < d; ++r) dz[r] = z[r] - mean[r];
   double maha = 0.0;
   for (std::size_t r = 0; r < d; ++r) {
@@ -79,32 +108,23 @@ double packed_log_density(const double* z, const double* mean, const double* W, 
     for (std::size_t q = 0; q <= r; ++q) y += Wr[q] * dz[q];
     maha += y * y;
   }
-  const double v = log_c - 0.5 * maha;
+  const double v = rec[0] - 0.5 * maha;
   return std::isfinite(v) ? v : kNegInf;
 }
 
-// Node records (log_c, mean, W) at nodes[k] * stride, nodes [0, count); dz: d doubles of scratch
-// (unused for a fixed count).
-template <class Dim>
-void node_densities(const std::uint32_t* nodes, std::ptrdiff_t count, const double* records, std::size_t stride,
-                    const double* z, Dim dim, double* out, double* dz) {
-  const std::size_t d = dim;
-  for (std::ptrdiff_t k = 0; k < count; ++k) {
-    const double* rec = records + static_cast<std::size_t>(nodes[k]) * stride;
-    out[k] = rec[0] > kNegInf ? packed_log_density(z, rec + 1, rec + 1 + d, dim, rec[0], dz) : kNegInf;
-  }
-}
-
-// node_densities with the channel count as a constant for d <= kFixedChannels, else the general loop.
-constexpr std::size_t kFixedChannels = 8;
-template <std::size_t... D>
-void node_densities_any(std::index_sequence<D...>, std::size_t d, const std::uint32_t* nodes, std::ptrdiff_t count,
-                        const double* records, std::size_t stride, const double* z, double* out, double* dz) {
-  const bool fixed =
-      ((d == D + 1 &&
-        (node_densities(nodes, count, records, stride, z, std::integral_constant<std::size_t, D + 1>{}, out, dz), true)) ||
-       ...);
-  if (!fixed) node_densities(nodes, count, records, stride, z, d, out, dz);
+// Whether a node keeps the direct form: its factorization needed jitter (the covariance is
+// numerically singular: the density is set by the jitter, and P~ by its inverse), or the expansion's
+// rounding scale for measurements within the corpus's range (|z~|^2 <= r2), eps times the sum of
+// the terms' magnitudes, exceeds 1e-6 nats. Measured: the error is below 1/20 of that scale (64
+// channels: 1.7e-10 nats against 4.6e-9; 19: 4e-13 relative, tests/models/test_model_lattice.cpp).
+bool needs_direct_form(const double* F, std::size_t d, double r2, double jitter) {
+  if (jitter > 0.0) return true;
+  const std::size_t packed = d * (d + 1) / 2;
+  double quad = 0.0, lin = 0.0;
+  for (std::size_t q = 0; q < packed; ++q) quad += std::abs(F[q]);
+  for (std::size_t q = 0; q < d; ++q) lin += std::abs(F[packed + q]);
+  const double scale = 0x1.0p-52 * (quad * r2 + lin * std::sqrt(r2) + std::abs(F[packed + d]));
+  return !(scale <= 1e-6);
 }
 }  // namespace
 
@@ -128,32 +148,73 @@ LocalGaussianModel::LocalGaussianModel(std::shared_ptr<const HapticMap> map, std
   if (!lattice_) return;
 
   const std::size_t d = channels_.size(), packed = d * (d + 1) / 2;
+  const auto di = static_cast<Eigen::Index>(d);
   const std::size_t nodes = lattice_->nodes();
-  stride_ = 1 + d + packed;
+  stride_ = packed + d + 1;
+  center_ = zc_.colwise().mean().transpose();
+  scale_.resize(di);
+  for (Eigen::Index c = 0; c < di; ++c) {
+    const double sd = std::sqrt((zc_.col(c).array() - center_(c)).square().mean());
+    scale_(c) = sd > 0.0 && std::isfinite(sd) ? sd : 1.0;
+  }
   nodes_.assign(nodes * stride_, 0.0);
-  for (std::size_t c = 0; c < nodes; ++c) nodes_[c * stride_] = kNegInf;
+  for (std::size_t c = 0; c < nodes; ++c) nodes_[c * stride_ + stride_ - 1] = kNegInf;
   const double log2pi = std::log(2.0 * std::numbers::pi);
   const auto total = static_cast<long>(nodes);
+  // The corpus's range in scaled channels, for needs_direct_form.
+  double r2 = 1.0;
+  for (Eigen::Index r = 0; r < zc_.rows(); ++r)
+    r2 = std::max(r2, ((zc_.row(r).transpose() - center_).cwiseQuotient(scale_)).squaredNorm());
+  std::vector<char> direct(nodes, 0);
 #pragma omp parallel
   {
     Work w;  // per thread
-    w.size_for(params_.k, static_cast<Eigen::Index>(d));
+    w.size_for(params_.k, di);
+    Eigen::MatrixXd P(di, di);
+    Eigen::VectorXd mu(di), b(di);
 #pragma omp for schedule(static)
     for (long c = 0; c < total; ++c) {
       const long i = c % lattice_->nx, j = c / lattice_->nx;
       knn_moments(*map_, zc_, floor_, params_.k, lattice_->node(i, j), w);
-      if (!w.gauss.compute(w.cov)) continue;  // log_c stays -inf
-      double* rec = nodes_.data() + static_cast<std::size_t>(c) * stride_;
-      rec[0] = -0.5 * (w.gauss.log_det() + static_cast<double>(d) * log2pi);
-      // W = L^-1, lower triangular (see packed_log_density).
-      w.cov = w.gauss.factor().triangularView<Eigen::Lower>().solve(Eigen::MatrixXd::Identity(
-          static_cast<Eigen::Index>(d), static_cast<Eigen::Index>(d)));
-      double* dst = rec + 1 + d;
-      for (std::size_t r = 0; r < d; ++r) {
-        rec[1 + r] = w.mean(static_cast<Eigen::Index>(r));
-        for (std::size_t q = 0; q <= r; ++q) *dst++ = w.cov(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(q));
+      if (!w.gauss.compute(w.cov)) continue;  // stays (0, ..., 0, -inf)
+      const double log_c = -0.5 * (w.gauss.log_det() + static_cast<double>(d) * log2pi);
+      // P~ = S Sigma^-1 S from the factor: Sigma^-1 = L^-T L^-1.
+      P.setIdentity();
+      w.gauss.factor().triangularView<Eigen::Lower>().solveInPlace(P);
+      P = (P.transpose() * P).eval();
+      P = scale_.asDiagonal() * P * scale_.asDiagonal();
+      mu = (w.mean - center_).cwiseQuotient(scale_);
+      b.noalias() = P * mu;
+      double* f = nodes_.data() + static_cast<std::size_t>(c) * stride_;
+      for (Eigen::Index r = 0; r < di; ++r) {
+        for (Eigen::Index q = 0; q < r; ++q) *f++ = -P(r, q);
+        *f++ = -0.5 * P(r, r);
       }
+      for (Eigen::Index r = 0; r < di; ++r) *f++ = b(r);
+      *f = log_c - 0.5 * mu.dot(b);
+      direct[static_cast<std::size_t>(c)] = needs_direct_form(f - (stride_ - 1), d, r2, w.gauss.jitter());
     }
+  }
+  // The direct-form records, in node order (so the same for any thread count).
+  Work w;
+  w.size_for(params_.k, di);
+  const std::size_t rec_len = 1 + d + packed;
+  for (std::size_t c = 0; c < nodes; ++c) {
+    if (!direct[c]) continue;
+    const auto i = static_cast<long>(c % static_cast<std::size_t>(lattice_->nx));
+    const auto j = static_cast<long>(c / static_cast<std::size_t>(lattice_->nx));
+    knn_moments(*map_, zc_, floor_, params_.k, lattice_->node(i, j), w);
+    w.gauss.compute(w.cov);
+    double* f = nodes_.data() + c * stride_;
+    std::fill_n(f, stride_, 0.0);
+    f[0] = static_cast<double>(direct_.size() / rec_len);
+    f[stride_ - 1] = std::numeric_limits<double>::quiet_NaN();
+    direct_.push_back(-0.5 * (w.gauss.log_det() + static_cast<double>(d) * log2pi));
+    for (Eigen::Index r = 0; r < di; ++r) direct_.push_back(w.mean(r));
+    // W = L^-1, lower triangular.
+    w.cov = w.gauss.factor().triangularView<Eigen::Lower>().solve(Eigen::MatrixXd::Identity(di, di));
+    for (Eigen::Index r = 0; r < di; ++r)
+      for (Eigen::Index q = 0; q <= r; ++q) direct_.push_back(w.cov(r, q));
   }
 }
 
@@ -161,7 +222,9 @@ std::unique_ptr<ModelWorkspace> LocalGaussianModel::make_workspace() const {
   auto ws = std::make_unique<Workspace>();
   const auto d = static_cast<Eigen::Index>(channels_.size());
   ws->zs.resize(d);
-  ws->y.resize(channels_.size());
+  ws->zt.resize(d);
+  ws->zf.resize(static_cast<Eigen::Index>(stride_));
+  ws->dz.resize(d);
   ws->work.size_for(params_.k, d);
   return ws;
 }
@@ -171,6 +234,16 @@ void LocalGaussianModel::prepare(const Measurement& z, ModelWorkspace& base) con
   detail::check_measurement(*map_, channels_, z, name_);
   for (std::size_t j = 0; j < channels_.size(); ++j)
     ws.zs(static_cast<Eigen::Index>(j)) = z(static_cast<Eigen::Index>(channels_[j]));
+  if (!lattice_) return;
+  // zf = (z~_r z~_q for q <= r by rows, z~, 1): node_dots' measurement side.
+  const auto d = static_cast<Eigen::Index>(channels_.size());
+  double* f = ws.zf.data();
+  Eigen::VectorXd& zt = ws.zt;
+  zt = (ws.zs - center_).cwiseQuotient(scale_);
+  for (Eigen::Index r = 0; r < d; ++r)
+    for (Eigen::Index q = 0; q <= r; ++q) *f++ = zt(r) * zt(q);
+  for (Eigen::Index r = 0; r < d; ++r) *f++ = zt(r);
+  *f = 1.0;
 }
 
 void LocalGaussianModel::exact_log_likelihood(const double* xy, std::size_t n, double* out, ModelWorkspace& base) const {
@@ -192,23 +265,23 @@ void LocalGaussianModel::exact_log_likelihood(const double* xy, std::size_t n, d
 void LocalGaussianModel::node_log_likelihood(std::span<const std::uint32_t> nodes, double* out,
                                              ModelWorkspace& base) const {
   auto& ws = static_cast<Workspace&>(base);
-  const std::size_t d = channels_.size();
   const auto count = static_cast<std::ptrdiff_t>(nodes.size());
-  // Each node alone: threads (large calls only, and d small enough for a scratch on the stack)
-  // give bitwise the same values as one.
-  constexpr std::size_t kStackChannels = 128;
-  const int threads = nodes.size() >= 2048 && d <= kStackChannels ? ws.threads : 1;
-  if (threads <= 1) {
-    node_densities_any(std::make_index_sequence<kFixedChannels>{}, d, nodes.data(), count, nodes_.data(), stride_,
-                       ws.zs.data(), out, ws.y.data());
-    return;
-  }
+  // Each node alone: threads (large calls only) give bitwise the same values as one.
+  const int threads = nodes.size() >= 2048 ? ws.threads : 1;
   parallel_for(threads, threads, [&](long t) {  // one contiguous range per thread
-    double dz[kStackChannels];
     const std::ptrdiff_t lo = count * t / threads, hi = count * (t + 1) / threads;
-    node_densities_any(std::make_index_sequence<kFixedChannels>{}, d, nodes.data() + lo, hi - lo, nodes_.data(), stride_,
-                       ws.zs.data(), out + lo, dz);
+    node_dots(nodes.data() + lo, static_cast<std::size_t>(hi - lo), nodes_.data(), stride_, ws.zf.data(), out + lo);
   });
+  // NaN: a direct-form node (its record), or an overflowing z (-inf, as the exact density's
+  // non-finite values); +inf: -inf.
+  const std::size_t d = channels_.size(), rec_len = 1 + d + d * (d + 1) / 2;
+  for (std::size_t k = 0; k < nodes.size(); ++k) {
+    if (out[k] < std::numeric_limits<double>::infinity()) continue;
+    const double* f = nodes_.data() + static_cast<std::size_t>(nodes[k]) * stride_;
+    out[k] = std::isnan(f[stride_ - 1])
+                 ? direct_density(direct_.data() + static_cast<std::size_t>(f[0]) * rec_len, ws.zs.data(), d, ws.dz.data())
+                 : kNegInf;
+  }
 }
 
 void LocalGaussianModel::moments(Point2 x, Eigen::VectorXd& mean_out, Eigen::MatrixXd& cov_out) const {

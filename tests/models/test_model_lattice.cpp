@@ -204,9 +204,11 @@ std::string test_name(const ::testing::TestParamInfo<std::string>& info) {
 }
 INSTANTIATE_TEST_SUITE_P(AllModels, ModelLattice, ::testing::ValuesIn(model_names()), test_name);
 
-// The local Gaussians (Eq. 4-7) at a lattice node are the exact model at the node.
-// Parts of up to 8 channels take a kernel unrolled for their channel count, larger ones the general
-// loop: both against the exact model at nodes (3 channels, 1, and all 19 of the corpus's).
+// The local Gaussians (Eq. 4-7) at a lattice node are the exact model at the node. The lattice form
+// is a dot product of the node's coefficients with the measurement's quadratic features, whose terms
+// cancel where z is near the node's mean: so also z = the node's own local mean (maha = 0, the worst
+// cancellation) and z far outside the corpus, at the default floor and without one (Eq. 5 as the
+// paper writes it), on 1, 3 and all 19 channels.
 TEST(LocalGaussianLattice, EqualsTheExactModelAtNodes) {
   const auto m = HapticMap::build(testing::synthetic_corpus(31));
   const auto lat = StateLattice::covering(m->bounds(), 0.03, 0.1, 1e6);
@@ -214,22 +216,54 @@ TEST(LocalGaussianLattice, EqualsTheExactModelAtNodes) {
   std::vector<std::size_t> all(m->channels().size());
   for (std::size_t c = 0; c < all.size(); ++c) all[c] = c;
   ASSERT_GT(all.size(), 8u);
-  for (const std::vector<std::size_t>& channels : {std::vector<std::size_t>{0, 1, 2}, std::vector<std::size_t>{4}, all}) {
-    const LocalGaussianModel fast(m, channels, {12, 0.05}, lat), exact(m, channels, {12, 0.05});
-    Rng rng(5);
-    const Measurement z = testing::synthetic_measurement(testing::true_state(), rng);
-    StateMatrix nodes(0, 2);
-    for (long j = 0; j < lat->ny; j += 7)
-      for (long i = 0; i < lat->nx; i += 5) {
-        nodes.conservativeResize(nodes.rows() + 1, 2);
-        nodes.row(nodes.rows() - 1) << lat->node(i, j).x, lat->node(i, j).y;
+  StateMatrix nodes(0, 2);
+  for (long j = 0; j < lat->ny; j += 7)
+    for (long i = 0; i < lat->nx; i += 5) {
+      nodes.conservativeResize(nodes.rows() + 1, 2);
+      nodes.row(nodes.rows() - 1) << lat->node(i, j).x, lat->node(i, j).y;
+    }
+  double worst_floor = 0.0, worst_none = 0.0;
+  for (const double floor : {0.05, 0.0})
+    for (const std::vector<std::size_t>& channels :
+         {std::vector<std::size_t>{0, 1, 2}, std::vector<std::size_t>{4}, all}) {
+      const LocalGaussianModel fast(m, channels, {12, floor}, lat), exact(m, channels, {12, floor});
+      // The floor keeps every node in the dot-product form; without it, 19 channels from 12
+      // neighbours are rank-deficient and keep the direct form.
+      if (floor > 0.0) {
+        EXPECT_EQ(fast.direct_form_nodes(), 0u) << channels.size() << " channels";
+      } else if (channels.size() > 12) {
+        EXPECT_GT(fast.direct_form_nodes(), 0u);
       }
-    Eigen::VectorXd of(nodes.rows()), oe(nodes.rows());
-    fast.log_likelihood(nodes, z, of);
-    exact.log_likelihood(nodes, z, oe);
-    for (Eigen::Index r = 0; r < nodes.rows(); ++r)
-      EXPECT_NEAR(of(r), oe(r), 1e-9 * std::max(1.0, std::abs(oe(r)))) << channels.size() << " channels, node " << r;
-  }
+      Rng rng(5);
+      std::vector<Measurement> zs{testing::synthetic_measurement(testing::true_state(), rng)};
+      Measurement far = zs.front();
+      for (const std::size_t c : channels) far(static_cast<Eigen::Index>(c)) = 50.0 * far(static_cast<Eigen::Index>(c)) + 3.0;
+      zs.push_back(far);
+      for (const Eigen::Index r : {Eigen::Index{0}, nodes.rows() / 2, nodes.rows() - 1}) {
+        Eigen::VectorXd mean;
+        Eigen::MatrixXd cov;
+        exact.moments({nodes(r, 0), nodes(r, 1)}, mean, cov);
+        Measurement at_mean = zs.front();
+        for (std::size_t j = 0; j < channels.size(); ++j)
+          at_mean(static_cast<Eigen::Index>(channels[j])) = mean(static_cast<Eigen::Index>(j));
+        zs.push_back(at_mean);
+      }
+      for (const Measurement& z : zs) {
+        Eigen::VectorXd of(nodes.rows()), oe(nodes.rows());
+        fast.log_likelihood(nodes, z, of);
+        exact.log_likelihood(nodes, z, oe);
+        for (Eigen::Index r = 0; r < nodes.rows(); ++r) {
+          ASSERT_TRUE(std::isfinite(oe(r)));
+          const double err = std::abs(of(r) - oe(r)) / std::max(1.0, std::abs(oe(r)));
+          (floor > 0.0 ? worst_floor : worst_none) = std::max(floor > 0.0 ? worst_floor : worst_none, err);
+        }
+      }
+    }
+  // Measured: ~1e-13 with the floor, ~1e-12 without (relative, or absolute below 1 nat).
+  EXPECT_LT(worst_floor, 1e-10);
+  EXPECT_LT(worst_none, 1e-8);
+  std::printf("lattice form vs exact at nodes, worst relative error: floor %.2g, no floor %.2g\n", worst_floor,
+              worst_none);
 }
 
 TEST(ModelLatticeConfig, SpacingAndLimits) {

@@ -9,10 +9,10 @@
 // so channels in any unit get a floor of the same relative size. LLT with a jitter fallback handles
 // the rest.
 //
-// With a lattice, the moments and inverse Cholesky factors are precomputed at its nodes (construction) and
-// the engine interpolates the log-likelihood between nodes (measurement_model.hpp). Off the map the
-// k nearest samples are still the map's edge: the model extends the map by its nearest
-// neighbourhood, so results stay finite. Immutable; const calls are thread-safe.
+// With a lattice, each node's Gaussian is precomputed as the coefficients of its log density, a
+// quadratic in z (construction), and the engine interpolates the log-likelihood between nodes
+// (measurement_model.hpp). Off the map the k nearest samples are still the map's edge: the model
+// extends the map by its nearest neighbourhood, so results stay finite. Immutable; const calls are thread-safe.
 #include <memory>
 #include <optional>
 #include <string>
@@ -56,6 +56,12 @@ class LocalGaussianModel final : public MeasurementModel {
   const Eigen::VectorXd& floor_variance() const { return floor_; }
   std::size_t k() const { return params_.k; }
   const LocalGaussianParams& params() const { return params_; }
+  /// Lattice nodes kept in the direct form because their neighbourhood is ill-conditioned (see
+  /// local_gaussian_model.cpp, needs_direct_form): 0 at the default floor on a well-sampled map.
+  std::size_t direct_form_nodes() const {
+    const std::size_t d = channels_.size();
+    return direct_.size() / (1 + d + d * (d + 1) / 2);
+  }
   /// Doubles stored per lattice node for d channels (memory budgeting before construction).
   static double doubles_per_node(std::size_t d) { return 1.0 + static_cast<double>(d) + 0.5 * static_cast<double>(d * (d + 1)); }
 
@@ -67,10 +73,14 @@ class LocalGaussianModel final : public MeasurementModel {
   MeasurementMatrix zc_;     // training measurements of channels_, contiguous (n x d)
   Eigen::VectorXd floor_;
   std::optional<StateLattice> lattice_;
-  // Per node, one contiguous record (one or two cache lines for small d: sparse evaluation visits
-  // nodes in random order): log_c = -(log|Sigma| + d log 2 pi) / 2 (or -inf if the factorization
-  // failed), the mean (d), and the inverse W = L^-1 of the lower Cholesky factor, packed by rows.
+  // Per node, one contiguous row (sparse evaluation visits nodes in random order): Eq. 6 as a dot
+  // product with the measurement's features (local_gaussian_model.cpp, node_dots), in channels
+  // scaled by center_ and scale_ (the corpus mean and std of each channel).
   std::vector<double> nodes_;
+  Eigen::VectorXd center_, scale_;
+  // The nodes kept in the direct form (ill-conditioned, see needs_direct_form): per node (log_c,
+  // mean, W = L^-1 packed by rows); their rows in nodes_ point here.
+  std::vector<double> direct_;
   std::size_t stride_ = 0;
 };
 
