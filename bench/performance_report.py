@@ -144,7 +144,11 @@ def main():
     w(f"log-likelihood (8 B): {bpp:.0f} B per particle and step, a lower bound whatever the model. Bandwidth is")
     w("measured in the same run by a one-thread STREAM triad (a = b + s·c, 24 B counted per element), at DRAM size")
     w("and at each particle count's working set (88 B × N over the 3 arrays, so it runs from the cache level that")
-    w("working set lives in). Bound on updates/s = bandwidth ÷ (88 B × N); fraction = measured ÷ bound.")
+    w("working set lives in). To that a model adds the precomputed records its lattice nodes read each step")
+    w("(the local Gaussians' coefficients: nodes evaluated × record size, counted by the engine; the mixtures")
+    w("compute their nodes from the training pairs and add none here). Bound on updates/s = bandwidth ÷")
+    w("(88 B × N + records); fraction = measured ÷ bound. Records larger than the last-level cache stream at")
+    w("DRAM bandwidth, below the working set's: the last two columns bound the records at the DRAM triad's rate.")
     w("")
     w("| triad arrays | bandwidth |")
     w("|---|---|")
@@ -153,15 +157,19 @@ def main():
     w("")
     bw = {b["particles"]: b["bytes_per_s"] for b in hw.get("bandwidth", []) if "particles" in b}
     if bw:
-        w("| model | particles | path | worst upd/s | bound upd/s | fraction |")
-        w("|---|---|---|---|---|---|")
+        dram = hw.get("dram_bytes_per_s", 0.0)
+        w("| model | particles | path | worst upd/s | records / step | bound upd/s | fraction | bound, records at DRAM | fraction |")
+        w("|---|---|---|---|---|---|---|---|---|")
         for x in sorted(j["worst_case"], key=lambda x: (x["model"], x["particles"], x["path"] != "lattice")):
             b = bw.get(x["particles"])
             if not b:
                 continue
-            bound = b / (bpp * x["particles"])
-            w(f"| {x['model']} | {x['particles']:,} | {x['path']} | {rate(x['updates_per_s'])} | {rate(bound)} | "
-              f"{100 * x['updates_per_s'] / bound:.2g} % |")
+            records = x.get("node_bytes_per_step", 0.0)
+            bound = b / (bpp * x["particles"] + records)
+            slow = 1.0 / (bpp * x["particles"] / b + records / dram) if dram > 0 else 0.0
+            tail = f"{rate(slow)} | {100 * x['updates_per_s'] / slow:.2g} % |" if slow > 0 else "- | - |"
+            w(f"| {x['model']} | {x['particles']:,} | {x['path']} | {rate(x['updates_per_s'])} | "
+              f"{records / 1e6:.2f} MB | {rate(bound)} | {100 * x['updates_per_s'] / bound:.2g} % | {tail}")
         w("")
 
     # ---- map builds

@@ -23,7 +23,8 @@ using json = nlohmann::json;
 
 // Lower bound of the memory traffic of one filter step per particle (docs/performance.md): the filter
 // reads and writes the state (2 x 16 B), the log-weight (2 x 8 B) and the resampling index
-// (2 x 8 B); the model reads the state (16 B) and writes one log-likelihood (8 B).
+// (2 x 8 B); the model reads the state (16 B) and writes one log-likelihood (8 B). A row adds the
+// model records its lattice nodes read (node_bytes_per_step).
 constexpr double kBytesPerParticleStep = 88.0;
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
@@ -78,10 +79,12 @@ json row_json(const std::string& corpus, const FilterBenchRow& r, const std::map
             {"step_ms", 1e3 * per_step},
             {"model_ms", 1e3 * model_per_step},
             {"filter_ms", 1e3 * std::max(0.0, per_step - model_per_step)},
-            {"model_share", r.seconds > 0 ? r.model_seconds / r.seconds : 0.0}};
+            {"model_share", r.seconds > 0 ? r.model_seconds / r.seconds : 0.0},
+            {"node_bytes_per_step", r.node_bytes_per_step}};
   const auto bw = bandwidth.find(r.particles);
   if (bw != bandwidth.end() && bw->second > 0 && per_step > 0)
-    j["bandwidth_fraction"] = kBytesPerParticleStep * static_cast<double>(r.particles) / bw->second / per_step;
+    j["bandwidth_fraction"] =
+        (kBytesPerParticleStep * static_cast<double>(r.particles) + r.node_bytes_per_step) / bw->second / per_step;
   return j;
 }
 
@@ -202,7 +205,8 @@ json worst_cases(const json& rows) {
     auto it = worst.find(k);
     if (it == worst.end() || v < it->second["updates_per_s"].get<double>()) {
       json w = {{"model", r["model"]}, {"particles", r["particles"]}, {"path", r.value("path", std::string("baseline"))},
-                {"threads", r.value("threads", 1)}, {"updates_per_s", v}, {"corpus", r["corpus"]}};
+                {"threads", r.value("threads", 1)}, {"updates_per_s", v}, {"corpus", r["corpus"]},
+                {"node_bytes_per_step", r.value("node_bytes_per_step", 0.0)}};
       worst[k] = w;
     }
   }

@@ -47,13 +47,17 @@ FilterBenchRow time_filter(const MeasurementModelPtr& model, const HapticMap& ma
   Localizer replay(model, map.bounds(), options);
   const auto ws = model->make_workspace();
   Eigen::VectorXd ll(static_cast<Eigen::Index>(particles));
+  std::size_t replayed = 0;
   for (std::size_t k = 0; k < row.steps; ++k) {
     const LogRow r = log.row(k % log.size());
     if (replay.process(r).skipped) continue;
     const auto t1 = std::chrono::steady_clock::now();
     model->log_likelihood(replay.filter().particles(), r.z, ll, *ws);
     row.model_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
+    ++replayed;
   }
+  if (replayed > 0)
+    row.node_bytes_per_step = static_cast<double>(ws->nodes_evaluated) * model->node_bytes() / static_cast<double>(replayed);
   row.model_seconds = std::min(row.model_seconds, row.seconds);
   const double elapsed = row.seconds;
   row.updates_per_s = elapsed > 0.0 ? static_cast<double>(row.steps) / elapsed : 0.0;

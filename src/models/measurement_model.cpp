@@ -235,6 +235,7 @@ void MeasurementModel::evaluate_prepared(const double* xy, std::size_t n, double
       for (long i = i0; i < i0 + bw; ++i) ws.new_nodes.push_back(static_cast<std::uint32_t>(lat->index(i, j)));
     ws.new_values.resize(ws.new_nodes.size());
     node_log_likelihood(ws.new_nodes, ws.new_values.data(), ws);
+    ws.nodes_evaluated += ws.new_nodes.size();
     double* v = ws.new_values.data();
     for (std::size_t k = 0; k < ws.new_values.size(); ++k)
       if (std::isnan(v[k])) v[k] = kNegInf;
@@ -288,6 +289,7 @@ void MeasurementModel::evaluate_prepared(const double* xy, std::size_t n, double
     ws.new_values.resize(ws.new_nodes.size());
     if (!ws.new_nodes.empty()) {
       node_log_likelihood(ws.new_nodes, ws.new_values.data(), ws);
+      ws.nodes_evaluated += ws.new_nodes.size();
       for (double& v : ws.new_values)
         if (std::isnan(v)) v = kNegInf;
     }

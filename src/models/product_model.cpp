@@ -75,4 +75,11 @@ void ProductModel::node_log_likelihood(std::span<const std::uint32_t> nodes, dou
   }
 }
 
+double ProductModel::node_bytes() const {
+  if (!common_) return 0.0;
+  double b = 0.0;
+  for (const auto& p : parts_) b += p->node_bytes();
+  return b;
+}
+
 }  // namespace hapticloc

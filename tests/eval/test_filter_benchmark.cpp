@@ -28,6 +28,14 @@ TEST(FilterBenchmark, MeasuresEveryModelCountAndPath) {
     EXPECT_EQ(row.model, i < 4 ? "proprio" : "tactile-gmm");
     EXPECT_EQ(row.steps, 7u);
     EXPECT_GT(row.updates_per_s, 0.0);
+    // The records read: proprio's lattice nodes (3 channels: 10 coefficients, 80 B a node), at most
+    // the 4 corners of every particle's cell; none on the exact path or for the mixture.
+    if (row.lattice && row.model == "proprio") {
+      EXPECT_GE(row.node_bytes_per_step, 4 * 80.0);
+      EXPECT_LE(row.node_bytes_per_step, 4 * 80.0 * static_cast<double>(row.particles));
+    } else {
+      EXPECT_EQ(row.node_bytes_per_step, 0.0);
+    }
   }
   EXPECT_NEAR(r.log_rows_per_s, sc.protocol.speed / sc.protocol.sample_spacing, 1e-6);
   cfg.exact_baseline = false;

@@ -45,6 +45,25 @@ TEST_P(ModelLattice, DefaultModelHasOneSharedLattice) {
   EXPECT_EQ(make_model(GetParam(), map(), exact)->lattice(), nullptr);
 }
 
+// The engine counts the nodes it evaluates (the benchmarks' memory-traffic bound): one state's call
+// evaluates its cell's four nodes, every call again (values depend on z); a model with node records
+// says their size.
+TEST_P(ModelLattice, CountsTheNodesItEvaluates) {
+  const auto m = make_model(GetParam(), map());
+  const auto ws = m->make_workspace();
+  Rng rng(2);
+  const Measurement z = testing::synthetic_measurement(testing::true_state(), rng);
+  StateMatrix s(1, 2);
+  s << 1.01, 0.99;
+  Eigen::VectorXd out(1);
+  m->log_likelihood(s, z, out, *ws);
+  EXPECT_EQ(ws->nodes_evaluated, 4u);
+  m->log_likelihood(s, z, out, *ws);
+  EXPECT_EQ(ws->nodes_evaluated, 8u);
+  const bool records = GetParam() != "tactile-gmm";  // every other model has a local Gaussian part
+  EXPECT_EQ(m->node_bytes() > 0.0, records) << GetParam();
+}
+
 TEST_P(ModelLattice, StatesInsideACellAreTheBilinearBlendOfItsNodes) {
   const auto m = make_model(GetParam(), map());
   const StateLattice& lat = *m->lattice();

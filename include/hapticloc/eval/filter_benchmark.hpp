@@ -36,6 +36,9 @@ struct FilterBenchRow {
   std::size_t steps = 0;
   double seconds = 0.0;            ///< wall time of the steps
   double model_seconds = 0.0;      ///< the model's log_likelihood alone on the same particle sets (<= seconds)
+  /// Precomputed model data the lattice nodes of a step read (MeasurementModel::node_bytes times the
+  /// nodes evaluated, mean over the replayed steps); 0 where the model has none.
+  double node_bytes_per_step = 0.0;
   double updates_per_s = 0.0;
 };
 

@@ -43,6 +43,7 @@ class LocalGaussianModel final : public MeasurementModel {
   void prepare(const Measurement& z, ModelWorkspace& ws) const override;
   void exact_log_likelihood(const double* xy, std::size_t n, double* out, ModelWorkspace& ws) const override;
   void node_log_likelihood(std::span<const std::uint32_t> nodes, double* out, ModelWorkspace& ws) const override;
+  double node_bytes() const override { return static_cast<double>(stride_ * sizeof(double)); }
 
   /// Eq. 4/5 (6/7) at x: mean_out (d) and cov_out (d x d) of the k nearest training measurements,
   /// cov_out including the floor (floor_variance() on the diagonal). Channels in the order given.

@@ -47,6 +47,7 @@ class ModelWorkspace {
   std::vector<std::uint32_t> off_rows;    ///< states off the lattice
   std::vector<double> off_xy, off_out;
   std::size_t reserved = 0;               ///< largest state count reserve() was called for
+  std::uint64_t nodes_evaluated = 0;      ///< lattice nodes evaluated by this workspace's calls (benchmarks read it)
 
   /// OpenMP threads the engine may use for its per-state and per-node loops on large calls (the
   /// filter passes its FilterConfig::threads). Every state's and node's value is computed alone, so
@@ -112,6 +113,9 @@ class MeasurementModel {
   /// Called by log_likelihood when n exceeds what was reserved; models with buffers extend it.
   virtual void reserve(std::size_t n, ModelWorkspace& ws) const;
 
+  /// Bytes of precomputed model data one node's evaluation reads (its record), for the benchmarks'
+  /// memory-traffic bound; 0 for a model that computes its nodes from the training pairs instead.
+  virtual double node_bytes() const { return 0.0; }
   /// log p(z | node) at the lattice nodes `nodes` (StateLattice::index order); only called if
   /// lattice() is non-null. out has nodes.size() entries.
   virtual void node_log_likelihood(std::span<const std::uint32_t> nodes, double* out, ModelWorkspace& ws) const;
