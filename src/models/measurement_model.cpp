@@ -9,6 +9,11 @@
 #include "hapticloc/core/parallel.hpp"
 #include "hapticloc/core/simd.hpp"
 
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__)) && !defined(HAPTICLOC_NO_SIMD_CLONES)
+#include <immintrin.h>
+#define HAPTICLOC_X86_PAIRS 1
+#endif
+
 namespace hapticloc {
 
 namespace {
@@ -108,6 +113,73 @@ bool interpolate_box(const std::int32_t* ci, const std::int32_t* cj, const doubl
     all_finite = std::min(all_finite, res > -std::numeric_limits<double>::infinity() ? 1.0 : 0.0);
   }
   return all_finite > 0.0;
+}
+
+#ifdef HAPTICLOC_X86_PAIRS
+// interpolate_box on AVX2 with FMA: a state's corners are two adjacent pairs of the box's rows,
+// (v00, v10) and (v01, v11), so four states are eight 128-bit loads and a transpose (unpack), where
+// the portable loop's four gathers are emulated one lane at a time (GCC's generic tuning). The same
+// operations in the same order, with the fused multiply-adds the AVX2 clone's contraction forms.
+__attribute__((target("avx2,fma"))) bool interpolate_box_pairs(const std::int32_t* ci, const std::int32_t* cj,
+                                                               const double* frac, std::ptrdiff_t lo, std::ptrdiff_t hi,
+                                                               const double* v, std::int32_t i0, std::int32_t j0,
+                                                               std::int32_t row, double* out) {
+  const __m128i vi0 = _mm_set1_epi32(i0), vj0 = _mm_set1_epi32(j0), vrow = _mm_set1_epi32(row);
+  const __m128i minus1 = _mm_set1_epi32(-1);
+  const __m256d neg_inf = _mm256_set1_pd(-std::numeric_limits<double>::infinity());
+  int finite = 0xF;
+  std::ptrdiff_t r = lo;
+  for (; r + 4 <= hi; r += 4) {
+    const __m128i i = _mm_loadu_si128(reinterpret_cast<const __m128i*>(ci + r));
+    const __m128i j = _mm_loadu_si128(reinterpret_cast<const __m128i*>(cj + r));
+    // Off-lattice states (cell_i -1) read the box's first cell, as in the portable loop.
+    const __m128i u = _mm_and_si128(_mm_add_epi32(_mm_mullo_epi32(_mm_sub_epi32(j, vj0), vrow), _mm_sub_epi32(i, vi0)),
+                                    _mm_cmpgt_epi32(i, minus1));
+    alignas(16) std::int32_t k[4];
+    _mm_store_si128(reinterpret_cast<__m128i*>(k), u);
+    const __m256d x1 = _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_loadu_pd(v + k[0])), _mm_loadu_pd(v + k[2]), 1);
+    const __m256d x2 = _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_loadu_pd(v + k[1])), _mm_loadu_pd(v + k[3]), 1);
+    const __m256d y1 = _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_loadu_pd(v + k[0] + row)),
+                                            _mm_loadu_pd(v + k[2] + row), 1);
+    const __m256d y2 = _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_loadu_pd(v + k[1] + row)),
+                                            _mm_loadu_pd(v + k[3] + row), 1);
+    const __m256d v00 = _mm256_unpacklo_pd(x1, x2), v10 = _mm256_unpackhi_pd(x1, x2);
+    const __m256d v01 = _mm256_unpacklo_pd(y1, y2), v11 = _mm256_unpackhi_pd(y1, y2);
+    // (fx, fy) of the four states, interleaved: unpack gives lanes (0, 2, 1, 3), the permute restores them.
+    const __m256d f0 = _mm256_loadu_pd(frac + 2 * r), f1 = _mm256_loadu_pd(frac + 2 * r + 4);
+    const __m256d fx = _mm256_permute4x64_pd(_mm256_unpacklo_pd(f0, f1), 0xD8);
+    const __m256d fy = _mm256_permute4x64_pd(_mm256_unpackhi_pd(f0, f1), 0xD8);
+    const __m256d a = _mm256_fmadd_pd(fx, _mm256_sub_pd(v10, v00), v00);
+    const __m256d b = _mm256_fmadd_pd(fx, _mm256_sub_pd(v11, v01), v01);
+    const __m256d res = _mm256_fmadd_pd(fy, _mm256_sub_pd(b, a), a);
+    _mm256_storeu_pd(out + r, res);
+    finite &= _mm256_movemask_pd(_mm256_cmp_pd(res, neg_inf, _CMP_GT_OQ));
+  }
+  bool all = finite == 0xF;
+  for (; r < hi; ++r) {
+    const std::int32_t u = ci[r] >= 0 ? (cj[r] - j0) * row + (ci[r] - i0) : 0;
+    const double fx = frac[2 * r], fy = frac[2 * r + 1];
+    const double a = std::fma(fx, v[u + 1] - v[u], v[u]), b = std::fma(fx, v[u + row + 1] - v[u + row], v[u + row]);
+    out[r] = std::fma(fy, b - a, a);
+    all = all && out[r] > -std::numeric_limits<double>::infinity();
+  }
+  return all;
+}
+
+bool cpu_has_avx2_fma() {
+  static const bool has = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+  return has;
+}
+#endif
+
+// The dense interpolation on the widest path this CPU has.
+bool interpolate_dense(const std::int32_t* ci, const std::int32_t* cj, const double* frac, std::ptrdiff_t lo,
+                       std::ptrdiff_t hi, const double* v, std::int32_t i0, std::int32_t j0, std::int32_t row,
+                       double* out) {
+#ifdef HAPTICLOC_X86_PAIRS
+  if (cpu_has_avx2_fma()) return interpolate_box_pairs(ci, cj, frac, lo, hi, v, i0, j0, row, out);
+#endif
+  return interpolate_box(ci, cj, frac, lo, hi, v, i0, j0, row, out);
 }
 
 // The sparse path's table: a power of two at least twice the nodes a call can touch (load <= 1/2).
@@ -243,7 +315,7 @@ void MeasurementModel::evaluate_prepared(const double* xy, std::size_t n, double
     const auto row = static_cast<std::int32_t>(bw);
     std::array<bool, kMaxRanges> finite;
     parallel_for(ranges, threads, [&](long k) {
-      finite[static_cast<std::size_t>(k)] = interpolate_box(ci, cj, frac, range_lo(k), range_lo(k + 1), v,
+      finite[static_cast<std::size_t>(k)] = interpolate_dense(ci, cj, frac, range_lo(k), range_lo(k + 1), v,
                                                             static_cast<std::int32_t>(i0), static_cast<std::int32_t>(j0), row, out);
     });
     if (!std::all_of(finite.begin(), finite.begin() + ranges, [](bool f) { return f; }))

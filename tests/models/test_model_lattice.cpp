@@ -145,9 +145,9 @@ TEST_P(ModelLattice, DenseAndSparseEvaluationAgree) {
   const double h = m->lattice()->spacing;
   Rng rng(12);
   const Measurement z = testing::synthetic_measurement(testing::true_state(), rng);
-  // 400 states over a box of ~6 x 6 cells: particles outnumber the box's nodes; a NaN state rides
-  // along (off the lattice: -inf).
-  StateMatrix s = random_states(rng, 400, 1.0, 1.0 + 6.0 * h);
+  // 403 states over a box of ~6 x 6 cells: particles outnumber the box's nodes, and the count is not
+  // a multiple of the SIMD paths' four lanes; a NaN state rides along (off the lattice: -inf).
+  StateMatrix s = random_states(rng, 403, 1.0, 1.0 + 6.0 * h);
   s.row(9) << std::nan(""), 1.0;
   auto ws = m->make_workspace();
   Eigen::VectorXd dense(s.rows());

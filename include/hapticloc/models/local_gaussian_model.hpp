@@ -12,7 +12,8 @@
 // With a lattice, each node's Gaussian is precomputed as the coefficients of its log density, a
 // quadratic in z (construction), and the engine interpolates the log-likelihood between nodes
 // (measurement_model.hpp). Off the map the k nearest samples are still the map's edge: the model
-// extends the map by its nearest neighbourhood, so results stay finite. Immutable; const calls are thread-safe.
+// extends the map by its nearest neighbourhood, so results stay finite. Immutable; const calls are
+// thread-safe.
 #include <memory>
 #include <optional>
 #include <string>
