@@ -136,6 +136,10 @@ def main():
     w("")
 
     # ---- hardware bound
+    def pct(f):  # a fraction as a percentage, 2 significant digits, never in exponent form
+        v = 100 * f
+        return f"{v:.2g} %" if v < 10 else f"{v:,.0f} %"
+
     w("## Fraction of a hardware bound")
     w("")
     bpp = hw["bytes_per_particle_step"]
@@ -149,6 +153,8 @@ def main():
     w("compute their nodes from the training pairs and add none here). Bound on updates/s = bandwidth ÷")
     w("(88 B × N + records); fraction = measured ÷ bound. Records larger than the last-level cache stream at")
     w("DRAM bandwidth, below the working set's: the last two columns bound the records at the DRAM triad's rate.")
+    w("That column bounds a step only where the records do not stay in cache from step to step: at 75 particles")
+    w("the same few hundred nodes are read again each step, so there the first bound applies.")
     w("")
     w("| triad arrays | bandwidth |")
     w("|---|---|")
@@ -167,9 +173,9 @@ def main():
             records = x.get("node_bytes_per_step", 0.0)
             bound = b / (bpp * x["particles"] + records)
             slow = 1.0 / (bpp * x["particles"] / b + records / dram) if dram > 0 else 0.0
-            tail = f"{rate(slow)} | {100 * x['updates_per_s'] / slow:.2g} % |" if slow > 0 else "- | - |"
+            tail = f"{rate(slow)} | {pct(x['updates_per_s'] / slow)} |" if slow > 0 else "- | - |"
             w(f"| {x['model']} | {x['particles']:,} | {x['path']} | {rate(x['updates_per_s'])} | "
-              f"{records / 1e6:.2f} MB | {rate(bound)} | {100 * x['updates_per_s'] / bound:.2g} % | {tail}")
+              f"{records / 1e6:.2f} MB | {rate(bound)} | {pct(x['updates_per_s'] / bound)} | {tail}")
         w("")
 
     # ---- map builds
