@@ -154,7 +154,7 @@ LocalGaussianModel::LocalGaussianModel(std::shared_ptr<const HapticMap> map, std
   center_ = zc_.colwise().mean().transpose();
   scale_.resize(di);
   for (Eigen::Index c = 0; c < di; ++c) {
-    const double sd = std::sqrt((zc_.col(c).array() - center_(c)).square().mean());
+    const double sd = map_->channel_std()(static_cast<Eigen::Index>(channels_[static_cast<std::size_t>(c)]));
     scale_(c) = sd > 0.0 && std::isfinite(sd) ? sd : 1.0;
   }
   nodes_.assign(nodes * stride_, 0.0);
