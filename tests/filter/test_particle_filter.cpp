@@ -204,6 +204,23 @@ TEST(ParticleFilter, ResetDrawsUniformlyOverThePrior) {
   EXPECT_NEAR(p.col(1).mean(), -1.0, 0.05);
 }
 
+// Every particle re-drawn each step (no resampled rows): the step still moves the fresh draws.
+TEST(ParticleFilter, FullInjectionRedrawsEveryParticleOverThePrior) {
+  FilterConfig cfg;
+  cfg.particles = 5000;
+  cfg.inject_fraction = 1.0;
+  cfg.process_var = 0.0;
+  const Box2 prior{1.0, -2.0, 3.0, 0.0};
+  ParticleFilter f(std::make_shared<ConstantModel>(0.0), prior, cfg);
+  f.step({0.0, 0.0}, Measurement::Zero(1));
+  const StateMatrix first = f.particles();
+  f.step({0.5, 0.0}, Measurement::Zero(1));  // resamples none, injects all, then moves them by u
+  const auto& p = f.particles();
+  for (Eigen::Index i = 0; i < p.rows(); ++i) ASSERT_TRUE(prior.contains({p(i, 0) - 0.5, p(i, 1)})) << i;
+  EXPECT_NEAR(p.col(0).mean(), 2.5, 0.05);
+  EXPECT_NE(p(0, 0), first(0, 0) + 0.5);  // new draws, not the last step's set moved
+}
+
 TEST(ParticleFilter, UnderflowForEveryParticleRecoversWithoutNaN) {
   FilterConfig cfg;
   ParticleFilter f(std::make_shared<ConstantModel>(-std::numeric_limits<double>::infinity()), {0, 0, 1, 1}, cfg);
