@@ -73,39 +73,29 @@ void ParticleFilter::reset(std::uint64_t seed) {
   reset();
 }
 
-void ParticleFilter::predict(Point2 u, std::uint64_t step_seed, bool resample, std::size_t resampled) {
-  // Eq. 1, 3, per block of particles with the block's own noise stream. With `resample` the first
-  // `resampled` rows are particles_'s rows pick_[i], the rest scratch_'s (the injected ones), moved
-  // into scratch_, which becomes the set: the copy and the motion in one pass.
+void ParticleFilter::predict(Point2 u, std::uint64_t step_seed) {
+  // Eq. 1, 3, per block of particles with the block's own noise stream.
   const std::size_t n = config_.particles;
   const auto blocks = static_cast<long>((n + kBlock - 1) / kBlock);
   parallel_for(blocks, config_.threads, [&](long b) {
     const std::size_t lo = static_cast<std::size_t>(b) * kBlock, len = std::min(kBlock, n - lo);
     FastRng r(step_seed, 2 * static_cast<std::uint64_t>(b) + kNoiseStream);
-    if (!resample) {
-      motion_.predict(particles_.data() + 2 * lo, len, u, r, noise_.data() + 2 * lo);
-      return;
-    }
-    const std::size_t gathered = std::min(len, resampled - std::min(resampled, lo));
-    motion_.predict_gathered(particles_.data(), pick_.data() + lo, gathered, scratch_.data() + 2 * lo, len, u, r,
-                             noise_.data() + 2 * lo);
+    motion_.predict(particles_.data() + 2 * lo, len, u, r, noise_.data() + 2 * lo);
   });
-  if (resample) particles_.swap(scratch_);
 }
 
 Estimate ParticleFilter::step(Point2 u, const Measurement& z) {
   const std::size_t n = config_.particles;
   const std::uint64_t step_seed = rng_();
   resampled_ = !fresh_;
-  std::size_t resampled = 0;  // rows predict() takes from particles_ through pick_
-  const bool resample = !fresh_;
-  if (resample) {
+  if (!fresh_) {
     // Resample (SIR) n - m particles by weight, then re-draw m uniformly over the prior so the set
     // never collapses onto one mode (Section III-B: 13 % per step).
     const auto m = static_cast<std::size_t>(std::llround(config_.inject_fraction * static_cast<double>(n)));
     // w_ holds the last step's (or predict_only's) weights, summing to w_sum_: no second exp pass.
     const double u0 = FastRng(step_seed, ~0ULL).uniform();
-    systematic_resample_indices(std::span<const double>(w_.data(), n), w_sum_, u0, n - m, pick_);
+    systematic_resample_rows(std::span<const double>(w_.data(), n), w_sum_, u0, particles_.data(), scratch_.data(),
+                             n - m, pick_);
     const std::size_t blocks = (n + kBlock - 1) / kBlock;
     for (std::size_t b = 0; b < blocks; ++b) {  // injected particles: [n - m, n), per block stream
       const std::size_t lo = std::max(b * kBlock, n - m), hi = std::min((b + 1) * kBlock, n);
@@ -113,10 +103,10 @@ Estimate ParticleFilter::step(Point2 u, const Measurement& z) {
       FastRng r(step_seed, 2 * b + kInjectStream);
       draw_uniform(scratch_.data() + 2 * lo, hi - lo, r);
     }
-    resampled = n - m;
+    particles_.swap(scratch_);
   }
   fresh_ = false;
-  predict(u, step_seed, resample, resampled);
+  predict(u, step_seed);
   model_->log_likelihood(particles_, z, log_lik_, *ws_);
   // Eq. 2. Before this measurement every weight is 1/n (a reset or a resampling came first), so the
   // posterior log weights are log_lik - logsumexp(log_lik) and the evidence is logsumexp - log n. One
@@ -159,7 +149,7 @@ Estimate ParticleFilter::step(Point2 u, const Measurement& z) {
 }
 
 Estimate ParticleFilter::predict_only(Point2 u) {
-  predict(u, rng_(), false, 0);
+  predict(u, rng_());
   Estimate e = finish_estimate();
   e.log_evidence = 0.0;
   return e;

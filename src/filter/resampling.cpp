@@ -80,12 +80,12 @@ bool pointer_counts(const double* c, std::size_t len, double inv_step, double u,
 
 }  // namespace
 
-void systematic_resample_indices(std::span<const double> w, double total, double u, std::size_t count,
-                                 std::span<std::uint32_t> pick) {
+void systematic_resample_rows(std::span<const double> w, double total, double u, const double* src, double* dst,
+                              std::size_t count, std::span<std::uint32_t> pick) {
   const std::size_t n_in = w.size();
   if (count == 0 || n_in == 0) return;
   if (pick.size() < count)
-    throw ConfigError("systematic_resample_indices: " + std::to_string(pick.size()) + " entries for " +
+    throw ConfigError("systematic_resample_rows: scratch holds " + std::to_string(pick.size()) + " entries for " +
                       std::to_string(count) + " pointers");
   const double step = total / static_cast<double>(count);
   // The merge of the pointers t_i = (u + i) * step with the running sum C_j (systematic_resample)
@@ -123,16 +123,10 @@ void systematic_resample_indices(std::span<const double> w, double total, double
   // The last state takes every pointer beyond the others (the round-off of the sum), as in the merge.
   if (start < last) pick[static_cast<std::size_t>(start)] = static_cast<std::uint32_t>(n_in - 1);
   std::uint32_t run = 0;
-  for (std::size_t i = 0; i < count; ++i) pick[i] = run = std::max(run, pick[i]);
-}
-
-void systematic_resample_rows(std::span<const double> w, double total, double u, const double* src, double* dst,
-                              std::size_t count, std::span<std::uint32_t> pick) {
-  if (count == 0 || w.empty()) return;
-  systematic_resample_indices(w, total, u, count, pick);
   for (std::size_t i = 0; i < count; ++i) {
-    dst[2 * i] = src[2 * static_cast<std::size_t>(pick[i])];
-    dst[2 * i + 1] = src[2 * static_cast<std::size_t>(pick[i]) + 1];
+    run = std::max(run, pick[i]);
+    dst[2 * i] = src[2 * static_cast<std::size_t>(run)];
+    dst[2 * i + 1] = src[2 * static_cast<std::size_t>(run) + 1];
   }
 }
 

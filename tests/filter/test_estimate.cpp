@@ -65,6 +65,22 @@ TEST(EstimateFromParticles, MaxWeightIsTheHighestWeightParticleNotTheLowest) {
   EXPECT_EQ(estimate_from_particles(t.p, w).max_weight, (Point2{0.0, 0.0}));
 }
 
+// Past the spans the search compares in lanes (64): the first of tied largest weights, wherever it
+// falls in a span, in the tail beyond the last full span, and at the last particle.
+TEST(EstimateFromWeights, MaxWeightIsTheFirstOfTheLargestOnLongSets) {
+  const Eigen::Index n = 1000;
+  StateMatrix p(n, 2);
+  for (Eigen::Index i = 0; i < n; ++i) p(i, 0) = static_cast<double>(i), p(i, 1) = 0.0;
+  for (const Eigen::Index first : {Eigen::Index{0}, Eigen::Index{63}, Eigen::Index{64}, Eigen::Index{130},
+                                   Eigen::Index{970}, Eigen::Index{999}}) {
+    Eigen::VectorXd w = Eigen::VectorXd::Constant(n, 0.5);
+    w(first) = 2.0;
+    if (first + 70 < n) w(first + 70) = 2.0;  // a later tie in another span
+    if (first + 1 < n) w(first + 1) = 2.0;    // and one in the same span
+    EXPECT_EQ(estimate_from_weights(p, w).max_weight.x, static_cast<double>(first)) << first;
+  }
+}
+
 TEST(EstimateFromParticles, EqualWeightsGiveTheSampleMoments) {
   Rng rng(5);
   std::normal_distribution<double> n(0.0, 1.0);

@@ -162,9 +162,6 @@ TEST(SystematicResample, RowsFormTakesTheMergesStateForEveryPointer) {
       const auto want = merge(w, total, u, count);
       for (std::size_t i = 0; i < count; ++i)
         ASSERT_EQ(dst[2 * i], static_cast<double>(want[i])) << "trial " << trial << " u " << u << " pointer " << i;
-      std::vector<std::uint32_t> index(count, 12345u);  // the filter's form: the states themselves
-      systematic_resample_indices(w, total, u, count, index);
-      ASSERT_EQ(index, want) << "trial " << trial << " u " << u;
       ++cases;
     }
   }

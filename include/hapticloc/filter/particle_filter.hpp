@@ -62,7 +62,7 @@ class ParticleFilter {
 
  private:
   void draw_uniform(double* xy, std::size_t n, FastRng& rng) const;
-  void predict(Point2 u, std::uint64_t step_seed, bool resample, std::size_t resampled);
+  void predict(Point2 u, std::uint64_t step_seed);
   Estimate finish_estimate();
 
   MeasurementModelPtr model_;

@@ -23,13 +23,6 @@ double effective_sample_size(const Eigen::Ref<const Eigen::VectorXd>& normalized
 /// last bin takes every pointer beyond the round-off of the cumulative sum.
 void systematic_resample(std::span<const double> w, double u, std::span<std::size_t> out);
 
-/// systematic_resample for the filter: pick[i] (i < count) = the state that pointer i chooses among
-/// w.size() (< 2^32), pointers at (u + i) * total / count, where `total` is the sum of the
-/// (unnormalized, non-negative) weights w; pick needs >= count entries. O(w.size() + count) without
-/// data-dependent branches, the same states as the merge.
-void systematic_resample_indices(std::span<const double> w, double total, double u, std::size_t count,
-                                 std::span<std::uint32_t> pick);
-
 /// systematic_resample fused with the copy of the chosen states: `count` rows of the interleaved
 /// (x, y) states `src` (w.size() of them) into `dst`, pointers at (u + i) * total / count, where
 /// `total` is the sum of the (unnormalized, non-negative) weights w. The filter's resampling.
