@@ -9,6 +9,7 @@
 
 #include "hapticloc/core/error.hpp"
 #include "hapticloc/eval/findings.hpp"
+#include "hapticloc/eval/report.hpp"
 #include "hapticloc/io/sidecar.hpp"
 #include "hapticloc/sim/swipe_simulator.hpp"
 
@@ -20,17 +21,8 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-std::string fmt(const char* f, double v) {
-  if (!std::isfinite(v)) return "–";
-  char b[64];
-  std::snprintf(b, sizeof b, f, v);
-  return b;
-}
-
-std::string pm(const Stat& s, const char* f) {
-  if (s.n == 0) return "–";
-  return s.n == 1 ? fmt(f, s.mean) : fmt(f, s.mean) + " ± " + fmt(f, s.sd);
-}
+std::string fmt(const char* f, double v) { return format_value(f, v); }
+std::string pm(const Stat& s, const char* f) { return format_stat(s, f, true); }
 
 const Stat* figure_of(const ExperimentResult& r, const std::string& feature, const std::string& model,
                       const std::string& key) {

@@ -14,16 +14,8 @@ namespace hapticloc {
 
 namespace {
 
-std::string fmt(const char* f, double v) {
-  if (!std::isfinite(v)) return "–";
-  char b[64];
-  std::snprintf(b, sizeof b, f, v);
-  return b;
-}
-std::string pm(const Stat& s, const char* f = "%.3f") {
-  if (s.n == 0) return "–";
-  return fmt(f, s.mean) + " ± " + fmt(f, s.sd);
-}
+std::string fmt(const char* f, double v) { return format_value(f, v); }
+std::string pm(const Stat& s, const char* f = "%.3f") { return format_stat(s, f); }
 std::string figure(const ModelAggregate& a, const std::string& k, const char* f = "%.3f") {
   const auto it = a.figures.find(k);
   return it == a.figures.end() ? "–" : pm(it->second, f);
@@ -117,6 +109,19 @@ nlohmann::json evaluation_summary_json(const Evaluation& ev) {
     j["models"][m.model] = std::move(jm);
   }
   return j;
+}
+
+std::string format_value(const char* f, double v) {
+  if (!std::isfinite(v)) return "–";
+  char b[64];
+  std::snprintf(b, sizeof b, f, v);
+  return b;
+}
+
+std::string format_stat(const Stat& s, const char* f, bool bare_single) {
+  if (s.n == 0) return "–";
+  if (bare_single && s.n == 1) return format_value(f, s.mean);
+  return format_value(f, s.mean) + " ± " + format_value(f, s.sd);
 }
 
 std::string evaluation_curve_csv(const Evaluation& ev, CurveKind kind) {

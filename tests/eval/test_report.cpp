@@ -52,6 +52,22 @@ ExperimentResult small_result() {
   return r;
 }
 
+TEST(ReportCells, ValuesAndStatsAsTheTablesShowThem) {
+  EXPECT_EQ(format_value("%.2f", 1.234), "1.23");
+  EXPECT_EQ(format_value("%.2f", std::nan("")), "–");
+  EXPECT_EQ(format_value("%.2f", std::numeric_limits<double>::infinity()), "–");
+  Stat none;
+  EXPECT_EQ(format_stat(none), "–");
+  Stat one;
+  one.n = 1, one.mean = 0.5, one.sd = 0.0;
+  EXPECT_EQ(format_stat(one, "%.2f"), "0.50 ± 0.00");
+  EXPECT_EQ(format_stat(one, "%.2f", true), "0.50");  // one run: its value alone
+  Stat two;
+  two.n = 2, two.mean = 1.5, two.sd = 0.25;
+  EXPECT_EQ(format_stat(two, "%.2f", true), "1.50 ± 0.25");
+  EXPECT_EQ(format_stat(two), "1.500 ± 0.250");
+}
+
 TEST(AggregateSvd, MeansOfTheNormalizedSpectrumAndRanksOverSeeds) {
   const auto a = aggregate_svd(small_result().runs);
   ASSERT_EQ(a.size(), 3u);  // bump uncentred, centred, standardized

@@ -39,6 +39,12 @@ enum class CurveKind { kPosition, kStep, kDistance };
 /// "model,<position|step|distance>,mean_error,mean_variance,prior_error,steps,swipes", one row per model and bin.
 std::string evaluation_curve_csv(const Evaluation& ev, CurveKind kind = CurveKind::kPosition);
 
+/// Table cells of the reports (results.md and its fitted section): v in printf format `f`, "–" if v
+/// is not finite; a Stat as "mean ± sd", "–" without samples, and with one sample its value alone if
+/// `bare_single` (the sd of one run says nothing).
+std::string format_value(const char* f, double v);
+std::string format_stat(const Stat& s, const char* f = "%.3f", bool bare_single = false);
+
 /// What the report says about where and how it was made (not measured by the experiment itself).
 struct ReportContext {
   std::string command;  ///< the command line that produced the result, e.g. "hapticloc results --seeds 1,2,3"
