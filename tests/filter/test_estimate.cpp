@@ -65,8 +65,8 @@ TEST(EstimateFromParticles, MaxWeightIsTheHighestWeightParticleNotTheLowest) {
   EXPECT_EQ(estimate_from_particles(t.p, w).max_weight, (Point2{0.0, 0.0}));
 }
 
-// Past the spans the search compares in lanes (64): the first of tied largest weights, wherever it
-// falls in a span, in the tail beyond the last full span, and at the last particle.
+// On a long set the first of tied largest weights: at the start, on both sides of a 64-particle
+// boundary, in the tail and at the last particle (what a search in SIMD spans must keep).
 TEST(EstimateFromWeights, MaxWeightIsTheFirstOfTheLargestOnLongSets) {
   const Eigen::Index n = 1000;
   StateMatrix p(n, 2);
