@@ -64,13 +64,19 @@ const std::shared_ptr<const HapticMap>& bump_map() {
   return map;
 }
 
+// Each registered model over the bump map, built once for every benchmark that uses it.
+const MeasurementModelPtr& bump_model(const std::string& name) {
+  static std::map<std::string, MeasurementModelPtr> cache;
+  auto& model = cache[name];
+  if (!model) model = make_model(name, bump_map(), ModelConfig{});
+  return model;
+}
+
 // A model's weighting of a filter's particle set after a few steps over the bump map, workspace
 // reused (the filter's call pattern).
 void model_step(benchmark::State& state, const std::string& name) {
   const auto& map = bump_map();
-  static std::map<std::string, MeasurementModelPtr> cache;
-  auto& model = cache[name];
-  if (!model) model = make_model(name, map, ModelConfig{});
+  const MeasurementModelPtr& model = bump_model(name);
   FilterConfig cfg;
   cfg.particles = static_cast<std::size_t>(state.range(0));
   ParticleFilter pf(model, map->bounds(), cfg);
@@ -91,9 +97,7 @@ void model_step(benchmark::State& state, const std::string& name) {
 // Localizer over those rows, so the particles start spread over the map as in a swipe's first steps.
 void swipe_start(benchmark::State& state, const std::string& name) {
   const auto& map = bump_map();
-  static std::map<std::string, MeasurementModelPtr> cache;
-  auto& model = cache[name];
-  if (!model) model = make_model(name, map, ModelConfig{});
+  const MeasurementModelPtr& model = bump_model(name);
   const Corpus& log = bump_scan().test;
   const std::size_t steps = std::min<std::size_t>(100, log.size());
   std::vector<LogRow> rows;
