@@ -41,6 +41,20 @@ struct Workspace final : ModelWorkspace {
   Eigen::VectorXd zf;  // node_dots' measurement features
   Eigen::VectorXd dz;  // direct_density's scratch
   Work work;
+  // The low-rank form: the whitened measurement y and |y|^2, g = y_i . y per training pair (valid
+  // where stamp == epoch, or for all pairs if all_epoch == epoch), v: k per thread.
+  Eigen::VectorXd y;
+  double yy = 0.0;
+  std::vector<double> g;
+  std::vector<std::uint32_t> stamp, missing;
+  std::uint32_t epoch = 0, all_epoch = 0;
+  std::vector<std::uint32_t> all_rows;  // 0 .. n-1 (the dense pass's row list)
+  std::vector<double> v;
+  std::size_t k = 0;
+  void set_threads(int t) override {
+    ModelWorkspace::set_threads(t);
+    if (k > 0) v.resize(static_cast<std::size_t>(threads) * k);
+  }
 };
 
 // Eq. 4/5 (6/7): mean and 1/k covariance of the k nearest training measurements, plus the floor.
@@ -147,16 +161,22 @@ LocalGaussianModel::LocalGaussianModel(std::shared_ptr<const HapticMap> map, std
   floor_ = variance_floor(map_->channel_std(), channels_, params_.floor_fraction);
   if (!lattice_) return;
 
-  const std::size_t d = channels_.size(), packed = d * (d + 1) / 2;
-  const auto di = static_cast<Eigen::Index>(d);
-  const std::size_t nodes = lattice_->nodes();
-  stride_ = packed + d + 1;
+  const auto di = static_cast<Eigen::Index>(channels_.size());
   center_ = zc_.colwise().mean().transpose();
   scale_.resize(di);
   for (Eigen::Index c = 0; c < di; ++c) {
     const double sd = map_->channel_std()(static_cast<Eigen::Index>(channels_[static_cast<std::size_t>(c)]));
     scale_(c) = sd > 0.0 && std::isfinite(sd) ? sd : 1.0;
   }
+  if (low_rank_applies(channels_.size(), params_.k, params_.floor_fraction) && build_low_rank_form()) return;
+  build_quadratic_form();
+}
+
+void LocalGaussianModel::build_quadratic_form() {
+  const std::size_t d = channels_.size(), packed = d * (d + 1) / 2;
+  const auto di = static_cast<Eigen::Index>(d);
+  const std::size_t nodes = lattice_->nodes();
+  stride_ = packed + d + 1;
   nodes_.assign(nodes * stride_, 0.0);
   for (std::size_t c = 0; c < nodes; ++c) nodes_[c * stride_ + stride_ - 1] = kNegInf;
   const double log2pi = std::log(2.0 * std::numbers::pi);
@@ -218,6 +238,130 @@ LocalGaussianModel::LocalGaussianModel(std::shared_ptr<const HapticMap> map, std
   }
 }
 
+// The low-rank form. In channels whitened by the floor D, y = D^-1/2 (z - center), a node's
+// covariance is I + U U^T with U = [y_i - m] / sqrt(k) over its k neighbours (d x k, rank < k).
+// Woodbury: (I + U U^T)^-1 = I - U M U^T with M = (I + U^T U)^-1 (k x k), and log det = log det D
+// + log det(I + U^T U). So with r = y - m and v = U^T r,
+//   log N = log_c - (|r|^2 - v^T M v) / 2,   v_i = ((y_i . y) - mean_I(y_i . y)) / sqrt(k) - c_i,
+// c_i = (y_i - m) . m / sqrt(k), |r|^2 = |y|^2 - 2 mean_I(y_i . y) + |m|^2. The dot products
+// g_i = y_i . y are per training pair and per measurement, shared by every node whose
+// neighbourhood holds i; a node then costs k(k+1)/2 + 3k operations instead of d(d+1)/2 + d.
+// Rounding: g_i is off by <= eps |y_i| |y|, and d log N / d g_i = 1/k + ((M v)_i - mean(M v)) /
+// sqrt(k) with |M v| <= |r| / 2 (the singular values of M U^T are s / (1 + s^2) <= 1/2). So for
+// |y| <= R (the corpus's range) a node's error is below eps (R sum_I |y_i| (1/k + (R + |m|) /
+// sqrt(k)) + (R + |m|)^2); the form is used only if that is below 1e-6 nats at every node.
+bool LocalGaussianModel::build_low_rank_form() {
+  const std::size_t d = channels_.size(), k = params_.k, packed = k * (k + 1) / 2;
+  const auto di = static_cast<Eigen::Index>(d), ki = static_cast<Eigen::Index>(k);
+  if (!(floor_.minCoeff() > 0.0)) return false;
+  white_ = floor_.cwiseSqrt().cwiseInverse();
+  yc_.resize(zc_.rows(), di);
+  double R2 = 1.0;
+  for (Eigen::Index r = 0; r < zc_.rows(); ++r) {
+    yc_.row(r) = (zc_.row(r) - center_.transpose()).cwiseProduct(white_.transpose());
+    R2 = std::max(R2, yc_.row(r).squaredNorm());
+  }
+  const double R = std::sqrt(R2);
+  const std::size_t nodes = lattice_->nodes();
+  stride_ = 2 + k + packed;
+  nodes_.assign(nodes * stride_, 0.0);
+  nbr_.assign(nodes * k, 0);
+  for (std::size_t c = 0; c < nodes; ++c) nodes_[c * stride_] = kNegInf;
+  const double log_c0 = -0.5 * (static_cast<double>(d) * std::log(2.0 * std::numbers::pi) + floor_.array().log().sum());
+  const double inv_sqrt_k = 1.0 / std::sqrt(static_cast<double>(k));
+  const auto total = static_cast<long>(nodes);
+  long rounding_failures = 0;
+#pragma omp parallel reduction(+ : rounding_failures)
+  {
+    std::vector<std::uint32_t> idx;
+    std::vector<double> dist;
+    Eigen::MatrixXd Y(ki, di), G(ki, ki), M(ki, ki);
+    Eigen::VectorXd m(di);
+    Eigen::LLT<Eigen::MatrixXd> llt(ki);
+#pragma omp for schedule(static)
+    for (long c = 0; c < total; ++c) {
+      const long i = c % lattice_->nx, j = c / lattice_->nx;
+      map_->index().knn(lattice_->node(i, j), k, idx, dist);
+      if (idx.size() != k) continue;  // stays -inf (k <= map size is checked above)
+      double sum_norm = 0.0;
+      for (Eigen::Index q = 0; q < ki; ++q) {
+        Y.row(q) = yc_.row(idx[static_cast<std::size_t>(q)]);
+        sum_norm += Y.row(q).norm();
+      }
+      m = Y.colwise().mean().transpose();
+      Y.rowwise() -= m.transpose();
+      G.noalias() = Y * Y.transpose();
+      G /= static_cast<double>(k);
+      G.diagonal().array() += 1.0;
+      llt.compute(G);
+      if (llt.info() != Eigen::Success) continue;
+      M.setIdentity();
+      llt.solveInPlace(M);
+      double* f = nodes_.data() + static_cast<std::size_t>(c) * stride_;
+      const double mm = m.squaredNorm();
+      f[0] = log_c0 - llt.matrixLLT().diagonal().array().log().sum();
+      f[1] = mm;
+      for (Eigen::Index q = 0; q < ki; ++q) f[2 + q] = Y.row(q).dot(m) * inv_sqrt_k;
+      // M packed by rows, off-diagonals doubled: v^T M v = sum_r v_r sum_{q <= r} f_rq v_q.
+      double* p = f + 2 + k;
+      for (Eigen::Index r = 0; r < ki; ++r) {
+        for (Eigen::Index q = 0; q < r; ++q) *p++ = 2.0 * M(r, q);
+        *p++ = M(r, r);
+      }
+      std::copy(idx.begin(), idx.end(), nbr_.begin() + static_cast<std::ptrdiff_t>(static_cast<std::size_t>(c) * k));
+      const double rm = R + std::sqrt(mm);
+      const double bound = 0x1.0p-52 * (R * sum_norm * (1.0 / static_cast<double>(k) + rm * inv_sqrt_k) + rm * rm);
+      if (!(bound <= 1e-6)) ++rounding_failures;
+    }
+  }
+  if (rounding_failures == 0) {
+    low_rank_ = true;
+    return true;
+  }
+  yc_.resize(0, 0);
+  nodes_.clear();
+  nbr_.clear();
+  return false;
+}
+
+// The low-rank form's nodes (see above): g = y_i . y per training pair, computed where a node first
+// needs it this measurement (stamps), or for every pair before a large or threaded call.
+namespace {
+// g[rows[t]] = yc.row(rows[t]) . y. One compiled body for the lazy and the dense passes, so a
+// pair's g is bitwise the same either way.
+HAPTICLOC_SIMD_CLONES __attribute__((noinline))
+void whitened_dots(const std::uint32_t* rows, std::size_t n, const double* yc, std::size_t d, const double* y,
+                   double* g) {
+  for (std::size_t t = 0; t < n; ++t) {
+    const double* yi = yc + static_cast<std::size_t>(rows[t]) * d;
+    double a = 0.0;
+#pragma omp simd reduction(+ : a)
+    for (std::size_t q = 0; q < d; ++q) a += yi[q] * y[q];
+    g[rows[t]] = a;
+  }
+}
+
+double low_rank_node(const double* f, const std::uint32_t* nb, std::size_t k, const double* g, double yy,
+                     double inv_sqrt_k, double* v) {
+  if (f[0] == kNegInf) return kNegInf;
+  double gs = 0.0;
+  for (std::size_t q = 0; q < k; ++q) gs += g[nb[q]];
+  const double gbar = gs / static_cast<double>(k);
+  const double* c = f + 2;
+  for (std::size_t q = 0; q < k; ++q) v[q] = (g[nb[q]] - gbar) * inv_sqrt_k - c[q];
+  const double* p = f + 2 + k;
+  double vmv = 0.0;
+  for (std::size_t r = 0; r < k; ++r, p += r) {
+    double s = 0.0;
+#pragma omp simd reduction(+ : s)
+    for (std::size_t q = 0; q <= r; ++q) s += p[q] * v[q];
+    vmv += v[r] * s;
+  }
+  const double value = f[0] - 0.5 * ((yy - 2.0 * gbar + f[1]) - vmv);
+  return std::isfinite(value) ? value : kNegInf;
+}
+}  // namespace
+
 std::unique_ptr<ModelWorkspace> LocalGaussianModel::make_workspace() const {
   auto ws = std::make_unique<Workspace>();
   const auto d = static_cast<Eigen::Index>(channels_.size());
@@ -226,6 +370,17 @@ std::unique_ptr<ModelWorkspace> LocalGaussianModel::make_workspace() const {
   ws->zf.resize(static_cast<Eigen::Index>(stride_));
   ws->dz.resize(d);
   ws->work.size_for(params_.k, d);
+  if (low_rank_) {
+    const auto n = static_cast<std::size_t>(yc_.rows());
+    ws->y.resize(d);
+    ws->g.assign(n, 0.0);
+    ws->stamp.assign(n, 0);
+    ws->missing.reserve(params_.k);
+    ws->all_rows.resize(n);
+    for (std::size_t r = 0; r < n; ++r) ws->all_rows[r] = static_cast<std::uint32_t>(r);
+    ws->k = params_.k;
+    ws->set_threads(ws->threads);
+  }
   return ws;
 }
 
@@ -235,6 +390,15 @@ void LocalGaussianModel::prepare(const Measurement& z, ModelWorkspace& base) con
   for (std::size_t j = 0; j < channels_.size(); ++j)
     ws.zs(static_cast<Eigen::Index>(j)) = z(static_cast<Eigen::Index>(channels_[j]));
   if (!lattice_) return;
+  if (low_rank_) {
+    ws.y = (ws.zs - center_).cwiseProduct(white_);
+    ws.yy = ws.y.squaredNorm();
+    if (++ws.epoch == 0) {  // wrapped: every stamp is stale
+      std::fill(ws.stamp.begin(), ws.stamp.end(), 0u);
+      ws.epoch = 1;
+    }
+    return;
+  }
   // zf = (z~_r z~_q for q <= r by rows, z~, 1): node_dots' measurement side.
   const auto d = static_cast<Eigen::Index>(channels_.size());
   double* f = ws.zf.data();
@@ -268,6 +432,46 @@ void LocalGaussianModel::node_log_likelihood(std::span<const std::uint32_t> node
   const auto count = static_cast<std::ptrdiff_t>(nodes.size());
   // Each node alone: threads (large calls only) give bitwise the same values as one.
   const int threads = nodes.size() >= 2048 ? ws.threads : 1;
+  if (low_rank_) {
+    const std::size_t k = params_.k, d = channels_.size(), n = ws.g.size();
+    const double inv_sqrt_k = 1.0 / std::sqrt(static_cast<double>(k));
+    // Every pair's g at once when the nodes' neighbourhoods would touch most pairs, or when
+    // threads share g (a lazy fill would race); then the nodes read g only.
+    if (ws.all_epoch != ws.epoch && (threads > 1 || nodes.size() * k >= n)) {
+      const long blocks = static_cast<long>(std::min<std::size_t>(static_cast<std::size_t>(threads), n));
+      parallel_for(blocks, threads, [&](long b) {
+        const std::size_t lo = n * static_cast<std::size_t>(b) / static_cast<std::size_t>(blocks);
+        const std::size_t hi = n * static_cast<std::size_t>(b + 1) / static_cast<std::size_t>(blocks);
+        whitened_dots(ws.all_rows.data() + lo, hi - lo, yc_.data(), d, ws.y.data(), ws.g.data());
+      });
+      ws.all_epoch = ws.epoch;
+    }
+    if (ws.all_epoch == ws.epoch) {
+      parallel_for(threads, threads, [&](long t) {
+        const std::ptrdiff_t lo = count * t / threads, hi = count * (t + 1) / threads;
+        double* v = ws.v.data() + static_cast<std::size_t>(t) * k;
+        for (std::ptrdiff_t c = lo; c < hi; ++c) {
+          const std::size_t node = nodes[static_cast<std::size_t>(c)];
+          out[c] = low_rank_node(nodes_.data() + node * stride_, nbr_.data() + node * k, k, ws.g.data(), ws.yy,
+                                 inv_sqrt_k, v);
+        }
+      });
+      return;
+    }
+    for (std::size_t c = 0; c < nodes.size(); ++c) {  // one thread: each pair's g where first needed
+      const std::uint32_t* nb = nbr_.data() + static_cast<std::size_t>(nodes[c]) * k;
+      ws.missing.clear();
+      for (std::size_t q = 0; q < k; ++q)
+        if (ws.stamp[nb[q]] != ws.epoch) {
+          ws.stamp[nb[q]] = ws.epoch;
+          ws.missing.push_back(nb[q]);
+        }
+      whitened_dots(ws.missing.data(), ws.missing.size(), yc_.data(), d, ws.y.data(), ws.g.data());
+      out[c] = low_rank_node(nodes_.data() + static_cast<std::size_t>(nodes[c]) * stride_, nb, k, ws.g.data(), ws.yy,
+                             inv_sqrt_k, ws.v.data());
+    }
+    return;
+  }
   parallel_for(threads, threads, [&](long t) {  // one contiguous range per thread
     const std::ptrdiff_t lo = count * t / threads, hi = count * (t + 1) / threads;
     node_dots(nodes.data() + lo, static_cast<std::size_t>(hi - lo), nodes_.data(), stride_, ws.zf.data(), out + lo);

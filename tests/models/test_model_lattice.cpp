@@ -11,6 +11,8 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <span>
+#include <utility>
 #include <vector>
 
 #include "hapticloc/core/error.hpp"
@@ -223,6 +225,55 @@ std::string test_name(const ::testing::TestParamInfo<std::string>& info) {
 }
 INSTANTIATE_TEST_SUITE_P(AllModels, ModelLattice, ::testing::ValuesIn(model_names()), test_name);
 
+// Every 5th x 7th node of a lattice over the test map (0.03 in), as states.
+StateMatrix sampled_nodes(const StateLattice& lat) {
+  StateMatrix nodes(0, 2);
+  for (long j = 0; j < lat.ny; j += 7)
+    for (long i = 0; i < lat.nx; i += 5) {
+      nodes.conservativeResize(nodes.rows() + 1, 2);
+      nodes.row(nodes.rows() - 1) << lat.node(i, j).x, lat.node(i, j).y;
+    }
+  return nodes;
+}
+
+// Worst error (relative, or absolute below 1 nat) of `fast` (a lattice) against `exact` at the
+// states `nodes` (lattice nodes), for a measurement, one far outside the corpus, and z = the local
+// mean at three of the nodes (maha = 0, where the records' terms cancel most).
+double worst_error_at_nodes(const LocalGaussianModel& fast, const LocalGaussianModel& exact, const StateMatrix& nodes,
+                            const std::vector<std::size_t>& channels) {
+  Rng rng(5);
+  std::vector<Measurement> zs{testing::synthetic_measurement(testing::true_state(), rng)};
+  Measurement far = zs.front();
+  for (const std::size_t c : channels) far(static_cast<Eigen::Index>(c)) = 50.0 * far(static_cast<Eigen::Index>(c)) + 3.0;
+  zs.push_back(far);
+  for (const Eigen::Index r : {Eigen::Index{0}, nodes.rows() / 2, nodes.rows() - 1}) {
+    Eigen::VectorXd mean;
+    Eigen::MatrixXd cov;
+    exact.moments({nodes(r, 0), nodes(r, 1)}, mean, cov);
+    Measurement at_mean = zs.front();
+    for (std::size_t j = 0; j < channels.size(); ++j)
+      at_mean(static_cast<Eigen::Index>(channels[j])) = mean(static_cast<Eigen::Index>(j));
+    zs.push_back(at_mean);
+  }
+  double worst = 0.0;
+  for (const Measurement& z : zs) {
+    Eigen::VectorXd of(nodes.rows()), oe(nodes.rows());
+    fast.log_likelihood(nodes, z, of);
+    exact.log_likelihood(nodes, z, oe);
+    for (Eigen::Index r = 0; r < nodes.rows(); ++r) {
+      EXPECT_TRUE(std::isfinite(oe(r)));
+      worst = std::max(worst, std::abs(of(r) - oe(r)) / std::max(1.0, std::abs(oe(r))));
+    }
+  }
+  return worst;
+}
+
+std::vector<std::size_t> all_channels(const HapticMap& m) {
+  std::vector<std::size_t> all(m.channels().size());
+  for (std::size_t c = 0; c < all.size(); ++c) all[c] = c;
+  return all;
+}
+
 // The local Gaussians (Eq. 4-7) at a lattice node are the exact model at the node. The lattice form
 // is a dot product of the node's coefficients with the measurement's quadratic features, whose terms
 // cancel where z is near the node's mean: so also z = the node's own local mean (maha = 0, the worst
@@ -232,20 +283,15 @@ TEST(LocalGaussianLattice, EqualsTheExactModelAtNodes) {
   const auto m = HapticMap::build(testing::synthetic_corpus(31));
   const auto lat = StateLattice::covering(m->bounds(), 0.03, 0.1, 1e6);
   ASSERT_TRUE(lat);
-  std::vector<std::size_t> all(m->channels().size());
-  for (std::size_t c = 0; c < all.size(); ++c) all[c] = c;
+  const std::vector<std::size_t> all = all_channels(*m);
   ASSERT_GT(all.size(), 8u);
-  StateMatrix nodes(0, 2);
-  for (long j = 0; j < lat->ny; j += 7)
-    for (long i = 0; i < lat->nx; i += 5) {
-      nodes.conservativeResize(nodes.rows() + 1, 2);
-      nodes.row(nodes.rows() - 1) << lat->node(i, j).x, lat->node(i, j).y;
-    }
+  const StateMatrix nodes = sampled_nodes(*lat);
   double worst_floor = 0.0, worst_none = 0.0;
   for (const double floor : {0.05, 0.0})
     for (const std::vector<std::size_t>& channels :
          {std::vector<std::size_t>{0, 1, 2}, std::vector<std::size_t>{4}, all}) {
       const LocalGaussianModel fast(m, channels, {12, floor}, lat), exact(m, channels, {12, floor});
+      EXPECT_FALSE(fast.low_rank()) << channels.size() << " channels, k 12";  // d < 2k: the quadratic form
       // The floor keeps every node in the dot-product form; without it, 19 channels from 12
       // neighbours are rank-deficient and keep the direct form.
       if (floor > 0.0) {
@@ -253,36 +299,85 @@ TEST(LocalGaussianLattice, EqualsTheExactModelAtNodes) {
       } else if (channels.size() > 12) {
         EXPECT_GT(fast.direct_form_nodes(), 0u);
       }
-      Rng rng(5);
-      std::vector<Measurement> zs{testing::synthetic_measurement(testing::true_state(), rng)};
-      Measurement far = zs.front();
-      for (const std::size_t c : channels) far(static_cast<Eigen::Index>(c)) = 50.0 * far(static_cast<Eigen::Index>(c)) + 3.0;
-      zs.push_back(far);
-      for (const Eigen::Index r : {Eigen::Index{0}, nodes.rows() / 2, nodes.rows() - 1}) {
-        Eigen::VectorXd mean;
-        Eigen::MatrixXd cov;
-        exact.moments({nodes(r, 0), nodes(r, 1)}, mean, cov);
-        Measurement at_mean = zs.front();
-        for (std::size_t j = 0; j < channels.size(); ++j)
-          at_mean(static_cast<Eigen::Index>(channels[j])) = mean(static_cast<Eigen::Index>(j));
-        zs.push_back(at_mean);
-      }
-      for (const Measurement& z : zs) {
-        Eigen::VectorXd of(nodes.rows()), oe(nodes.rows());
-        fast.log_likelihood(nodes, z, of);
-        exact.log_likelihood(nodes, z, oe);
-        for (Eigen::Index r = 0; r < nodes.rows(); ++r) {
-          ASSERT_TRUE(std::isfinite(oe(r)));
-          const double err = std::abs(of(r) - oe(r)) / std::max(1.0, std::abs(oe(r)));
-          (floor > 0.0 ? worst_floor : worst_none) = std::max(floor > 0.0 ? worst_floor : worst_none, err);
-        }
-      }
+      double& worst = floor > 0.0 ? worst_floor : worst_none;
+      worst = std::max(worst, worst_error_at_nodes(fast, exact, nodes, channels));
     }
   // Measured: ~1e-13 with the floor, ~1e-12 without (relative, or absolute below 1 nat).
   EXPECT_LT(worst_floor, 1e-10);
   EXPECT_LT(worst_none, 1e-8);
   std::printf("lattice form vs exact at nodes, worst relative error: floor %.2g, no floor %.2g\n", worst_floor,
               worst_none);
+}
+
+// The low-rank (Woodbury) records, used where the k neighbours span at most half the channels and
+// there is a floor, are the exact model at the nodes too: one tactile sensor's 8 channels with k = 4,
+// and all 19 channels with k = 6 and 9. Without a floor, or with d < 2k, the quadratic form is kept.
+TEST(LocalGaussianLattice, LowRankFormEqualsTheExactModelAtNodes) {
+  const auto m = HapticMap::build(testing::synthetic_corpus(31));
+  const auto lat = StateLattice::covering(m->bounds(), 0.03, 0.1, 1e6);
+  ASSERT_TRUE(lat);
+  const std::vector<std::size_t> all = all_channels(*m), one_sensor{3, 4, 5, 6, 7, 8, 9, 10};
+  const StateMatrix nodes = sampled_nodes(*lat);
+  double worst = 0.0;
+  for (const auto& [k, channels] : std::vector<std::pair<std::size_t, std::vector<std::size_t>>>{
+           {4, one_sensor}, {6, all}, {9, all}}) {
+    const LocalGaussianModel fast(m, channels, {k, 0.05}, lat), exact(m, channels, {k, 0.05});
+    ASSERT_TRUE(fast.low_rank()) << channels.size() << " channels, k " << k;
+    EXPECT_EQ(fast.direct_form_nodes(), 0u);
+    // Record: k(k+1)/2 + k + 2 doubles and k indices, against d(d+1)/2 + d + 1 doubles.
+    const double d = static_cast<double>(channels.size()), kd = static_cast<double>(k);
+    EXPECT_DOUBLE_EQ(fast.node_bytes(), 8.0 * (kd * (kd + 1) / 2 + kd + 2) + 4.0 * kd);
+    EXPECT_LT(fast.node_bytes(), 8.0 * (d * (d + 1) / 2 + d + 1));
+    worst = std::max(worst, worst_error_at_nodes(fast, exact, nodes, channels));
+  }
+  EXPECT_LT(worst, 1e-10);
+  std::printf("low-rank form vs exact at nodes, worst relative error %.2g\n", worst);
+  EXPECT_FALSE(LocalGaussianModel(m, one_sensor, {5, 0.05}, lat).low_rank());  // 8 < 2 x 5
+  EXPECT_FALSE(LocalGaussianModel(m, one_sensor, {4, 0.0}, lat).low_rank());   // no floor: no Woodbury
+}
+
+// The low-rank form computes each training pair's g = y_i . y where a node first needs it (one
+// thread, few nodes), or for all pairs first (many nodes, or threads). Every way gives bitwise the
+// same node values, and a new measurement invalidates the last one's g.
+TEST(LocalGaussianLattice, LowRankPassesAgreeBitwise) {
+  const auto m = HapticMap::build(testing::synthetic_corpus(31));
+  const auto lat = StateLattice::covering(m->bounds(), 0.03, 0.1, 1e6);
+  ASSERT_TRUE(lat);
+  const LocalGaussianModel model(m, all_channels(*m), {6, 0.05}, lat);
+  ASSERT_TRUE(model.low_rank());
+  std::vector<std::uint32_t> nodes(lat->nodes());
+  for (std::size_t c = 0; c < nodes.size(); ++c) nodes[c] = static_cast<std::uint32_t>((c * 7919) % nodes.size());
+  ASSERT_GE(nodes.size(), 2048u);             // threaded calls need 2048 nodes
+  ASSERT_GE(nodes.size() * 6, m->size());     // all pairs at once
+  ASSERT_LT(40u * 6u, m->size());             // 40 nodes: pair by pair
+  Rng rng(8);
+  const Measurement z1 = testing::synthetic_measurement({0.7, 1.1}, rng);
+  const Measurement z2 = testing::synthetic_measurement({1.4, 0.6}, rng);
+  auto all_at_once = [&](const Measurement& z, int threads) {
+    auto ws = model.make_workspace();
+    ws->set_threads(threads);
+    std::vector<double> out(nodes.size());
+    model.prepare(z, *ws);
+    model.node_log_likelihood(nodes, out.data(), *ws);
+    return out;
+  };
+  auto lazy = model.make_workspace();
+  for (const Measurement* z : {&z1, &z2}) {
+    const std::vector<double> dense = all_at_once(*z, 1), threaded = all_at_once(*z, 2);
+    std::vector<double> chunked(nodes.size());
+    model.prepare(*z, *lazy);
+    for (std::size_t lo = 0; lo < nodes.size(); lo += 40) {
+      const std::size_t n = std::min<std::size_t>(40, nodes.size() - lo);
+      model.node_log_likelihood(std::span(nodes).subspan(lo, n), chunked.data() + lo, *lazy);
+    }
+    std::size_t finite = 0;
+    for (std::size_t c = 0; c < nodes.size(); ++c) {
+      ASSERT_EQ(dense[c], threaded[c]) << "node " << nodes[c];
+      ASSERT_EQ(dense[c], chunked[c]) << "node " << nodes[c];
+      finite += std::isfinite(dense[c]) ? 1 : 0;
+    }
+    EXPECT_EQ(finite, nodes.size());
+  }
 }
 
 TEST(ModelLatticeConfig, SpacingAndLimits) {

@@ -9,9 +9,12 @@
 // so channels in any unit get a floor of the same relative size. LLT with a jitter fallback handles
 // the rest.
 //
-// With a lattice, each node's Gaussian is precomputed as the coefficients of its log density, a
-// quadratic in z (construction), and the engine interpolates the log-likelihood between nodes
-// (measurement_model.hpp). Off the map the k nearest samples are still the map's edge: the model
+// With a lattice, each node's Gaussian is precomputed (construction) and the engine interpolates
+// the log-likelihood between nodes (measurement_model.hpp). A node's record is either the
+// coefficients of its log density, a quadratic in z (d(d+1)/2 + d + 1 doubles), or, where the k
+// neighbours span at most half the channels (d >= 2k, floor > 0), the same density through
+// Woodbury's identity in the neighbourhood's k dimensions (k(k+1)/2 + k + 2 doubles and k indices):
+// exact algebra, not an approximation (local_gaussian_model.cpp, low-rank form). Off the map the k nearest samples are still the map's edge: the model
 // extends the map by its nearest neighbourhood, so results stay finite. Immutable; const calls are
 // thread-safe.
 #include <memory>
@@ -44,7 +47,9 @@ class LocalGaussianModel final : public MeasurementModel {
   void prepare(const Measurement& z, ModelWorkspace& ws) const override;
   void exact_log_likelihood(const double* xy, std::size_t n, double* out, ModelWorkspace& ws) const override;
   void node_log_likelihood(std::span<const std::uint32_t> nodes, double* out, ModelWorkspace& ws) const override;
-  double node_bytes() const override { return static_cast<double>(stride_ * sizeof(double)); }
+  double node_bytes() const override {
+    return static_cast<double>(stride_ * sizeof(double) + (low_rank_ ? params_.k * sizeof(std::uint32_t) : 0));
+  }
 
   /// Eq. 4/5 (6/7) at x: mean_out (d) and cov_out (d x d) of the k nearest training measurements,
   /// cov_out including the floor (floor_variance() on the diagonal). Channels in the order given.
@@ -64,8 +69,20 @@ class LocalGaussianModel final : public MeasurementModel {
     const std::size_t d = channels_.size();
     return direct_.size() / (1 + d + d * (d + 1) / 2);
   }
-  /// Doubles stored per lattice node for d channels (memory budgeting before construction).
-  static double doubles_per_node(std::size_t d) { return 1.0 + static_cast<double>(d) + 0.5 * static_cast<double>(d * (d + 1)); }
+  /// Whether the lattice's records use the low-rank (Woodbury) form: d >= 2k, a floor, and its
+  /// rounding bound below 1e-6 nats at every node (else the quadratic form).
+  bool low_rank() const { return low_rank_; }
+  /// Whether a model of d channels and k neighbours may use the low-rank form (given a floor).
+  static bool low_rank_applies(std::size_t d, std::size_t k, double floor_fraction) {
+    return floor_fraction > 0.0 && d >= 2 * k;
+  }
+  /// Doubles stored per lattice node for d channels and k neighbours (memory budgeting before
+  /// construction; a node's 4-byte neighbour indices count as half a double each).
+  static double doubles_per_node(std::size_t d, std::size_t k, double floor_fraction) {
+    if (low_rank_applies(d, k, floor_fraction))
+      return 2.0 + 1.5 * static_cast<double>(k) + 0.5 * static_cast<double>(k * (k + 1));
+    return 1.0 + static_cast<double>(d) + 0.5 * static_cast<double>(d * (d + 1));
+  }
 
  private:
   std::shared_ptr<const HapticMap> map_;
@@ -84,6 +101,15 @@ class LocalGaussianModel final : public MeasurementModel {
   // mean, W = L^-1 packed by rows); their rows in nodes_ point here.
   std::vector<double> direct_;
   std::size_t stride_ = 0;
+  // The low-rank form (local_gaussian_model.cpp): per node (log_c, |m|^2, c (k), M packed by rows)
+  // in nodes_, its k neighbours in nbr_; the training measurements whitened by the floor.
+  bool low_rank_ = false;
+  MeasurementMatrix yc_;  // (z - center_) / sqrt(floor_), n x d
+  Eigen::VectorXd white_; // 1 / sqrt(floor_)
+  std::vector<std::uint32_t> nbr_;
+
+  void build_quadratic_form();
+  bool build_low_rank_form();
 };
 
 }  // namespace hapticloc
