@@ -17,6 +17,9 @@ namespace hapticloc {
 namespace {
 constexpr double kNegInf = -std::numeric_limits<double>::infinity();
 
+// The low-rank form's record: log_c, |m|^2, c (k), M packed by rows (k(k+1)/2).
+constexpr std::size_t low_rank_stride(std::size_t k) { return 2 + k + k * (k + 1) / 2; }
+
 // Scratch of the exact path and of the node precomputation; sized once.
 struct Work {
   std::vector<std::uint32_t> idx;
@@ -43,7 +46,7 @@ struct Workspace final : ModelWorkspace {
   Work work;
   // The low-rank form: the whitened measurement y and |y|^2, g = y_i . y per training pair (valid
   // where stamp == epoch, or for all pairs if all_epoch == epoch), v: k per thread.
-  Eigen::VectorXd y;
+  Eigen::VectorXd y, w;  // w = D^-1/2 y (whitened_dots)
   double yy = 0.0;
   std::vector<double> g;
   std::vector<std::uint32_t> stamp, missing;
@@ -53,7 +56,7 @@ struct Workspace final : ModelWorkspace {
   std::size_t k = 0;
   void set_threads(int t) override {
     ModelWorkspace::set_threads(t);
-    if (k > 0) v.resize(static_cast<std::size_t>(threads) * k);
+    if (k > 0) v.assign(static_cast<std::size_t>(threads) * k, 0.0);
   }
 };
 
@@ -251,19 +254,16 @@ void LocalGaussianModel::build_quadratic_form() {
 // |y| <= R (the corpus's range) a node's error is below eps (R sum_I |y_i| (1/k + (R + |m|) /
 // sqrt(k)) + (R + |m|)^2); the form is used only if that is below 1e-6 nats at every node.
 bool LocalGaussianModel::build_low_rank_form() {
-  const std::size_t d = channels_.size(), k = params_.k, packed = k * (k + 1) / 2;
+  const std::size_t d = channels_.size(), k = params_.k;
   const auto di = static_cast<Eigen::Index>(d), ki = static_cast<Eigen::Index>(k);
   if (!(floor_.minCoeff() > 0.0)) return false;
   white_ = floor_.cwiseSqrt().cwiseInverse();
-  yc_.resize(zc_.rows(), di);
   double R2 = 1.0;
-  for (Eigen::Index r = 0; r < zc_.rows(); ++r) {
-    yc_.row(r) = (zc_.row(r) - center_.transpose()).cwiseProduct(white_.transpose());
-    R2 = std::max(R2, yc_.row(r).squaredNorm());
-  }
+  for (Eigen::Index r = 0; r < zc_.rows(); ++r)
+    R2 = std::max(R2, (zc_.row(r) - center_.transpose()).cwiseProduct(white_.transpose()).squaredNorm());
   const double R = std::sqrt(R2);
   const std::size_t nodes = lattice_->nodes();
-  stride_ = 2 + k + packed;
+  stride_ = low_rank_stride(k);
   nodes_.assign(nodes * stride_, 0.0);
   nbr_.assign(nodes * k, 0);
   for (std::size_t c = 0; c < nodes; ++c) nodes_[c * stride_] = kNegInf;
@@ -285,7 +285,7 @@ bool LocalGaussianModel::build_low_rank_form() {
       if (idx.size() != k) continue;  // stays -inf (k <= map size is checked above)
       double sum_norm = 0.0;
       for (Eigen::Index q = 0; q < ki; ++q) {
-        Y.row(q) = yc_.row(idx[static_cast<std::size_t>(q)]);
+        Y.row(q) = (zc_.row(idx[static_cast<std::size_t>(q)]) - center_.transpose()).cwiseProduct(white_.transpose());
         sum_norm += Y.row(q).norm();
       }
       m = Y.colwise().mean().transpose();
@@ -318,7 +318,6 @@ bool LocalGaussianModel::build_low_rank_form() {
     low_rank_ = true;
     return true;
   }
-  yc_.resize(0, 0);
   nodes_.clear();
   nbr_.clear();
   return false;
@@ -327,38 +326,51 @@ bool LocalGaussianModel::build_low_rank_form() {
 // The low-rank form's nodes (see above): g = y_i . y per training pair, computed where a node first
 // needs it this measurement (stamps), or for every pair before a large or threaded call.
 namespace {
-// g[rows[t]] = yc.row(rows[t]) . y. One compiled body for the lazy and the dense passes, so a
+// g[rows[t]] = y_i . y for the training rows zc (n x d, raw): (zc_i - center) . w with w = D^-1/2
+// y, the same centred terms as y_i . y. One compiled body for the lazy and the dense passes, so a
 // pair's g is bitwise the same either way.
 HAPTICLOC_SIMD_CLONES __attribute__((noinline))
-void whitened_dots(const std::uint32_t* rows, std::size_t n, const double* yc, std::size_t d, const double* y,
-                   double* g) {
+void whitened_dots(const std::uint32_t* rows, std::size_t n, const double* zc, const double* center, std::size_t d,
+                   const double* w, double* g) {
   for (std::size_t t = 0; t < n; ++t) {
-    const double* yi = yc + static_cast<std::size_t>(rows[t]) * d;
+    const double* zi = zc + static_cast<std::size_t>(rows[t]) * d;
     double a = 0.0;
 #pragma omp simd reduction(+ : a)
-    for (std::size_t q = 0; q < d; ++q) a += yi[q] * y[q];
+    for (std::size_t q = 0; q < d; ++q) a += (zi[q] - center[q]) * w[q];
     g[rows[t]] = a;
   }
 }
 
-double low_rank_node(const double* f, const std::uint32_t* nb, std::size_t k, const double* g, double yy,
-                     double inv_sqrt_k, double* v) {
-  if (f[0] == kNegInf) return kNegInf;
-  double gs = 0.0;
-  for (std::size_t q = 0; q < k; ++q) gs += g[nb[q]];
-  const double gbar = gs / static_cast<double>(k);
-  const double* c = f + 2;
-  for (std::size_t q = 0; q < k; ++q) v[q] = (g[nb[q]] - gbar) * inv_sqrt_k - c[q];
-  const double* p = f + 2 + k;
-  double vmv = 0.0;
-  for (std::size_t r = 0; r < k; ++r, p += r) {
-    double s = 0.0;
+// The low-rank form at count nodes: records F (stride low_rank_stride(k)), neighbours nb (k per
+// node), g valid at every neighbour. v: k doubles of scratch.
+HAPTICLOC_SIMD_CLONES
+void low_rank_nodes(const std::uint32_t* nodes, std::size_t count, const double* F, const std::uint32_t* nb,
+                    std::size_t k, const double* g, double yy, double* v, double* out) {
+  const std::size_t stride = low_rank_stride(k);
+  const double inv_k = 1.0 / static_cast<double>(k), inv_sqrt_k = 1.0 / std::sqrt(static_cast<double>(k));
+  for (std::size_t n = 0; n < count; ++n) {
+    const double* f = F + static_cast<std::size_t>(nodes[n]) * stride;
+    const std::uint32_t* I = nb + static_cast<std::size_t>(nodes[n]) * k;
+    if (f[0] == kNegInf) {
+      out[n] = kNegInf;
+      continue;
+    }
+    double gs = 0.0;
+    for (std::size_t q = 0; q < k; ++q) gs += (v[q] = g[I[q]]);
+    const double gbar = gs * inv_k;
+    const double* c = f + 2;
+    for (std::size_t q = 0; q < k; ++q) v[q] = (v[q] - gbar) * inv_sqrt_k - c[q];
+    const double* p = f + 2 + k;
+    double vmv = 0.0;
+    for (std::size_t r = 0; r < k; ++r, p += r) {
+      double s = 0.0;
 #pragma omp simd reduction(+ : s)
-    for (std::size_t q = 0; q <= r; ++q) s += p[q] * v[q];
-    vmv += v[r] * s;
+      for (std::size_t q = 0; q <= r; ++q) s += p[q] * v[q];
+      vmv += v[r] * s;
+    }
+    const double value = f[0] - 0.5 * ((yy - 2.0 * gbar + f[1]) - vmv);
+    out[n] = std::isfinite(value) ? value : kNegInf;
   }
-  const double value = f[0] - 0.5 * ((yy - 2.0 * gbar + f[1]) - vmv);
-  return std::isfinite(value) ? value : kNegInf;
 }
 }  // namespace
 
@@ -371,11 +383,12 @@ std::unique_ptr<ModelWorkspace> LocalGaussianModel::make_workspace() const {
   ws->dz.resize(d);
   ws->work.size_for(params_.k, d);
   if (low_rank_) {
-    const auto n = static_cast<std::size_t>(yc_.rows());
+    const auto n = static_cast<std::size_t>(zc_.rows());
     ws->y.resize(d);
+    ws->w.resize(d);
     ws->g.assign(n, 0.0);
     ws->stamp.assign(n, 0);
-    ws->missing.reserve(params_.k);
+    ws->missing.reserve(std::max<std::size_t>(4096, 2 * params_.k));
     ws->all_rows.resize(n);
     for (std::size_t r = 0; r < n; ++r) ws->all_rows[r] = static_cast<std::uint32_t>(r);
     ws->k = params_.k;
@@ -393,6 +406,7 @@ void LocalGaussianModel::prepare(const Measurement& z, ModelWorkspace& base) con
   if (low_rank_) {
     ws.y = (ws.zs - center_).cwiseProduct(white_);
     ws.yy = ws.y.squaredNorm();
+    ws.w = ws.y.cwiseProduct(white_);
     if (++ws.epoch == 0) {  // wrapped: every stamp is stale
       std::fill(ws.stamp.begin(), ws.stamp.end(), 0u);
       ws.epoch = 1;
@@ -434,7 +448,6 @@ void LocalGaussianModel::node_log_likelihood(std::span<const std::uint32_t> node
   const int threads = nodes.size() >= 2048 ? ws.threads : 1;
   if (low_rank_) {
     const std::size_t k = params_.k, d = channels_.size(), n = ws.g.size();
-    const double inv_sqrt_k = 1.0 / std::sqrt(static_cast<double>(k));
     // Every pair's g at once when the nodes' neighbourhoods would touch most pairs, or when
     // threads share g (a lazy fill would race); then the nodes read g only.
     if (ws.all_epoch != ws.epoch && (threads > 1 || nodes.size() * k >= n)) {
@@ -442,34 +455,30 @@ void LocalGaussianModel::node_log_likelihood(std::span<const std::uint32_t> node
       parallel_for(blocks, threads, [&](long b) {
         const std::size_t lo = n * static_cast<std::size_t>(b) / static_cast<std::size_t>(blocks);
         const std::size_t hi = n * static_cast<std::size_t>(b + 1) / static_cast<std::size_t>(blocks);
-        whitened_dots(ws.all_rows.data() + lo, hi - lo, yc_.data(), d, ws.y.data(), ws.g.data());
+        whitened_dots(ws.all_rows.data() + lo, hi - lo, zc_.data(), center_.data(), d, ws.w.data(), ws.g.data());
       });
       ws.all_epoch = ws.epoch;
     }
-    if (ws.all_epoch == ws.epoch) {
-      parallel_for(threads, threads, [&](long t) {
-        const std::ptrdiff_t lo = count * t / threads, hi = count * (t + 1) / threads;
-        double* v = ws.v.data() + static_cast<std::size_t>(t) * k;
-        for (std::ptrdiff_t c = lo; c < hi; ++c) {
-          const std::size_t node = nodes[static_cast<std::size_t>(c)];
-          out[c] = low_rank_node(nodes_.data() + node * stride_, nbr_.data() + node * k, k, ws.g.data(), ws.yy,
-                                 inv_sqrt_k, v);
-        }
-      });
-      return;
-    }
-    for (std::size_t c = 0; c < nodes.size(); ++c) {  // one thread: each pair's g where first needed
-      const std::uint32_t* nb = nbr_.data() + static_cast<std::size_t>(nodes[c]) * k;
+    if (ws.all_epoch != ws.epoch) {  // one thread: each pair's g where a node first needs it
       ws.missing.clear();
-      for (std::size_t q = 0; q < k; ++q)
-        if (ws.stamp[nb[q]] != ws.epoch) {
-          ws.stamp[nb[q]] = ws.epoch;
-          ws.missing.push_back(nb[q]);
+      for (std::size_t c = 0; c < nodes.size(); ++c) {
+        const std::uint32_t* nb = nbr_.data() + static_cast<std::size_t>(nodes[c]) * k;
+        for (std::size_t q = 0; q < k; ++q)
+          if (ws.stamp[nb[q]] != ws.epoch) {
+            ws.stamp[nb[q]] = ws.epoch;
+            ws.missing.push_back(nb[q]);
+          }
+        if (ws.missing.size() + k > ws.missing.capacity() || c + 1 == nodes.size()) {
+          whitened_dots(ws.missing.data(), ws.missing.size(), zc_.data(), center_.data(), d, ws.w.data(), ws.g.data());
+          ws.missing.clear();
         }
-      whitened_dots(ws.missing.data(), ws.missing.size(), yc_.data(), d, ws.y.data(), ws.g.data());
-      out[c] = low_rank_node(nodes_.data() + static_cast<std::size_t>(nodes[c]) * stride_, nb, k, ws.g.data(), ws.yy,
-                             inv_sqrt_k, ws.v.data());
+      }
     }
+    parallel_for(threads, threads, [&](long t) {
+      const std::ptrdiff_t lo = count * t / threads, hi = count * (t + 1) / threads;
+      low_rank_nodes(nodes.data() + lo, static_cast<std::size_t>(hi - lo), nodes_.data(), nbr_.data(), k, ws.g.data(),
+                     ws.yy, ws.v.data() + static_cast<std::size_t>(t) * k, out + lo);
+    });
     return;
   }
   parallel_for(threads, threads, [&](long t) {  // one contiguous range per thread

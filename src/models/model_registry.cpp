@@ -52,21 +52,16 @@ namespace {
 bool has(const ModelRecipe& r, PartKind k) { return std::find(r.parts.begin(), r.parts.end(), k) != r.parts.end(); }
 bool has_mixture(const ModelRecipe& r) { return has(r, PartKind::kTactileMixtures) || has(r, PartKind::kOnOffMixture); }
 
-// Doubles per lattice node: the parts' tables (local Gaussians: their records, in the form each
-// group's k and floor give; mixtures: den) plus one workspace (engine stamps/values; mixtures: cell
-// sums, three row blurs and their stamps).
+// Doubles per lattice node: the parts' tables (local Gaussians: mean + packed factor; mixtures: den)
+// plus one workspace (engine stamps/values; mixtures: cell sums, three row blurs and their stamps).
 double doubles_per_node(const ModelRecipe& r, const HapticMap& map, const ModelConfig& c) {
-  auto gaussian = [&](std::size_t d, const std::string& group) {
-    const ModelConfig gc = c.for_group(group);
-    return LocalGaussianModel::doubles_per_node(d, gc.k, gc.floor_fraction);
-  };
   double total = 2.0;  // engine: value + stamp
   for (PartKind k : r.parts) {
     if (k == PartKind::kProprioGaussian) {
-      total += gaussian(select_channels(map.channels(), c.proprio_channels, r.name).size(), "prop");
+      total += LocalGaussianModel::doubles_per_node(select_channels(map.channels(), c.proprio_channels, r.name).size());
     } else {
       for (const auto& g : tactile_groups(map.channels(), c.tactile_channels, r.name))
-        total += k == PartKind::kTactileGaussians ? gaussian(g.channels.size(), "tact." + g.sensor) : 7.0;
+        total += k == PartKind::kTactileGaussians ? LocalGaussianModel::doubles_per_node(g.channels.size()) : 7.0;
     }
   }
   return total;
@@ -91,7 +86,7 @@ std::optional<StateLattice> choose_lattice(const ModelRecipe& recipe, const Hapt
   }
   fine.groups.clear();
   return choose_lattice(map, fine, has(recipe, PartKind::kProprioGaussian) || has(recipe, PartKind::kTactileGaussians),
-                        has_mixture(recipe), doubles_per_node(recipe, map, c) * 8.0);
+                        has_mixture(recipe), doubles_per_node(recipe, map, fine) * 8.0);
 }
 
 std::optional<StateLattice> choose_lattice(const HapticMap& map, const ModelConfig& c, bool gaussian, bool mixture,

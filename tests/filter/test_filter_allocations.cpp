@@ -8,6 +8,7 @@
 #include <new>
 
 #include "hapticloc/filter/particle_filter.hpp"
+#include "hapticloc/models/local_gaussian_model.hpp"
 #include "hapticloc/models/model_registry.hpp"
 #include "models/synthetic.hpp"
 
@@ -43,14 +44,23 @@ void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::f
 namespace hapticloc {
 namespace {
 
-class FilterAllocations : public ::testing::TestWithParam<std::tuple<std::string, double, std::size_t>> {};
+// (model, state_grid, particles, k): k 0 = the default; k = 4 puts each 8-channel tactile sensor's
+// local Gaussian in the low-rank form (d >= 2k).
+class FilterAllocations : public ::testing::TestWithParam<std::tuple<std::string, double, std::size_t, std::size_t>> {};
 
 TEST_P(FilterAllocations, NoneAfterTheFirstStep) {
-  const auto& [name, grid, particles] = GetParam();
+  const auto& [name, grid, particles, k] = GetParam();
   const auto map = HapticMap::build(testing::synthetic_corpus(5));
   ModelConfig cfg;
   cfg.state_grid = grid;
+  if (k > 0) cfg.k = k;
   const auto model = make_model(name, map, cfg);
+  if (k > 0) {
+    bool low_rank = false;
+    for (const MeasurementModel* part : model->components())
+      if (const auto* lg = dynamic_cast<const LocalGaussianModel*>(part)) low_rank = low_rank || lg->low_rank();
+    ASSERT_TRUE(low_rank) << name << ", k " << k;
+  }
   FilterConfig fc;
   fc.particles = particles;
   fc.seed = 3;
@@ -70,18 +80,21 @@ TEST_P(FilterAllocations, NoneAfterTheFirstStep) {
   EXPECT_TRUE(std::isfinite(trace));
 }
 
-std::vector<std::tuple<std::string, double, std::size_t>> cases() {
-  std::vector<std::tuple<std::string, double, std::size_t>> out;
+std::vector<std::tuple<std::string, double, std::size_t, std::size_t>> cases() {
+  std::vector<std::tuple<std::string, double, std::size_t, std::size_t>> out;
   for (const auto& n : model_names()) {
-    out.emplace_back(n, -1.0, 75);   // the default lattice
-    out.emplace_back(n, -1.0, 5000);
+    out.emplace_back(n, -1.0, 75, 0);   // the default lattice
+    out.emplace_back(n, -1.0, 5000, 0);
   }
+  for (const char* n : {"proprio+tactile", "tactile"})  // the low-rank form: lazy and all-pairs passes
+    for (const std::size_t particles : {75, 5000}) out.emplace_back(n, -1.0, particles, 4);
   return out;
 }
 
 INSTANTIATE_TEST_SUITE_P(EveryModel, FilterAllocations, ::testing::ValuesIn(cases()),
                          [](const auto& info) {
                            std::string s = std::get<0>(info.param) + "_" + std::to_string(std::get<2>(info.param));
+                           if (std::get<3>(info.param) > 0) s += "_k" + std::to_string(std::get<3>(info.param));
                            for (char& c : s)
                              if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
                            return s;

@@ -324,10 +324,12 @@ TEST(LocalGaussianLattice, LowRankFormEqualsTheExactModelAtNodes) {
     const LocalGaussianModel fast(m, channels, {k, 0.05}, lat), exact(m, channels, {k, 0.05});
     ASSERT_TRUE(fast.low_rank()) << channels.size() << " channels, k " << k;
     EXPECT_EQ(fast.direct_form_nodes(), 0u);
-    // Record: k(k+1)/2 + k + 2 doubles and k indices, against d(d+1)/2 + d + 1 doubles.
-    const double d = static_cast<double>(channels.size()), kd = static_cast<double>(k);
+    // Record: k(k+1)/2 + k + 2 doubles and k indices, against d(d+1)/2 + d + 1 doubles (the
+    // lattice's memory budget, which the form does not change).
+    const double kd = static_cast<double>(k);
     EXPECT_DOUBLE_EQ(fast.node_bytes(), 8.0 * (kd * (kd + 1) / 2 + kd + 2) + 4.0 * kd);
-    EXPECT_LT(fast.node_bytes(), 8.0 * (d * (d + 1) / 2 + d + 1));
+    EXPECT_DOUBLE_EQ(fast.node_bytes(), LocalGaussianModel::low_rank_node_bytes(k));
+    EXPECT_LT(fast.node_bytes(), 8.0 * LocalGaussianModel::doubles_per_node(channels.size()));
     worst = std::max(worst, worst_error_at_nodes(fast, exact, nodes, channels));
   }
   EXPECT_LT(worst, 1e-10);

@@ -76,12 +76,14 @@ class LocalGaussianModel final : public MeasurementModel {
   static bool low_rank_applies(std::size_t d, std::size_t k, double floor_fraction) {
     return floor_fraction > 0.0 && d >= 2 * k;
   }
-  /// Doubles stored per lattice node for d channels and k neighbours (memory budgeting before
-  /// construction; a node's 4-byte neighbour indices count as half a double each).
-  static double doubles_per_node(std::size_t d, std::size_t k, double floor_fraction) {
-    if (low_rank_applies(d, k, floor_fraction))
-      return 2.0 + 1.5 * static_cast<double>(k) + 0.5 * static_cast<double>(k * (k + 1));
-    return 1.0 + static_cast<double>(d) + 0.5 * static_cast<double>(d * (d + 1));
+  /// Doubles per lattice node of the quadratic form for d channels: the lattice's memory budget
+  /// (choose_lattice). The budget does not count the smaller low-rank form on purpose: the record
+  /// form is a speed choice and changes values only by rounding, so it must not change the lattice
+  /// (whose spacing sets the interpolation's error, and so the filter's results).
+  static double doubles_per_node(std::size_t d) { return 1.0 + static_cast<double>(d) + 0.5 * static_cast<double>(d * (d + 1)); }
+  /// Bytes a node's record takes in the low-rank form (k neighbours): its doubles and k indices.
+  static double low_rank_node_bytes(std::size_t k) {
+    return 8.0 * (2.0 + static_cast<double>(k) + 0.5 * static_cast<double>(k * (k + 1))) + 4.0 * static_cast<double>(k);
   }
 
  private:
@@ -102,9 +104,8 @@ class LocalGaussianModel final : public MeasurementModel {
   std::vector<double> direct_;
   std::size_t stride_ = 0;
   // The low-rank form (local_gaussian_model.cpp): per node (log_c, |m|^2, c (k), M packed by rows)
-  // in nodes_, its k neighbours in nbr_; the training measurements whitened by the floor.
+  // in nodes_, its k neighbours in nbr_; channels whitened by the floor: y = (z - center_) .* white_.
   bool low_rank_ = false;
-  MeasurementMatrix yc_;  // (z - center_) / sqrt(floor_), n x d
   Eigen::VectorXd white_; // 1 / sqrt(floor_)
   std::vector<std::uint32_t> nbr_;
 
