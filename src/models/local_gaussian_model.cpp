@@ -332,7 +332,12 @@ namespace {
 HAPTICLOC_SIMD_CLONES __attribute__((noinline))
 void whitened_dots(const std::uint32_t* rows, std::size_t n, const double* zc, const double* center, std::size_t d,
                    const double* w, double* g) {
+  constexpr std::size_t ahead = 4;  // the rows are scattered (a node's neighbours): fetch ahead
   for (std::size_t t = 0; t < n; ++t) {
+    if (t + ahead < n) {
+      const char* next = reinterpret_cast<const char*>(zc + static_cast<std::size_t>(rows[t + ahead]) * d);
+      for (std::size_t b = 0; b < d * sizeof(double); b += 64) __builtin_prefetch(next + b);
+    }
     const double* zi = zc + static_cast<std::size_t>(rows[t]) * d;
     double a = 0.0;
 #pragma omp simd reduction(+ : a)
