@@ -354,6 +354,10 @@ void low_rank_nodes(const std::uint32_t* nodes, std::size_t count, const double*
   const std::size_t stride = low_rank_stride(k);
   const double inv_k = 1.0 / static_cast<double>(k), inv_sqrt_k = 1.0 / std::sqrt(static_cast<double>(k));
   for (std::size_t n = 0; n < count; ++n) {
+    if (n + 1 < count) {  // the next record: one node's rows are too short for the prefetcher to start
+      const char* next = reinterpret_cast<const char*>(F + static_cast<std::size_t>(nodes[n + 1]) * stride);
+      for (std::size_t b = 0; b < stride * sizeof(double); b += 64) __builtin_prefetch(next + b);
+    }
     const double* f = F + static_cast<std::size_t>(nodes[n]) * stride;
     const std::uint32_t* I = nb + static_cast<std::size_t>(nodes[n]) * k;
     if (f[0] == kNegInf) {
