@@ -14,9 +14,9 @@
 // coefficients of its log density, a quadratic in z (d(d+1)/2 + d + 1 doubles), or, where the k
 // neighbours span at most half the channels (d >= 2k, floor > 0), the same density through
 // Woodbury's identity in the neighbourhood's k dimensions (k(k+1)/2 + k + 2 doubles and k indices):
-// exact algebra, not an approximation (local_gaussian_model.cpp, low-rank form). Off the map the k nearest samples are still the map's edge: the model
-// extends the map by its nearest neighbourhood, so results stay finite. Immutable; const calls are
-// thread-safe.
+// exact algebra, not an approximation (local_gaussian_model.cpp, low-rank form). Off the map the k
+// nearest samples are still the map's edge: the model extends the map by its nearest neighbourhood,
+// so results stay finite. Immutable; const calls are thread-safe.
 #include <memory>
 #include <optional>
 #include <string>
