@@ -14,18 +14,24 @@ namespace hapticloc {
 namespace {
 constexpr double kNegInf = -std::numeric_limits<double>::infinity();
 constexpr double kInf = std::numeric_limits<double>::infinity();
-// exp(-x) underflows past this (double): such blocks add nothing at the node's scale.
-constexpr double kMaxExponent = 740.0;
-// Sums below this lost their precision to underflow: the node takes the exact log-space path.
+// Relative psi below exp(-kPsiFloor) is clamped there (compute_block): a pair adds at most
+// exp(-kPsiFloor) of its block's best pair too much (the bound in the header).
+constexpr double kPsiFloor = 450.0;
+// Blocks whose best pair's scaled |z - z_i|^2 is at most kCommonRange store psi relative to the
+// shared reference kCommonRef (compute_block), so sums across them need no rescaling: values span
+// exp(200) down to exp(200 - 400 - kPsiFloor) times a window's weights (>= exp(-36) up to 6 cutoff
+// sigmas), normal doubles.
+constexpr float kCommonRange = 400.0f;
+constexpr double kCommonRef = 200.0;
+// exp(-x) past this is subnormal (slow) or zero: a block rescaled by it adds < 1e-260 of the node's
+// best block, nothing at double precision.
+constexpr double kMaxExponent = 600.0;
+// Sums below this (relative to den) lost their precision to underflow: log_space_value.
 constexpr double kUnderflow = 1e-280;
 // |z~| beyond this overflows float squares: the measurement takes the exact path.
 constexpr double kMaxScaled = 1e15;
-// Relative psi below exp(-kFloatFloor) is clamped there (compute_block); exp(-80) = 1.8e-35 is a
-// normal float.
-constexpr float kFloatFloor = 80.0f;
-// Blocks whose best pair's scaled |z - z_i|^2 is at most this store psi unscaled (compute_block):
-// exp(-(400 + kFloatFloor)) and sums of such values stay far inside double's range.
-constexpr float kCommonRange = 400.0f;
+// log_space_value's terms are clamped at exp(-kLogSpaceFloor) of the best: a normal double.
+constexpr double kLogSpaceFloor = 700.0;
 
 // dz2[j] = sum_c (zq[c] - zt[c * stride + j])^2 for j < len: channel-major, so the inner loop runs
 // over pairs in SIMD lanes.
@@ -53,12 +59,15 @@ double dot(const double* a, const double* b, long n) {
   return acc;
 }
 
-// dz2[j] <- exp(max(ref - dz2[j], -kFloatFloor)): psi / exp(-ref), in place (exp on 8 lanes where
-// the CPU has AVX2: most of a 75-particle Eq. 9 call was this exp on 4).
-void relative_psi(float* dz2, std::size_t len, float ref) {
-  Eigen::Map<Eigen::ArrayXf> t(dz2, static_cast<Eigen::Index>(len));
-  t = (ref - t).max(-kFloatFloor);
-  exp_inplace(dz2, len);
+// psi[j] <- exp(max(ref - dz2[j], -kPsiFloor)): psi / exp(-ref), as exp(t / 8)^8, the exp on 8 float
+// lanes (normal floats down to t = -696; a float exp(t) would floor at 87 nats), the squarings in
+// double. Relative error ~8 float ulps. dz2 is kept for log_space_value; `tmp` holds len floats.
+void relative_psi(const float* dz2, float* tmp, double* psi, std::size_t len, float ref) {
+  const auto n = static_cast<Eigen::Index>(len);
+  Eigen::Map<Eigen::ArrayXf> t(tmp, n);
+  t = ((ref - Eigen::Map<const Eigen::ArrayXf>(dz2, n)) * 0.125f).max(static_cast<float>(-kPsiFloor / 8.0));
+  exp_inplace(tmp, len);
+  Eigen::Map<Eigen::ArrayXd>(psi, n) = t.cast<double>().square().square().square();
 }
 }  // namespace
 
@@ -77,9 +86,11 @@ LatticeKernelMixture::LatticeKernelMixture(ExactKernelMixture exact, StateLattic
   nby_ = (lattice_.ny + block_ - 1) / block_;
   const double inv2sx = 0.5 / exact_.params().sigma_x;
   weights_.resize(static_cast<std::size_t>(2 * half_ + 1));
+  log_weights_.resize(static_cast<std::size_t>(half_ + 1));
   for (long k = -half_; k <= half_; ++k) {
     const double d = static_cast<double>(k) * h;
     weights_[static_cast<std::size_t>(k + half_)] = std::exp(-d * d * inv2sx);
+    if (k >= 0) log_weights_[static_cast<std::size_t>(k)] = -d * d * inv2sx;
   }
 
   // Round every pair to its node; sort the pairs by (block, node).
@@ -105,11 +116,28 @@ LatticeKernelMixture::LatticeKernelMixture(ExactKernelMixture exact, StateLattic
   block_start_.assign(static_cast<std::size_t>(nbx_ * nby_) + 1, 0);
   for (std::size_t m = 0; m < n; ++m) ++block_start_[block[m] + 1];
   std::partial_sum(block_start_.begin(), block_start_.end(), block_start_.begin());
+  // A node's window meets at most 3 x 3 blocks: the most pairs log_space_value can visit.
+  for (long by = 0; by < nby_; ++by)
+    for (long bx = 0; bx < nbx_; ++bx) {
+      std::size_t pairs = 0;
+      for (long y = std::max(0L, by - 1); y <= std::min(nby_ - 1, by + 1); ++y)
+        for (long x = std::max(0L, bx - 1); x <= std::min(nbx_ - 1, bx + 1); ++x) {
+          const auto b = static_cast<std::size_t>(y * nbx_ + x);
+          pairs += block_start_[b + 1] - block_start_[b];
+        }
+      max_window_pairs_ = std::max(max_window_pairs_, pairs);
+      const auto b = static_cast<std::size_t>(by * nbx_ + bx);
+      max_block_pairs_ = std::max<std::size_t>(max_block_pairs_, block_start_[b + 1] - block_start_[b]);
+    }
   pair_node_.resize(n);
   pair_member_.resize(n);
+  pair_x_.resize(n);
+  pair_y_.resize(n);
   for (std::size_t j = 0; j < n; ++j) {
     pair_node_[j] = node[order[j]];
     pair_member_[j] = order[j];
+    pair_x_[j] = pair_node_[j] % static_cast<std::uint32_t>(lattice_.nx);
+    pair_y_[j] = pair_node_[j] / static_cast<std::uint32_t>(lattice_.nx);
   }
 
   // Measurements, centred per channel and scaled so that psi = exp(-|zq - zt|^2), channel-major.
@@ -153,6 +181,9 @@ LatticeKernelMixture::Scratch LatticeKernelMixture::make_scratch() const {
   s.exact = exact_.make_scratch();
   s.zq.resize(exact_.dim());
   s.dz2.resize(exact_.size());
+  s.psi.resize(exact_.size());
+  s.psi_tmp.resize(max_block_pairs_);
+  s.log_terms.resize(max_window_pairs_);
   s.cell_psi.assign(lattice_.nodes(), 0.0);
   s.block_ref.assign(static_cast<std::size_t>(nbx_ * nby_), kInf);
   s.block_stamp.assign(static_cast<std::size_t>(nbx_ * nby_), 0);
@@ -196,20 +227,21 @@ void LatticeKernelMixture::compute_block(std::size_t b, Scratch& s) const {
   }
   const std::size_t n = exact_.size(), d = exact_.dim(), len = j1 - j0;
   float* dz2 = s.dz2.data() + j0;
+  double* psi = s.psi.data() + j0;
   squared_distances(zt_.data() + j0, n, s.zq.data(), d, len, dz2);
   Eigen::Map<Eigen::ArrayXf> t(dz2, static_cast<Eigen::Index>(len));
   const float ref = t.minCoeff();
-  // A block whose best pair has psi >= exp(-kCommonRange) stores psi itself (reference 0, one
+  // A block whose best pair has psi >= exp(-kCommonRange) stores psi / exp(-kCommonRef) (one
   // multiply per pair), so rows and nodes whose blocks all do sum without a rescaling exp. Others
   // keep their best pair as reference (psi spans ~1000 nats). The choice depends on the block and
   // the measurement only, never on which nodes were asked for: values do not depend on the batch.
   const bool common = ref <= kCommonRange;
-  const double scale = common ? std::exp(-static_cast<double>(ref)) : 1.0;
-  s.block_ref[b] = common ? 0.0 : static_cast<double>(ref);
-  // psi / exp(-ref), in (0, 1], floored at exp(-kFloatFloor) = 1.8e-35: a pair below it counts at
-  // the floor, a bias under 1e-30 of the block's best pair even after the blur's 1 / A[H]^2. The
-  // floor keeps exp's results out of float's subnormal range, which the FPU handles ~100x slower.
-  relative_psi(dz2, len, ref);
+  const double scale = common ? std::exp(kCommonRef - static_cast<double>(ref)) : 1.0;
+  s.block_ref[b] = common ? kCommonRef : static_cast<double>(ref);
+  // psi / exp(-ref), in (0, 1], floored at exp(-kPsiFloor): a pair below counts at the floor (the
+  // bias node_value bounds). The floor keeps exp's results out of the subnormal range, which the
+  // FPU handles ~100x slower.
+  relative_psi(dz2, s.psi_tmp.data(), psi, len, ref);
   // Pairs are sorted by node: sum each node's run in a register, then store once (a += through
   // memory would wait on the previous store of the same node).
   const std::uint32_t* node = pair_node_.data() + j0;
@@ -221,7 +253,7 @@ void LatticeKernelMixture::compute_block(std::size_t b, Scratch& s) const {
       cur = node[j];
       run = 0.0;
     }
-    run += static_cast<double>(dz2[j]);
+    run += psi[j];
   }
   s.cell_psi[cur] = run * scale;
 }
@@ -232,7 +264,7 @@ double LatticeKernelMixture::window_dot(long y, long xn, long lo, long hi, const
 
 void LatticeKernelMixture::row_span(long y, long xa, long len, Scratch& s) const {
   // column_blur at (xa .. xa + len - 1, y), the blocks that the span's windows meet made sure of
-  // once. Where all of them store psi unscaled or are empty (the common case) each x-blur is
+  // once. Where all of them store psi against kCommonRef or are empty (the common case) each x-blur is
   // column_blur's shared dot without its per-node block lookups: the same values, bit for bit.
   const long lo = std::max(0L, xa - half_), hi = std::min(lattice_.nx - 1, xa + len - 1 + half_);
   const long by = y / block_;
@@ -240,7 +272,7 @@ void LatticeKernelMixture::row_span(long y, long xa, long len, Scratch& s) const
   for (long bx = lo / block_; bx <= hi / block_; ++bx) {
     const auto b = static_cast<std::size_t>(by * nbx_ + bx);
     if (s.block_stamp[b] != s.epoch) compute_block(b, s);
-    shared = shared && (s.block_ref[b] == 0.0 || s.block_ref[b] == kInf);
+    shared = shared && (s.block_ref[b] == kCommonRef || s.block_ref[b] == kInf);
   }
   const std::size_t key0 = lattice_.index(xa, y);
   for (long x = 0; x < len; ++x) {
@@ -255,7 +287,7 @@ void LatticeKernelMixture::row_span(long y, long xa, long len, Scratch& s) const
     double ref = kInf;  // as column_blur: 0 if a block of this window holds pairs, else +inf and 0
     for (long bx = l / block_; bx <= h / block_; ++bx) ref = std::min(ref, s.block_ref[static_cast<std::size_t>(by * nbx_ + bx)]);
     s.row_stamp[key] = s.epoch;
-    s.row_blur[key] = ref == 0.0 ? window_dot(y, xn, l, h, s) : 0.0;
+    s.row_blur[key] = ref == kCommonRef ? window_dot(y, xn, l, h, s) : 0.0;
     s.row_ref[key] = ref;
   }
 }
@@ -275,9 +307,9 @@ void LatticeKernelMixture::column_blur(long xn, long ylo, long yhi, Scratch& s) 
       ref[bx - bxa] = s.block_ref[b];
       row_ref = std::min(row_ref, s.block_ref[b]);
     }
-    // Every block of the window unscaled (reference 0) or empty (its cells cleared): one dot.
-    bool shared = row_ref == 0.0;
-    for (long bx = bxa; bx <= bxb; ++bx) shared = shared && (ref[bx - bxa] == 0.0 || ref[bx - bxa] == kInf);
+    // Every block of the window against kCommonRef or empty (its cells cleared): one dot.
+    bool shared = row_ref == kCommonRef;
+    for (long bx = bxa; bx <= bxb; ++bx) shared = shared && (ref[bx - bxa] == kCommonRef || ref[bx - bxa] == kInf);
     const long y0 = std::max(ylo, by * block_), y1 = std::min(yhi, by * block_ + block_ - 1);
     for (long y = y0; y <= y1; ++y) {
       const std::size_t key = lattice_.index(xn, y);
@@ -328,8 +360,43 @@ double LatticeKernelMixture::node_value(long xn, long yn, Scratch& s) const {
       }
     }
   }
-  if (!(den > 0.0) || !(num > kUnderflow * den)) return exact_.log_density(lattice_.node(xn, yn), s.z, s.exact);
+  if (!(den > 0.0)) return exact_.log_density(lattice_.node(xn, yn), s.z, s.exact);
+  if (!(num > kUnderflow * den)) return log_space_value(xn, yn, s);
   const double v = exact_.log_norm() - R + std::log(num) - log_den_[lattice_.index(xn, yn)];
+  return std::isfinite(v) ? v : kNegInf;
+}
+
+double LatticeKernelMixture::log_space_value(long xn, long yn, Scratch& s) const {
+  // The same sum over the window's pairs (states rounded to nodes) in log space, from each pair's
+  // dz2: for a node whose scaled sum underflows (its blocks' references hundreds of nats apart, the
+  // best pairs outside its window). No floor on psi here.
+  const long xlo = std::max(0L, xn - half_), xhi = std::min(lattice_.nx - 1, xn + half_);
+  const long ylo = std::max(0L, yn - half_), yhi = std::min(lattice_.ny - 1, yn + half_);
+  double* t = s.log_terms.data();
+  std::size_t m = 0;
+  double best = kNegInf;
+  for (long by = ylo / block_; by <= yhi / block_; ++by)
+    for (long bx = xlo / block_; bx <= xhi / block_; ++bx) {
+      const auto b = static_cast<std::size_t>(by * nbx_ + bx);
+      if (s.block_stamp[b] != s.epoch) compute_block(b, s);
+      for (std::uint32_t j = block_start_[b]; j < block_start_[b + 1]; ++j) {
+        const long dx = std::abs(static_cast<long>(pair_x_[j]) - xn), dy = std::abs(static_cast<long>(pair_y_[j]) - yn);
+        if (dx > half_ || dy > half_) continue;
+        t[m] = log_weights_[static_cast<std::size_t>(dx)] + log_weights_[static_cast<std::size_t>(dy)] -
+               static_cast<double>(s.dz2[j]);
+        best = std::max(best, t[m]);
+        ++m;
+      }
+    }
+  if (m == 0 || !std::isfinite(best)) return exact_.log_density(lattice_.node(xn, yn), s.z, s.exact);
+  // Terms below best - kLogSpaceFloor add < n exp(-700) relative: clamped there, which keeps exp's
+  // lanes out of the subnormal range (its slow path).
+  Eigen::Map<Eigen::ArrayXd> tm(t, static_cast<Eigen::Index>(m));
+  tm = (tm - best).max(-kLogSpaceFloor);
+  exp_inplace(t, m);
+  double sum = 0.0;
+  for (std::size_t j = 0; j < m; ++j) sum += t[j];
+  const double v = exact_.log_norm() + best + std::log(sum) - log_den_[lattice_.index(xn, yn)];
   return std::isfinite(v) ? v : kNegInf;
 }
 
@@ -379,8 +446,12 @@ void LatticeKernelMixture::row_run(long xa, long yn, long len, double* out, Scra
         const double e = refs[b] - R;
         if (e < kMaxExponent) num += (e == 0.0 ? 1.0 : std::exp(-e)) * acc[static_cast<std::size_t>(b) * L + x];
       }
-    if (!(den > 0.0) || !(num > kUnderflow * den)) {
+    if (!(den > 0.0)) {
       out[x] = exact_.log_density(lattice_.node(xn, yn), s.z, s.exact);
+      continue;
+    }
+    if (!(num > kUnderflow * den)) {
+      out[x] = log_space_value(xn, yn, s);
       continue;
     }
     const double v = exact_.log_norm() - R + std::log(num) - log_den_[lattice_.index(xn, yn)];

@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <vector>
 
 #include "hapticloc/core/error.hpp"
@@ -130,6 +131,66 @@ TEST(LatticeKernelMixture, NodesWithoutPairsInTheirWindowUseTheExactFallback) {
   EXPECT_DOUBLE_EQ(out[0], mix.exact().log_density(wide.node(0, 0), z.data(), es));
   EXPECT_DOUBLE_EQ(out[1], mix.exact().log_density(wide.node(wide.nx - 1, wide.ny - 1), z.data(), es));
   EXPECT_TRUE(std::isfinite(out[0]));
+}
+
+// The smallest |z - z_i|^2 / (2 sigma_t) over the pairs rounded within `reach` nodes of (xn, yn).
+double best_scaled_dz2(const Fixture& f, long xn, long yn, long reach, const std::vector<double>& z) {
+  const double h = f.lat.spacing;
+  double best = std::numeric_limits<double>::infinity();
+  for (Eigen::Index r = 0; r < static_cast<Eigen::Index>(f.map->size()); ++r) {
+    const long i = std::lround(f.map->states()(r, 0) / h) - f.lat.ix0, j = std::lround(f.map->states()(r, 1) / h) - f.lat.iy0;
+    if (std::abs(i - xn) > reach || std::abs(j - yn) > reach) continue;
+    double dz2 = 0;
+    for (std::size_t c = 0; c < f.ch.size(); ++c) dz2 += std::pow(z[c] - f.map->measurements()(r, static_cast<Eigen::Index>(f.ch[c])), 2);
+    best = std::min(best, dz2 / (2 * f.p.sigma_t));
+  }
+  return best;
+}
+
+TEST(LatticeKernelMixture, ANarrowKernelEqualsTheRoundedSumExceptFarBelowTheBestPairNearby) {
+  // A narrow Sigma_t spreads psi over ~1e4 nats. The header's bound: a node equals the lattice's sum
+  // (rounded states) to float precision, unless psi's floor raised it, which it may only do where it
+  // stays > ~430 nats below the best pair of its window's blocks (all within 2H nodes); scaled sums
+  // that underflow take the log space path and are exact.
+  const Fixture f = make(45, 0.02, 1e-5);
+  const LatticeKernelMixture mix(ExactKernelMixture(f.map, f.ch, {}, f.p), f.lat);
+  auto s = mix.make_scratch();
+  auto es = mix.exact().make_scratch();
+  Rng rng(6);
+  const long H = mix.half_window();
+  int compared = 0, off_exact = 0, floored = 0;
+  for (Point2 at : {testing::true_state(), Point2{1.4, 0.6}}) {
+    const Eigen::VectorXd full = testing::synthetic_measurement(at, rng);
+    std::vector<double> z;
+    for (std::size_t c : f.ch) z.push_back(full(static_cast<Eigen::Index>(c)));
+    mix.prepare(z.data(), s);
+    std::vector<std::uint32_t> nodes;
+    for (long j = 0; j < f.lat.ny; j += 3)
+      for (long i = 0; i < f.lat.nx; ++i) nodes.push_back(static_cast<std::uint32_t>(f.lat.index(i, j)));
+    std::vector<double> out(nodes.size());
+    mix.at_nodes(nodes, out.data(), s);
+    for (std::size_t k = 0; k < nodes.size(); ++k) {
+      const long xn = static_cast<long>(nodes[k] % static_cast<std::uint32_t>(f.lat.nx));
+      const long yn = static_cast<long>(nodes[k] / static_cast<std::uint32_t>(f.lat.nx));
+      const double ref = brute_rounded(f, xn, yn, z);
+      if (!std::isfinite(ref)) continue;
+      ASSERT_TRUE(std::isfinite(out[k])) << "node " << xn << ", " << yn;
+      const double tol = 1e-5 * std::max(1.0, std::abs(ref));
+      EXPECT_GE(out[k], ref - tol) << "node " << xn << ", " << yn;  // the floor only raises a sum
+      if (out[k] > ref + tol) {
+        ++floored;
+        const double ceiling = mix.exact().log_norm() - best_scaled_dz2(f, xn, yn, 2 * H, z) - 430.0;
+        EXPECT_LE(out[k], ceiling) << "node " << xn << ", " << yn;
+      }
+      // The exact mixture differs from the rounded sum by more than float noise where psi is this narrow.
+      const double exact = mix.exact().log_density(f.lat.node(xn, yn), z.data(), es);
+      off_exact += std::abs(exact - ref) > tol;
+      ++compared;
+    }
+  }
+  EXPECT_GT(compared, 500);
+  EXPECT_LT(floored, compared / 2);
+  EXPECT_GT(off_exact, compared / 10);  // so a node answered by the exact mixture would fail above
 }
 
 TEST(LatticeKernelMixture, RejectsALatticeThatDoesNotCoverThePairs) {

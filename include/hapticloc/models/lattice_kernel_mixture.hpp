@@ -8,16 +8,21 @@
 //   den = the same blur of the pair counts (measurement-independent, precomputed),
 //   log p = -(d/2) log(2 pi sigma_t) + log(num) - log(den),  psi_i = exp(-|z - z_i|^2 / (2 sigma_t)).
 // psi spans hundreds of nats over a map, so it is kept relative to a reference per block of
-// (H+1) x (H+1) nodes: none (psi itself) for the blocks whose best pair has psi >= exp(-400), so
-// sums across them need no rescaling, else the block's best pair; sums are taken per block and
-// rescaled where references differ; psi is computed only for the blocks that the nodes asked for
-// touch, once per measurement.
+// (H+1) x (H+1) nodes: one shared reference (200 nats) for the blocks whose best pair has
+// psi >= exp(-400), so sums across them need no rescaling, else the block's best pair; sums are
+// taken per block and rescaled where references differ; psi is computed only for the blocks that
+// the nodes asked for touch, once per measurement.
+// Floor: psi below exp(-450) of its block's best pair counts at that floor (doubles, no subnormals).
+// That raises a node's sum by at most exp(-450) den relative to the best pair of its window's blocks:
+// only a node > ~440 nats below that pair moves by more than 1e-5 nats, and it stays > ~430 below it.
 //
 // Approximation (docs/models.md): moving a pair by at most h/sqrt(2) changes its log phi by at most
 // (r h/sqrt(2) + h^2/4) / sigma_x; rounding errors are zero-mean, so the mixture is, on average, Eq. 9
 // with sigma_x + h^2/12. The test suite checks the lattice values against the exact sum.
-// Fallbacks, explicit: a node whose window holds no pair (den = 0) or whose sum underflows even
-// per block is evaluated by the exact mixture at the node (log space).
+// Fallbacks, explicit: a node whose window holds no pair (den = 0) is evaluated by the exact mixture
+// at the node; one whose scaled sum underflows (its blocks' references hundreds of nats apart, their
+// best pairs outside its window) takes the same lattice sum in log space over its window's pairs
+// (log_space_value), from each pair's |z - z_i|^2, unfloored.
 // Immutable; const calls are thread-safe (scratch is passed in).
 #include <cstdint>
 #include <span>
@@ -37,6 +42,9 @@ class LatticeKernelMixture {
     ExactKernelMixture::Scratch exact;
     std::vector<float> zq;                    // the measurement, centred and scaled like the pairs
     std::vector<float> dz2;                   // per pair, for the blocks computed this call
+    std::vector<double> psi;                  // per pair: psi / exp(-ref of its block), same blocks
+    std::vector<float> psi_tmp;               // one block's exp(t / 8) (compute_block)
+    std::vector<double> log_terms;            // log_space_value's terms (a node's window pairs)
     std::vector<double> cell_psi;             // per node: sum of psi / exp(-ref) of its block
     std::vector<double> block_ref;            // per block: the reference its cell_psi is relative to, +inf if empty
     std::vector<std::uint32_t> block_stamp;   // == epoch: block computed this call
@@ -76,16 +84,21 @@ class LatticeKernelMixture {
   double window_dot(long y, long xn, long lo, long hi, const Scratch& s) const;
   double node_value(long xn, long yn, Scratch& s) const;
   void row_run(long xa, long yn, long len, double* out, Scratch& s) const;
+  double log_space_value(long xn, long yn, Scratch& s) const;
 
   ExactKernelMixture exact_;
   StateLattice lattice_;
   long half_ = 0, block_ = 1, nbx_ = 0, nby_ = 0;
   std::vector<double> weights_;           // A[|k - H|] for k = 0..2H
+  std::vector<double> log_weights_;       // log A[k] for k = 0..H
+  std::size_t max_window_pairs_ = 0;      // most pairs in any block's 3 x 3 neighbourhood
+  std::size_t max_block_pairs_ = 0;       // most pairs in one block
   std::vector<double> den_;               // per node
   std::vector<double> log_den_;           // per node: log den_ (-inf where 0), measurement-independent
   std::vector<std::uint32_t> block_start_;  // pairs of block b: block_start_[b] .. block_start_[b + 1]
   std::vector<std::uint32_t> pair_node_;  // per pair (block order): its node
   std::vector<std::uint32_t> pair_member_;  // per pair (block order): position in exact_
+  std::vector<std::uint32_t> pair_x_, pair_y_;  // per pair (block order): its node's column and row
   std::vector<float> zt_;                 // channel-major: zt_[c * n + j], (z - mean_c) * scale_
   std::vector<double> mean_;              // per channel
   double scale_ = 1.0;                    // 1 / sqrt(2 sigma_t)
