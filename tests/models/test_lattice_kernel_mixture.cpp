@@ -34,6 +34,29 @@ Fixture make(std::uint64_t seed, double h, double st) {
   return f;
 }
 
+// |z - z_r|^2 over the fixture's channels.
+double pair_dz2(const Fixture& f, Eigen::Index r, const std::vector<double>& z) {
+  double dz2 = 0;
+  for (std::size_t c = 0; c < f.ch.size(); ++c) dz2 += std::pow(z[c] - f.map->measurements()(r, static_cast<Eigen::Index>(f.ch[c])), 2);
+  return dz2;
+}
+
+// A simulated measurement at `at`, the fixture's channels only.
+std::vector<double> measurement_at(const Fixture& f, Point2 at, Rng& rng) {
+  const Eigen::VectorXd full = testing::synthetic_measurement(at, rng);
+  std::vector<double> z;
+  for (std::size_t c : f.ch) z.push_back(full(static_cast<Eigen::Index>(c)));
+  return z;
+}
+
+// Every `di`-th node of every `dj`-th lattice row.
+std::vector<std::uint32_t> node_grid(const StateLattice& lat, long di, long dj) {
+  std::vector<std::uint32_t> nodes;
+  for (long j = 0; j < lat.ny; j += dj)
+    for (long i = 0; i < lat.nx; i += di) nodes.push_back(static_cast<std::uint32_t>(lat.index(i, j)));
+  return nodes;
+}
+
 double brute_rounded(const Fixture& f, long xn, long yn, const std::vector<double>& z) {
   const double h = f.lat.spacing;
   const long H = static_cast<long>(std::ceil(f.p.cutoff_sigmas * std::sqrt(f.p.sigma_x) / h));
@@ -43,8 +66,7 @@ double brute_rounded(const Fixture& f, long xn, long yn, const std::vector<doubl
     if (std::abs(i - xn) > H || std::abs(j - yn) > H) continue;
     const double dx = static_cast<double>(i - xn) * h, dy = static_cast<double>(j - yn) * h;
     const double lp = -(dx * dx + dy * dy) / (2 * f.p.sigma_x);
-    double dz2 = 0;
-    for (std::size_t c = 0; c < f.ch.size(); ++c) dz2 += std::pow(z[c] - f.map->measurements()(r, static_cast<Eigen::Index>(f.ch[c])), 2);
+    const double dz2 = pair_dz2(f, r, z);
     lphi.push_back(lp);
     lterm.push_back(lp - 0.5 * static_cast<double>(f.ch.size()) * std::log(2 * M_PI * f.p.sigma_t) - dz2 / (2 * f.p.sigma_t));
   }
@@ -61,13 +83,9 @@ TEST_P(LatticeKernelMixtureTest, EqualsTheBruteForceSumOnRoundedStatesAtNodes) {
   Rng rng(3);
   int compared = 0;
   for (Point2 at : {testing::true_state(), testing::flat_state(), Point2{1.4, 0.6}}) {
-    const Eigen::VectorXd full = testing::synthetic_measurement(at, rng);
-    std::vector<double> z;
-    for (std::size_t c : f.ch) z.push_back(full(static_cast<Eigen::Index>(c)));
+    const std::vector<double> z = measurement_at(f, at, rng);
     mix.prepare(z.data(), s);
-    std::vector<std::uint32_t> nodes;
-    for (long j = 0; j < f.lat.ny; j += 9)
-      for (long i = 0; i < f.lat.nx; i += 7) nodes.push_back(static_cast<std::uint32_t>(f.lat.index(i, j)));
+    const std::vector<std::uint32_t> nodes = node_grid(f.lat, 7, 9);
     std::vector<double> out(nodes.size());
     mix.at_nodes(nodes, out.data(), s);
     const double best = *std::max_element(out.begin(), out.end());
@@ -92,13 +110,9 @@ TEST_P(LatticeKernelMixtureTest, StaysWithinTheRoundingBoundOfExactEq9) {
   auto s = mix.make_scratch();
   auto es = mix.exact().make_scratch();
   Rng rng(4);
-  const Eigen::VectorXd full = testing::synthetic_measurement(testing::true_state(), rng);
-  std::vector<double> z;
-  for (std::size_t c : f.ch) z.push_back(full(static_cast<Eigen::Index>(c)));
+  const std::vector<double> z = measurement_at(f, testing::true_state(), rng);
   mix.prepare(z.data(), s);
-  std::vector<std::uint32_t> nodes;
-  for (long j = 0; j < f.lat.ny; j += 5)
-    for (long i = 0; i < f.lat.nx; i += 5) nodes.push_back(static_cast<std::uint32_t>(f.lat.index(i, j)));
+  const std::vector<std::uint32_t> nodes = node_grid(f.lat, 5, 5);
   std::vector<double> out(nodes.size());
   mix.at_nodes(nodes, out.data(), s);
   // Each term's log phi moves by at most the bound, numerator and denominator alike, and the square
@@ -140,9 +154,7 @@ double best_scaled_dz2(const Fixture& f, long xn, long yn, long reach, const std
   for (Eigen::Index r = 0; r < static_cast<Eigen::Index>(f.map->size()); ++r) {
     const long i = std::lround(f.map->states()(r, 0) / h) - f.lat.ix0, j = std::lround(f.map->states()(r, 1) / h) - f.lat.iy0;
     if (std::abs(i - xn) > reach || std::abs(j - yn) > reach) continue;
-    double dz2 = 0;
-    for (std::size_t c = 0; c < f.ch.size(); ++c) dz2 += std::pow(z[c] - f.map->measurements()(r, static_cast<Eigen::Index>(f.ch[c])), 2);
-    best = std::min(best, dz2 / (2 * f.p.sigma_t));
+    best = std::min(best, pair_dz2(f, r, z) / (2 * f.p.sigma_t));
   }
   return best;
 }
@@ -160,13 +172,9 @@ TEST(LatticeKernelMixture, ANarrowKernelEqualsTheRoundedSumExceptFarBelowTheBest
   const long H = mix.half_window();
   int compared = 0, off_exact = 0, floored = 0;
   for (Point2 at : {testing::true_state(), Point2{1.4, 0.6}}) {
-    const Eigen::VectorXd full = testing::synthetic_measurement(at, rng);
-    std::vector<double> z;
-    for (std::size_t c : f.ch) z.push_back(full(static_cast<Eigen::Index>(c)));
+    const std::vector<double> z = measurement_at(f, at, rng);
     mix.prepare(z.data(), s);
-    std::vector<std::uint32_t> nodes;
-    for (long j = 0; j < f.lat.ny; j += 3)
-      for (long i = 0; i < f.lat.nx; ++i) nodes.push_back(static_cast<std::uint32_t>(f.lat.index(i, j)));
+    const std::vector<std::uint32_t> nodes = node_grid(f.lat, 1, 3);
     std::vector<double> out(nodes.size());
     mix.at_nodes(nodes, out.data(), s);
     for (std::size_t k = 0; k < nodes.size(); ++k) {
