@@ -239,7 +239,7 @@ void LatticeKernelMixture::compute_block(std::size_t b, Scratch& s) const {
   const double scale = common ? std::exp(kCommonRef - static_cast<double>(ref)) : 1.0;
   s.block_ref[b] = common ? kCommonRef : static_cast<double>(ref);
   // psi / exp(-ref), in (0, 1], floored at exp(-kPsiFloor): a pair below counts at the floor (the
-  // bias node_value bounds). The floor keeps exp's results out of the subnormal range, which the
+  // header bounds the bias). The floor keeps exp's results out of the subnormal range, which the
   // FPU handles ~100x slower.
   relative_psi(dz2, s.psi_tmp.data(), psi, len, ref);
   // Pairs are sorted by node: sum each node's run in a register, then store once (a += through
