@@ -147,9 +147,13 @@ LatticeKernelMixture::LatticeKernelMixture(ExactKernelMixture exact, StateLattic
   mean_.assign(d, 0.0);
   for (std::size_t c = 0; c < d; ++c) mean_[c] = Z.col(static_cast<Eigen::Index>(c)).mean();
   zt_.resize(d * n);
-  for (std::size_t c = 0; c < d; ++c)
-    for (std::size_t j = 0; j < n; ++j)
-      zt_[c * n + j] = static_cast<float>((Z(pair_member_[j], static_cast<Eigen::Index>(c)) - mean_[c]) * scale_);
+  for (std::size_t b = 0; b + 1 < block_start_.size(); ++b) {
+    const std::size_t j0 = block_start_[b], len = block_start_[b + 1] - j0;
+    for (std::size_t c = 0; c < d; ++c)
+      for (std::size_t j = j0; j < j0 + len; ++j)
+        zt_[j0 * d + c * len + (j - j0)] =
+            static_cast<float>((Z(pair_member_[j], static_cast<Eigen::Index>(c)) - mean_[c]) * scale_);
+  }
 
   // den: the separable blur of the counts (x, then y), at every node.
   const long nx = lattice_.nx, ny = lattice_.ny;
@@ -225,10 +229,10 @@ void LatticeKernelMixture::compute_block(std::size_t b, Scratch& s) const {
     s.block_ref[b] = kInf;
     return;
   }
-  const std::size_t n = exact_.size(), d = exact_.dim(), len = j1 - j0;
+  const std::size_t d = exact_.dim(), len = j1 - j0;
   float* dz2 = s.dz2.data() + j0;
   double* psi = s.psi.data() + j0;
-  squared_distances(zt_.data() + j0, n, s.zq.data(), d, len, dz2);
+  squared_distances(zt_.data() + static_cast<std::size_t>(j0) * d, len, s.zq.data(), d, len, dz2);
   Eigen::Map<Eigen::ArrayXf> t(dz2, static_cast<Eigen::Index>(len));
   const float ref = t.minCoeff();
   // A block whose best pair has psi >= exp(-kCommonRange) stores psi / exp(-kCommonRef) (one

@@ -99,7 +99,8 @@ class LatticeKernelMixture {
   std::vector<std::uint32_t> pair_node_;  // per pair (block order): its node
   std::vector<std::uint32_t> pair_member_;  // per pair (block order): position in exact_
   std::vector<std::uint32_t> pair_x_, pair_y_;  // per pair (block order): its node's column and row
-  std::vector<float> zt_;                 // channel-major: zt_[c * n + j], (z - mean_c) * scale_
+  std::vector<float> zt_;                 // per block, channel-major: zt_[j0 d + c len + i], (z - mean_c) * scale_
+                                          // (block from pair j0, len pairs: one sequential stream per block)
   std::vector<double> mean_;              // per channel
   double scale_ = 1.0;                    // 1 / sqrt(2 sigma_t)
 };
