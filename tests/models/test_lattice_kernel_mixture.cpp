@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <initializer_list>
 #include <limits>
 #include <vector>
 
@@ -24,9 +25,10 @@ struct Fixture {
   StateLattice lat;
 };
 
-Fixture make(std::uint64_t seed, double h, double st) {
+// `swipe_dy`: the swipes' spacing (in); wide spacings leave rows of lattice cells without pairs.
+Fixture make(std::uint64_t seed, double h, double st, double swipe_dy = 0.1) {
   Fixture f;
-  f.map = HapticMap::build(testing::synthetic_corpus(seed));
+  f.map = HapticMap::build(testing::synthetic_corpus(seed, 2, 0.03, swipe_dy));
   f.ch = {3, 4, 5, 6, 7, 8, 9, 10};  // one tactile sensor
   f.p = {0.0075, st, 4.0, 30};
   const double r = f.p.cutoff_sigmas * std::sqrt(f.p.sigma_x);
@@ -159,46 +161,74 @@ double best_scaled_dz2(const Fixture& f, long xn, long yn, long reach, const std
   return best;
 }
 
+struct RoundedCheck {
+  int compared = 0, floored = 0, off_exact = 0;
+};
+
+// The header's bound at every node asked for: the lattice's sum over rounded states (1e-5
+// relative), or, where psi's floor raised it, still > 430 nats below the best pair within 2H nodes
+// (a superset of its window's blocks); a floor never lowers a value. Counts the nodes the floor
+// raised and those where the exact mixture is off the rounded sum by more than the tolerance.
+void check_against_rounded(const Fixture& f, const LatticeKernelMixture& mix, const std::vector<std::uint32_t>& nodes,
+                           const std::vector<double>& out, const std::vector<double>& z, RoundedCheck& c) {
+  auto es = mix.exact().make_scratch();
+  const long H = mix.half_window();
+  for (std::size_t k = 0; k < nodes.size(); ++k) {
+    const long xn = static_cast<long>(nodes[k] % static_cast<std::uint32_t>(f.lat.nx));
+    const long yn = static_cast<long>(nodes[k] / static_cast<std::uint32_t>(f.lat.nx));
+    const double ref = brute_rounded(f, xn, yn, z);
+    if (!std::isfinite(ref)) continue;
+    ASSERT_TRUE(std::isfinite(out[k])) << "node " << xn << ", " << yn;
+    const double tol = 1e-5 * std::max(1.0, std::abs(ref));
+    EXPECT_GE(out[k], ref - tol) << "node " << xn << ", " << yn;
+    if (out[k] > ref + tol) {
+      ++c.floored;
+      const double ceiling = mix.exact().log_norm() - best_scaled_dz2(f, xn, yn, 2 * H, z) - 430.0;
+      EXPECT_LE(out[k], ceiling) << "node " << xn << ", " << yn;
+    }
+    const double exact = mix.exact().log_density(f.lat.node(xn, yn), z.data(), es);
+    c.off_exact += std::abs(exact - ref) > tol;
+    ++c.compared;
+  }
+}
+
+// check_against_rounded for a measurement at each of `at`, on node_grid(lattice, di, dj).
+RoundedCheck check_measurements(const Fixture& f, std::initializer_list<Point2> at, std::uint64_t seed, long di, long dj) {
+  const LatticeKernelMixture mix(ExactKernelMixture(f.map, f.ch, {}, f.p), f.lat);
+  auto s = mix.make_scratch();
+  Rng rng(seed);
+  RoundedCheck c;
+  for (Point2 x : at) {
+    const std::vector<double> z = measurement_at(f, x, rng);
+    mix.prepare(z.data(), s);
+    const std::vector<std::uint32_t> nodes = node_grid(f.lat, di, dj);
+    std::vector<double> out(nodes.size());
+    mix.at_nodes(nodes, out.data(), s);
+    check_against_rounded(f, mix, nodes, out, z, c);
+  }
+  return c;
+}
+
 TEST(LatticeKernelMixture, ANarrowKernelEqualsTheRoundedSumExceptFarBelowTheBestPairNearby) {
   // A narrow Sigma_t spreads psi over ~1e4 nats. The header's bound: a node equals the lattice's sum
   // (rounded states) to float precision, unless psi's floor raised it, which it may only do where it
   // stays > ~430 nats below the best pair of its window's blocks (all within 2H nodes); scaled sums
   // that underflow take the log space path and are exact.
-  const Fixture f = make(45, 0.02, 1e-5);
-  const LatticeKernelMixture mix(ExactKernelMixture(f.map, f.ch, {}, f.p), f.lat);
-  auto s = mix.make_scratch();
-  auto es = mix.exact().make_scratch();
-  Rng rng(6);
-  const long H = mix.half_window();
-  int compared = 0, off_exact = 0, floored = 0;
-  for (Point2 at : {testing::true_state(), Point2{1.4, 0.6}}) {
-    const std::vector<double> z = measurement_at(f, at, rng);
-    mix.prepare(z.data(), s);
-    const std::vector<std::uint32_t> nodes = node_grid(f.lat, 1, 3);
-    std::vector<double> out(nodes.size());
-    mix.at_nodes(nodes, out.data(), s);
-    for (std::size_t k = 0; k < nodes.size(); ++k) {
-      const long xn = static_cast<long>(nodes[k] % static_cast<std::uint32_t>(f.lat.nx));
-      const long yn = static_cast<long>(nodes[k] / static_cast<std::uint32_t>(f.lat.nx));
-      const double ref = brute_rounded(f, xn, yn, z);
-      if (!std::isfinite(ref)) continue;
-      ASSERT_TRUE(std::isfinite(out[k])) << "node " << xn << ", " << yn;
-      const double tol = 1e-5 * std::max(1.0, std::abs(ref));
-      EXPECT_GE(out[k], ref - tol) << "node " << xn << ", " << yn;  // the floor only raises a sum
-      if (out[k] > ref + tol) {
-        ++floored;
-        const double ceiling = mix.exact().log_norm() - best_scaled_dz2(f, xn, yn, 2 * H, z) - 430.0;
-        EXPECT_LE(out[k], ceiling) << "node " << xn << ", " << yn;
-      }
-      // The exact mixture differs from the rounded sum by more than float noise where psi is this narrow.
-      const double exact = mix.exact().log_density(f.lat.node(xn, yn), z.data(), es);
-      off_exact += std::abs(exact - ref) > tol;
-      ++compared;
-    }
-  }
-  EXPECT_GT(compared, 500);
-  EXPECT_LT(floored, compared / 2);
-  EXPECT_GT(off_exact, compared / 10);  // so a node answered by the exact mixture would fail above
+  const RoundedCheck c = check_measurements(make(45, 0.02, 1e-5), {testing::true_state(), Point2{1.4, 0.6}}, 6, 1, 3);
+  EXPECT_GT(c.compared, 500);
+  EXPECT_LT(c.floored, c.compared / 2);
+  EXPECT_GT(c.off_exact, c.compared / 10);  // so a node answered by the exact mixture would fail above
+}
+
+TEST(LatticeKernelMixture, NodesWhoseScaledSumUnderflowsTakeTheLogSpaceSum) {
+  // Swipes 0.45 in apart and Sigma_t = 1e-6 (psi over ~1e6 nats): between two swipes a node's window
+  // holds one swipe's pairs while a block it meets holds the other swipe's, outside the window and
+  // thousands of nats better. Relative to that block the node's sum underflows; the log space sum
+  // still gives the lattice's value (rounded states), not the exact mixture's.
+  const RoundedCheck c =
+      check_measurements(make(46, 0.02, 1e-6, 0.45), {testing::true_state(), Point2{1.4, 0.6}, Point2{0.5, 1.5}}, 7, 1, 2);
+  EXPECT_GT(c.compared, 1000);
+  EXPECT_GT(c.off_exact, c.compared / 10);
 }
 
 TEST(LatticeKernelMixture, RejectsALatticeThatDoesNotCoverThePairs) {
