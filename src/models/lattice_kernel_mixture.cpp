@@ -288,7 +288,7 @@ void LatticeKernelMixture::row_span(long y, long xa, long len, Scratch& s) const
       continue;
     }
     const long l = std::max(0L, xn - half_), h = std::min(lattice_.nx - 1, xn + half_);
-    double ref = kInf;  // as column_blur: 0 if a block of this window holds pairs, else +inf and 0
+    double ref = kInf;  // as column_blur: kCommonRef if a block of this window holds pairs, else +inf and 0
     for (long bx = l / block_; bx <= h / block_; ++bx) ref = std::min(ref, s.block_ref[static_cast<std::size_t>(by * nbx_ + bx)]);
     s.row_stamp[key] = s.epoch;
     s.row_blur[key] = ref == kCommonRef ? window_dot(y, xn, l, h, s) : 0.0;
