@@ -61,7 +61,7 @@ double dot(const double* a, const double* b, long n) {
 
 // psi[j] <- exp(max(ref - dz2[j], -kPsiFloor)): psi / exp(-ref), as exp(t / 8)^8, the exp on 8 float
 // lanes (normal floats down to t = -696; a float exp(t) would floor at 87 nats), the squarings in
-// double. Relative error ~8 float ulps. dz2 is kept for log_space_value; `tmp` holds len floats.
+// double. Relative error ~8 float ulps. dz2 is kept for log_space_value; `tmp` and `psi` hold len values.
 void relative_psi(const float* dz2, float* tmp, double* psi, std::size_t len, float ref) {
   const auto n = static_cast<Eigen::Index>(len);
   Eigen::Map<Eigen::ArrayXf> t(tmp, n);
@@ -185,7 +185,7 @@ LatticeKernelMixture::Scratch LatticeKernelMixture::make_scratch() const {
   s.exact = exact_.make_scratch();
   s.zq.resize(exact_.dim());
   s.dz2.resize(exact_.size());
-  s.psi.resize(exact_.size());
+  s.psi.resize(max_block_pairs_);
   s.psi_tmp.resize(max_block_pairs_);
   s.log_terms.resize(max_window_pairs_);
   s.cell_psi.assign(lattice_.nodes(), 0.0);
@@ -231,7 +231,7 @@ void LatticeKernelMixture::compute_block(std::size_t b, Scratch& s) const {
   }
   const std::size_t d = exact_.dim(), len = j1 - j0;
   float* dz2 = s.dz2.data() + j0;
-  double* psi = s.psi.data() + j0;
+  double* psi = s.psi.data();  // this block's only: the cell sums below are all that keeps them
   squared_distances(zt_.data() + static_cast<std::size_t>(j0) * d, len, s.zq.data(), d, len, dz2);
   Eigen::Map<Eigen::ArrayXf> t(dz2, static_cast<Eigen::Index>(len));
   const float ref = t.minCoeff();

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <initializer_list>
 #include <limits>
+#include <utility>
 #include <vector>
 
 #include "hapticloc/core/error.hpp"
@@ -59,12 +60,18 @@ std::vector<std::uint32_t> node_grid(const StateLattice& lat, long di, long dj) 
   return nodes;
 }
 
+// The lattice node (column, row) that pair r's state rounds to.
+std::pair<long, long> rounded_node(const Fixture& f, Eigen::Index r) {
+  const double h = f.lat.spacing;
+  return {std::lround(f.map->states()(r, 0) / h) - f.lat.ix0, std::lround(f.map->states()(r, 1) / h) - f.lat.iy0};
+}
+
 double brute_rounded(const Fixture& f, long xn, long yn, const std::vector<double>& z) {
   const double h = f.lat.spacing;
   const long H = static_cast<long>(std::ceil(f.p.cutoff_sigmas * std::sqrt(f.p.sigma_x) / h));
   std::vector<double> lphi, lterm;
   for (Eigen::Index r = 0; r < static_cast<Eigen::Index>(f.map->size()); ++r) {
-    const long i = std::lround(f.map->states()(r, 0) / h) - f.lat.ix0, j = std::lround(f.map->states()(r, 1) / h) - f.lat.iy0;
+    const auto [i, j] = rounded_node(f, r);
     if (std::abs(i - xn) > H || std::abs(j - yn) > H) continue;
     const double dx = static_cast<double>(i - xn) * h, dy = static_cast<double>(j - yn) * h;
     const double lp = -(dx * dx + dy * dy) / (2 * f.p.sigma_x);
@@ -151,10 +158,9 @@ TEST(LatticeKernelMixture, NodesWithoutPairsInTheirWindowUseTheExactFallback) {
 
 // The smallest |z - z_i|^2 / (2 sigma_t) over the pairs rounded within `reach` nodes of (xn, yn).
 double best_scaled_dz2(const Fixture& f, long xn, long yn, long reach, const std::vector<double>& z) {
-  const double h = f.lat.spacing;
   double best = std::numeric_limits<double>::infinity();
   for (Eigen::Index r = 0; r < static_cast<Eigen::Index>(f.map->size()); ++r) {
-    const long i = std::lround(f.map->states()(r, 0) / h) - f.lat.ix0, j = std::lround(f.map->states()(r, 1) / h) - f.lat.iy0;
+    const auto [i, j] = rounded_node(f, r);
     if (std::abs(i - xn) > reach || std::abs(j - yn) > reach) continue;
     best = std::min(best, pair_dz2(f, r, z) / (2 * f.p.sigma_t));
   }

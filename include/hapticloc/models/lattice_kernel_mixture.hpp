@@ -42,7 +42,7 @@ class LatticeKernelMixture {
     ExactKernelMixture::Scratch exact;
     std::vector<float> zq;                    // the measurement, centred and scaled like the pairs
     std::vector<float> dz2;                   // per pair, for the blocks computed this call
-    std::vector<double> psi;                  // per pair: psi / exp(-ref of its block), same blocks
+    std::vector<double> psi;                  // one block's psi / exp(-ref) (compute_block)
     std::vector<float> psi_tmp;               // one block's exp(t / 8) (compute_block)
     std::vector<double> log_terms;            // log_space_value's terms (a node's window pairs)
     std::vector<double> cell_psi;             // per node: sum of psi / exp(-ref) of its block
