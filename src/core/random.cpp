@@ -79,42 +79,52 @@ void polar(const float* radius, const float* s, const float* c, std::size_t pair
 
 }  // namespace
 
-void fill_standard_normal(FastRng& rng, double* out, std::size_t n) {
-  // Box-Muller on batches of kBatch pairs, in float (8 lanes where the CPU has AVX2), both outputs of
-  // a pair used. Float suffices: a draw is exact to ~1e-7 of itself, far below any use of it (the
-  // process noise is a fraction of the map's extent), and u1 >= 2^-32 caps the radius at
-  // sqrt(2 * 32 ln 2) = 6.66 sigma, beyond which a pair falls with probability exp(-22.2) = 2e-10.
-  // The bits come from eight xoshiro256++ lanes seeded from rng (eight of its outputs through
-  // splitmix64), so the generator vectorizes like the transcendental part (vector_math); rng
-  // advances by eight draws per call.
-  if (n == 0) return;
-  constexpr std::size_t kBatch = 64;
-  LaneState st;
+NormalStream::NormalStream(FastRng& rng) {
   for (std::size_t g = 0; g < 2; ++g)
     for (std::size_t l = 0; l < kLanes; ++l) {
       std::uint64_t z = rng();
-      for (std::size_t w = 0; w < 4; ++w) st.s[g][w][l] = mix64(z += 0x9E3779B97F4A7C15ULL);
+      for (std::size_t w = 0; w < 4; ++w) s_[g][w][l] = mix64(z += 0x9E3779B97F4A7C15ULL);
     }
-  alignas(32) std::uint64_t bits[kBatch];
-  alignas(32) double pair_out[2 * kBatch];
-  alignas(32) float r[kBatch], a[kBatch], sa[kBatch], ca[kBatch];
+}
+
+void NormalStream::fill(double* out, std::size_t n) {
+  // Box-Muller on batches of kPairs pairs, in float (8 lanes where the CPU has AVX2), both outputs of
+  // a pair used. Float suffices: a draw is exact to ~1e-7 of itself, far below any use of it (the
+  // process noise is a fraction of the map's extent), and u1 >= 2^-32 caps the radius at
+  // sqrt(2 * 32 ln 2) = 6.66 sigma, beyond which a pair falls with probability exp(-22.2) = 2e-10.
+  // The bits come from the eight lanes, so the generator vectorizes like the transcendental part
+  // (vector_math).
+  if (n == 0) return;
+  constexpr std::size_t kPairs = kBatch / 2;
+  static_assert(sizeof(LaneState) == sizeof s_);
+  LaneState st;
+  std::memcpy(&st, s_, sizeof st);
+  alignas(32) std::uint64_t bits[kPairs];
+  alignas(32) double pair_out[kBatch];
+  alignas(32) float r[kPairs], a[kPairs], sa[kPairs], ca[kPairs];
   std::size_t done = 0;
   while (done < n) {
-    fill_bits(st, bits, kBatch);
-    uniforms(bits, kBatch, r, a);
-    log_inplace(r, kBatch);
-    Eigen::Map<Eigen::Array<float, kBatch, 1>> radius(r);
+    fill_bits(st, bits, kPairs);
+    uniforms(bits, kPairs, r, a);
+    log_inplace(r, kPairs);
+    Eigen::Map<Eigen::Array<float, kPairs, 1>> radius(r);
     radius = (-2.0f * radius).sqrt();  // Eigen's sqrt: no scalar errno check (log u1 <= 0)
-    sin_cos(a, sa, ca, kBatch);
-    const std::size_t take = std::min(2 * kBatch, n - done);
-    if (take == 2 * kBatch) {
-      polar(r, sa, ca, kBatch, out + done);
+    sin_cos(a, sa, ca, kPairs);
+    const std::size_t take = std::min(kBatch, n - done);
+    if (take == kBatch) {
+      polar(r, sa, ca, kPairs, out + done);
     } else {
-      polar(r, sa, ca, kBatch, pair_out);
+      polar(r, sa, ca, kPairs, pair_out);
       std::copy_n(pair_out, take, out + done);
     }
     done += take;
   }
+  std::memcpy(s_, &st, sizeof st);
+}
+
+void fill_standard_normal(FastRng& rng, double* out, std::size_t n) {
+  if (n == 0) return;  // rng untouched, as before
+  NormalStream(rng).fill(out, n);
 }
 
 }  // namespace hapticloc

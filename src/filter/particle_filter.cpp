@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <utility>
 
 #include "hapticloc/core/error.hpp"
 #include "hapticloc/core/parallel.hpp"
@@ -35,9 +36,9 @@ ParticleFilter::ParticleFilter(MeasurementModelPtr model, Box2 prior, FilterConf
   log_w_.resize(n);
   log_lik_.resize(n);
   w_.resize(n);
-  noise_.resize(2 * config_.particles);
   pick_.resize(config_.particles);
   block_sum_.resize((config_.particles + kBlock - 1) / kBlock);
+  block_run_.resize(block_sum_.size());
   reset();
 }
 
@@ -80,33 +81,56 @@ void ParticleFilter::predict(Point2 u, std::uint64_t step_seed) {
   parallel_for(blocks, config_.threads, [&](long b) {
     const std::size_t lo = static_cast<std::size_t>(b) * kBlock, len = std::min(kBlock, n - lo);
     FastRng r(step_seed, 2 * static_cast<std::uint64_t>(b) + kNoiseStream);
-    motion_.predict(particles_.data() + 2 * lo, len, u, r, noise_.data() + 2 * lo);
+    motion_.predict(particles_.data() + 2 * lo, len, u, r);
   });
+}
+
+void ParticleFilter::resample_and_predict(Point2 u, std::uint64_t step_seed) {
+  // Resample (SIR) n - m particles by weight, then re-draw m uniformly over the prior so the set
+  // never collapses onto one mode (Section III-B: 13 % per step), then predict (Eq. 1, 3). Per block
+  // of kBlock particles, all three while the block's rows are in cache: one pass over the set
+  // instead of three. The same rows as systematic_resample_rows then predict().
+  const std::size_t n = config_.particles;
+  const auto m = static_cast<std::size_t>(std::llround(config_.inject_fraction * static_cast<double>(n)));
+  const std::size_t kept = n - m;
+  // w_ holds the last step's (or predict_only's) weights, summing to w_sum_: no second exp pass.
+  const double u0 = FastRng(step_seed, ~0ULL).uniform();
+  systematic_resample_starts(std::span<const double>(w_.data(), n), w_sum_, u0, kept, pick_);
+  // Each block's first row continues the running maximum of the blocks before it (a maximum per
+  // block, then over blocks in order), so blocks copy independently, on any number of threads.
+  const auto blocks = static_cast<long>((n + kBlock - 1) / kBlock);
+  parallel_for(blocks, config_.threads, [&](long b) {
+    const std::size_t lo = static_cast<std::size_t>(b) * kBlock;
+    block_run_[static_cast<std::size_t>(b)] = max_resampling_start(pick_, lo, std::max(lo, std::min(lo + kBlock, kept)));
+  });
+  std::uint32_t run = 0;
+  for (auto& r : block_run_) r = std::exchange(run, std::max(run, r));  // max over the blocks before
+  const double* src = particles_.data();
+  double* dst = scratch_.data();
+  parallel_for(blocks, config_.threads, [&](long b) {
+    const auto bu = static_cast<std::size_t>(b);
+    const std::size_t lo = bu * kBlock, hi = std::min(lo + kBlock, n);
+    gather_resampled_rows(pick_, lo, std::min(hi, kept), block_run_[bu], src, dst);
+    const std::size_t inject_lo = std::max(lo, kept);  // injected particles: [kept, n), per block stream
+    if (inject_lo < hi) {
+      FastRng r(step_seed, 2 * bu + kInjectStream);
+      draw_uniform(dst + 2 * inject_lo, hi - inject_lo, r);
+    }
+    FastRng r(step_seed, 2 * bu + kNoiseStream);
+    motion_.predict(dst + 2 * lo, hi - lo, u, r);
+  });
+  particles_.swap(scratch_);
 }
 
 Estimate ParticleFilter::step(Point2 u, const Measurement& z) {
   const std::size_t n = config_.particles;
   const std::uint64_t step_seed = rng_();
   resampled_ = !fresh_;
-  if (!fresh_) {
-    // Resample (SIR) n - m particles by weight, then re-draw m uniformly over the prior so the set
-    // never collapses onto one mode (Section III-B: 13 % per step).
-    const auto m = static_cast<std::size_t>(std::llround(config_.inject_fraction * static_cast<double>(n)));
-    // w_ holds the last step's (or predict_only's) weights, summing to w_sum_: no second exp pass.
-    const double u0 = FastRng(step_seed, ~0ULL).uniform();
-    systematic_resample_rows(std::span<const double>(w_.data(), n), w_sum_, u0, particles_.data(), scratch_.data(),
-                             n - m, pick_);
-    const std::size_t blocks = (n + kBlock - 1) / kBlock;
-    for (std::size_t b = 0; b < blocks; ++b) {  // injected particles: [n - m, n), per block stream
-      const std::size_t lo = std::max(b * kBlock, n - m), hi = std::min((b + 1) * kBlock, n);
-      if (lo >= hi) continue;
-      FastRng r(step_seed, 2 * b + kInjectStream);
-      draw_uniform(scratch_.data() + 2 * lo, hi - lo, r);
-    }
-    particles_.swap(scratch_);
-  }
+  if (fresh_)
+    predict(u, step_seed);
+  else
+    resample_and_predict(u, step_seed);
   fresh_ = false;
-  predict(u, step_seed);
   model_->log_likelihood(particles_, z, log_lik_, *ws_);
   // Eq. 2. Before this measurement every weight is 1/n (a reset or a resampling came first), so the
   // posterior log weights are log_lik - logsumexp(log_lik) and the evidence is logsumexp - log n. One

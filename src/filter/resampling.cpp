@@ -80,12 +80,12 @@ bool pointer_counts(const double* c, std::size_t len, double inv_step, double u,
 
 }  // namespace
 
-void systematic_resample_rows(std::span<const double> w, double total, double u, const double* src, double* dst,
-                              std::size_t count, std::span<std::uint32_t> pick) {
+void systematic_resample_starts(std::span<const double> w, double total, double u, std::size_t count,
+                                std::span<std::uint32_t> pick) {
   const std::size_t n_in = w.size();
   if (count == 0 || n_in == 0) return;
   if (pick.size() < count)
-    throw ConfigError("systematic_resample_rows: scratch holds " + std::to_string(pick.size()) + " entries for " +
+    throw ConfigError("systematic resampling: scratch holds " + std::to_string(pick.size()) + " entries for " +
                       std::to_string(count) + " pointers");
   const double step = total / static_cast<double>(count);
   // The merge of the pointers t_i = (u + i) * step with the running sum C_j (systematic_resample)
@@ -107,14 +107,31 @@ void systematic_resample_rows(std::span<const double> w, double total, double u,
   };
   std::fill_n(pick.data(), count, 0u);
   constexpr std::size_t kChunk = 256;
-  alignas(32) double cs[kChunk], ks[kChunk];
+  alignas(32) double sums[2][kChunk], ks[kChunk];
+  const std::size_t n_sums = n_in - 1;  // the last state's sum is never compared (it takes the rest)
+  auto chunk_len = [&](std::size_t j0) { return j0 < n_sums ? std::min(kChunk, n_sums - j0) : std::size_t{0}; };
   double cum = 0.0;
+  for (std::size_t j = 0, len = chunk_len(0); j < len; ++j) sums[0][j] = cum += w[j];
   long start = 0;
-  for (std::size_t j0 = 0; j0 + 1 < n_in && start < last; j0 += kChunk) {
-    const std::size_t len = std::min(kChunk, n_in - 1 - j0);
-    for (std::size_t j = 0; j < len; ++j) cs[j] = cum += w[j0 + j];
+  // The next chunk's running sums are formed inside this chunk's store loop: the add chain's latency
+  // then overlaps the stores instead of adding to them (the same sums, in the same order).
+  for (std::size_t j0 = 0, c = 0; j0 < n_sums && start < last; j0 += kChunk, c ^= 1) {
+    const std::size_t len = chunk_len(j0), next_len = chunk_len(j0 + kChunk);
+    const double* cs = sums[c];
+    double* next = sums[c ^ 1];
+    const double* wn = next_len > 0 ? w.data() + j0 + kChunk : w.data();  // read only if next_len > 0
     const bool unsure = pointer_counts(cs, len, inv_step, u, span_end, ks);
-    for (std::size_t j = 0; j < len && start < last; ++j) {
+    const std::size_t both = std::min(len, next_len);
+    std::size_t j = 0;
+    for (; j < both && start < last; ++j) {
+      next[j] = cum += wn[j];
+      pick[static_cast<std::size_t>(start)] = static_cast<std::uint32_t>(j0 + j);
+      start = static_cast<long>(ks[j]);
+      if (unsure) start = exact_count(cs[j], start);
+    }
+    if (start >= last) break;
+    for (std::size_t i = j; i < next_len; ++i) next[i] = cum += wn[i];
+    for (; j < len && start < last; ++j) {
       pick[static_cast<std::size_t>(start)] = static_cast<std::uint32_t>(j0 + j);
       start = static_cast<long>(ks[j]);
       if (unsure) start = exact_count(cs[j], start);
@@ -122,12 +139,30 @@ void systematic_resample_rows(std::span<const double> w, double total, double u,
   }
   // The last state takes every pointer beyond the others (the round-off of the sum), as in the merge.
   if (start < last) pick[static_cast<std::size_t>(start)] = static_cast<std::uint32_t>(n_in - 1);
-  std::uint32_t run = 0;
-  for (std::size_t i = 0; i < count; ++i) {
+}
+
+std::uint32_t max_resampling_start(std::span<const std::uint32_t> pick, std::size_t lo, std::size_t hi) {
+  // Stored states increase with their position and the rest are 0, so the last nonzero entry is the
+  // maximum: one or two reads unless one state takes most of the range's pointers.
+  while (hi > lo && pick[hi - 1] == 0) --hi;
+  return hi > lo ? pick[hi - 1] : 0;
+}
+
+std::uint32_t gather_resampled_rows(std::span<const std::uint32_t> pick, std::size_t lo, std::size_t hi,
+                                    std::uint32_t run, const double* src, double* dst) {
+  for (std::size_t i = lo; i < hi; ++i) {
     run = std::max(run, pick[i]);
     dst[2 * i] = src[2 * static_cast<std::size_t>(run)];
     dst[2 * i + 1] = src[2 * static_cast<std::size_t>(run) + 1];
   }
+  return run;
+}
+
+void systematic_resample_rows(std::span<const double> w, double total, double u, const double* src, double* dst,
+                              std::size_t count, std::span<std::uint32_t> pick) {
+  if (count == 0 || w.empty()) return;
+  systematic_resample_starts(w, total, u, count, pick);
+  gather_resampled_rows(pick, 0, count, 0, src, dst);
 }
 
 void systematic_resample(const Eigen::Ref<const Eigen::VectorXd>& normalized_log_w, Rng& rng,

@@ -101,5 +101,23 @@ TEST(FillStandardNormal, ReproducibleAndAShorterCallIsAPrefix) {
   EXPECT_EQ(same, 0);
 }
 
+TEST(NormalStream, PiecesOfWholeBatchesGiveTheDrawsOfOnePiece) {
+  // What the motion model relies on when it draws a block's noise into an L1 buffer: pieces of
+  // kBatch (and a shorter last piece) continue one stream; a piece that is not whole batches drops
+  // the rest of its batch, so the next piece starts on a new one.
+  FastRng a(11), b(11), c(11);
+  constexpr std::size_t kB = NormalStream::kBatch;
+  std::vector<double> whole(5 * kB + 37), pieces(whole.size()), ragged(2 * kB);
+  fill_standard_normal(a, whole.data(), whole.size());
+  NormalStream s(b);
+  for (std::size_t lo = 0; lo < pieces.size(); lo += kB) s.fill(pieces.data() + lo, std::min(kB, pieces.size() - lo));
+  for (std::size_t i = 0; i < whole.size(); ++i) ASSERT_EQ(pieces[i], whole[i]) << i;
+  NormalStream t(c);
+  t.fill(ragged.data(), 10);
+  t.fill(ragged.data() + 10, kB);
+  for (std::size_t i = 0; i < 10; ++i) EXPECT_EQ(ragged[i], whole[i]) << i;
+  for (std::size_t i = 0; i < kB; ++i) EXPECT_EQ(ragged[10 + i], whole[kB + i]) << i;
+}
+
 }  // namespace
 }  // namespace hapticloc

@@ -6,6 +6,9 @@
 #include <Eigen/Dense>
 #include <cmath>
 #include <limits>
+#include <map>
+#include <utility>
+#include <vector>
 
 namespace hapticloc {
 namespace {
@@ -277,6 +280,46 @@ namespace hapticloc {
 namespace {
 
 // Threads change nothing: every block of particles draws from its own stream of the step's seed.
+// With Q = 0 and no injection a step copies resampled particles and moves them by u, so every new
+// particle is an old one plus u and particle j has floor or ceil of n w_j copies (systematic
+// resampling). Several blocks, weight on few particles: most blocks start inside one particle's run
+// of copies, which a block must continue from the blocks before it (on any thread count).
+TEST(ParticleFilterThreads, AStepCopiesEachParticleInProportionToItsWeight) {
+  for (int threads : {1, 2}) {
+    FilterConfig c;
+    c.particles = 3 * ParticleFilter::kBlock + 17;
+    c.process_var = 0.0;
+    c.inject_fraction = 0.0;
+    c.seed = 5;
+    c.threads = threads;
+    ParticleFilter pf(std::make_shared<LinearGaussianModel>(1e-5), {0, 0, 2, 2}, c);
+    Measurement z(2);
+    z << 0.6, 1.1;
+    pf.step({0.0, 0.0}, z);
+    const StateMatrix before = pf.particles();
+    const Eigen::VectorXd w = pf.log_weights().array().exp();
+    const Point2 u{0.001, -0.002};
+    pf.step(u, z);
+    const StateMatrix& after = pf.particles();
+    std::map<std::pair<double, double>, Eigen::Index> index;
+    for (Eigen::Index j = 0; j < before.rows(); ++j) index[{before(j, 0) + u.x, before(j, 1) + u.y}] = j;
+    ASSERT_EQ(index.size(), static_cast<std::size_t>(before.rows()));  // distinct particles
+    std::vector<double> copies(static_cast<std::size_t>(before.rows()), 0.0);
+    for (Eigen::Index i = 0; i < after.rows(); ++i) {
+      const auto it = index.find({after(i, 0), after(i, 1)});
+      ASSERT_NE(it, index.end()) << "particle " << i << " is no old particle moved by u";
+      copies[static_cast<std::size_t>(it->second)] += 1.0;
+    }
+    int heavy = 0;
+    const double n = static_cast<double>(c.particles);
+    for (Eigen::Index j = 0; j < before.rows(); ++j) {
+      EXPECT_LT(std::abs(copies[static_cast<std::size_t>(j)] - n * w[j]), 1.0 + 1e-9) << "particle " << j;
+      heavy += n * w[j] > static_cast<double>(ParticleFilter::kBlock);  // a run across a block boundary
+    }
+    EXPECT_GT(heavy, 0) << "no particle holds a run longer than a block";
+  }
+}
+
 TEST(ParticleFilterThreads, IdenticalResultsForAnyThreadCount) {
   auto model = std::make_shared<LinearGaussianModel>(0.05);
   std::vector<Estimate> runs[2];

@@ -193,5 +193,35 @@ TEST(SystematicResample, RowsFormTakesTheMergesStateForEveryPointer) {
   EXPECT_GT(ties, 10000);
 }
 
+// What the filter does per block: the starts once, then ranges gathered apart, each from the
+// maximum of the starts before it, give the rows of one pass, wherever the ranges split.
+TEST(SystematicResample, RangesGatheredApartGiveTheRowsOfOnePass) {
+  FastRng rng(23);
+  for (int trial = 0; trial < 200; ++trial) {
+    const std::size_t n = 1 + rng() % 2000, count = 1 + rng() % 2000;
+    std::vector<double> w(n);
+    for (auto& v : w) v = rng() % 3 == 0 ? 0.0 : rng.uniform();
+    w[rng() % n] += trial % 2 == 0 ? 1e4 : 0.0;  // every other trial one state takes most pointers
+    double total = 0.0;
+    for (double v : w) total += v;
+    if (!(total > 0.0)) continue;
+    std::vector<double> xy(2 * n), one(2 * count), apart(2 * count, -1.0);
+    for (std::size_t i = 0; i < n; ++i) xy[2 * i] = static_cast<double>(i), xy[2 * i + 1] = -static_cast<double>(i);
+    std::vector<std::uint32_t> pick(count);
+    const double u = rng.uniform();
+    systematic_resample_rows(w, total, u, xy.data(), one.data(), count, pick);
+    systematic_resample_starts(w, total, u, count, pick);
+    std::size_t lo = 0;
+    while (lo < count) {
+      const std::size_t hi = std::min(count, lo + 1 + rng() % 300);
+      std::uint32_t run = 0;
+      for (std::size_t b = 0; b < lo; b += 97) run = std::max(run, max_resampling_start(pick, b, std::min(lo, b + 97)));
+      gather_resampled_rows(pick, lo, hi, run, xy.data(), apart.data());
+      lo = hi;
+    }
+    for (std::size_t i = 0; i < 2 * count; ++i) ASSERT_EQ(apart[i], one[i]) << "trial " << trial << " value " << i;
+  }
+}
+
 }  // namespace
 }  // namespace hapticloc

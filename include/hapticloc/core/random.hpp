@@ -55,7 +55,21 @@ class FastRng {
   std::uint64_t s_[4]{};
 };
 
-/// n standard normal draws into out (Box-Muller in batches, vectorized exp/log/sin/cos).
+/// Standard normal draws in batches (Box-Muller, vectorized exp/log/sin/cos) from eight xoshiro256++
+/// lanes seeded by eight outputs of an rng. A stream drawn in pieces gives the same numbers as in
+/// one piece when every piece but the last is a multiple of kBatch draws: a caller can draw into a
+/// small buffer that stays in L1 instead of one as long as its states.
+class NormalStream {
+ public:
+  static constexpr std::size_t kBatch = 128;  ///< draws per batch; a shorter last piece drops the rest
+  explicit NormalStream(FastRng& rng);
+  void fill(double* out, std::size_t n);
+
+ private:
+  alignas(32) std::uint64_t s_[2][4][4];  ///< group, word, lane
+};
+
+/// n standard normal draws into out: NormalStream(rng).fill(out, n).
 void fill_standard_normal(FastRng& rng, double* out, std::size_t n);
 
 }  // namespace hapticloc

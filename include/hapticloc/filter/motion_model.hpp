@@ -12,9 +12,9 @@ namespace hapticloc {
 struct GaussianMotionModel {
   double q_var = 0.0;  ///< Q = diag(q_var), >= 0
 
-  /// Moves the n states `xy` (interleaved x, y) by u and adds N(0, Q) noise drawn from rng.
-  /// `noise` is scratch of at least 2n doubles.
-  void predict(double* xy, std::size_t n, Point2 u, FastRng& rng, double* noise) const;
+  /// Moves the n states `xy` (interleaved x, y) by u and adds N(0, Q) noise: 2n draws of one
+  /// NormalStream from rng, x then y of each state. Allocates nothing.
+  void predict(double* xy, std::size_t n, Point2 u, FastRng& rng) const;
 };
 
 }  // namespace hapticloc

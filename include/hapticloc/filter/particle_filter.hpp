@@ -63,6 +63,7 @@ class ParticleFilter {
  private:
   void draw_uniform(double* xy, std::size_t n, FastRng& rng) const;
   void predict(Point2 u, std::uint64_t step_seed);
+  void resample_and_predict(Point2 u, std::uint64_t step_seed);
   Estimate finish_estimate();
 
   MeasurementModelPtr model_;
@@ -78,8 +79,8 @@ class ParticleFilter {
   double w_sum_ = 1.0;             ///< sum of w_
   double lse_ = 0.0;               ///< log-sum-exp of log_lik_ (the last step's)
   mutable bool log_w_stale_ = false;
-  std::vector<double> noise_;
-  std::vector<std::uint32_t> pick_;  ///< resampling's scratch
+  std::vector<std::uint32_t> pick_;       ///< resampling's scratch
+  std::vector<std::uint32_t> block_run_;  ///< per block: the running maximum of pick_ before it
   std::size_t underflows_ = 0;
   bool fresh_ = true, resampled_ = false;
 };

@@ -31,6 +31,21 @@ void systematic_resample(std::span<const double> w, double u, std::span<std::siz
 void systematic_resample_rows(std::span<const double> w, double total, double u, const double* src, double* dst,
                               std::size_t count, std::span<std::uint32_t> pick);
 
+/// The first half of systematic_resample_rows: pick[s] = the last state whose pointers start at
+/// pointer s, 0 where none starts, for s < count; the running maximum over pick then gives each
+/// pointer its state (gather_resampled_rows). Same arguments and scratch check.
+void systematic_resample_starts(std::span<const double> w, double total, double u, std::size_t count,
+                                std::span<std::uint32_t> pick);
+
+/// max(pick[lo..hi)) of systematic_resample_starts' output (0 if the range is empty).
+std::uint32_t max_resampling_start(std::span<const std::uint32_t> pick, std::size_t lo, std::size_t hi);
+
+/// The second half: dst row i = src row max(run, pick[lo..i]) for i in [lo, hi), and returns that
+/// maximum at hi - 1 (run if the range is empty). `run` = max(pick[0..lo)), so ranges copied
+/// apart (on threads) give the rows of one pass.
+std::uint32_t gather_resampled_rows(std::span<const std::uint32_t> pick, std::size_t lo, std::size_t hi,
+                                    std::uint32_t run, const double* src, double* dst);
+
 /// The same from normalized log weights, u drawn from rng (out.size() indices).
 void systematic_resample(const Eigen::Ref<const Eigen::VectorXd>& normalized_log_w, Rng& rng,
                          std::vector<std::size_t>& out);
