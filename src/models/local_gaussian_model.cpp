@@ -90,7 +90,15 @@ HAPTICLOC_SIMD_CLONES
 void node_dots(const std::uint32_t* nodes, std::size_t count, const double* F, std::size_t len, const double* zf,
                double* out) {
   std::size_t k = 0;
+  // Records kAhead nodes on are requested now: nodes of few particles spread out (the re-drawn
+  // ones) sit anywhere in the map's records, mostly out of cache, and a miss would otherwise wait
+  // for the dots before it.
+  constexpr std::size_t kAhead = 8, kLine = 64 / sizeof(double);
+  for (std::size_t a = 0; a < std::min(kAhead, count); ++a)
+    for (std::size_t q = 0; q < len; q += kLine) __builtin_prefetch(F + static_cast<std::size_t>(nodes[a]) * len + q);
   for (; k + 4 <= count; k += 4) {
+    for (std::size_t a = k + kAhead; a < std::min(k + kAhead + 4, count); ++a)
+      for (std::size_t q = 0; q < len; q += kLine) __builtin_prefetch(F + static_cast<std::size_t>(nodes[a]) * len + q);
     const double* f0 = F + static_cast<std::size_t>(nodes[k]) * len;
     const double* f1 = F + static_cast<std::size_t>(nodes[k + 1]) * len;
     const double* f2 = F + static_cast<std::size_t>(nodes[k + 2]) * len;

@@ -218,20 +218,21 @@ void MeasurementModel::log_likelihood(const StateMatrix& states, const Measureme
 }
 
 void MeasurementModel::reserve(std::size_t n, ModelWorkspace& ws) const {
-  const std::size_t nodes = lattice() ? std::min(lattice()->nodes(), 4 * n) : 0;
+  // A call lists at most 4n nodes: the sparse path 4 per occupied cell (a cell may be listed twice,
+  // so not capped by the lattice's nodes), the dense one its box (<= 2n nodes).
+  const std::size_t nodes = lattice() ? 4 * n : 0;
   ws.cell_i.reserve(n);
   ws.cell_j.reserve(n);
   ws.frac.reserve(2 * n);
   ws.off_rows.reserve(n);
   ws.off_xy.reserve(2 * n);
   ws.off_out.reserve(n);
-  // A call lists at most 4n nodes: the sparse path 4 per state, the dense one its box (<= 2n nodes).
   ws.new_nodes.reserve(nodes);
   ws.new_values.reserve(nodes);
   if (lattice()) {
-    ws.used_slots.reserve(nodes);
+    ws.used_slots.reserve(4 * n);
     ws.corner.reserve(4 * n);
-    grow_node_table(nodes, ws);
+    grow_node_table(std::min(lattice()->nodes(), 4 * n), ws);
   }
 }
 
@@ -326,8 +327,15 @@ void MeasurementModel::evaluate_prepared(const double* xy, std::size_t n, double
         out[r] = bilinear(v[u], v[u + 1], v[u + w], v[u + w + 1], frac[2 * r], frac[2 * r + 1]);
       }
   } else {
-    // Only the nodes of occupied cells, each once: found through the hash table (its slots are
-    // emptied at the end, so the next call starts clean without clearing the table).
+    // The nodes of occupied cells, found through a table sized by the state count (its slots are
+    // emptied at the end, so the next call starts clean without clearing it). Two granularities:
+    //  - nodes, each once (open addressing, four probes per state): where a node is costly, the
+    //    nodes adjacent cells share are worth finding;
+    //  - cells (direct-mapped, one probe per state), each cell's four nodes listed together, a node
+    //    that two cells share listed twice (and a cell whose slot another took, again): where a
+    //    node costs less than the three probes saved (node_cost() <= kCellListingCost). Measured at
+    //    75 particles: 13-45 % more nodes listed, a quarter of the probes.
+    // Either way a node's value does not depend on where it is listed.
     grow_node_table(std::min(lat->nodes(), 4 * located), ws);  // no-op after reserve()
     const std::size_t mask = ws.node_key.size() - 1;
     std::uint32_t* key = ws.node_key.data();
@@ -335,26 +343,41 @@ void MeasurementModel::evaluate_prepared(const double* xy, std::size_t n, double
     for (const std::uint32_t s : ws.used_slots) key[s] = 0;  // left by a call that threw, if any
     ws.used_slots.clear();
     ws.corner.resize(4 * n);
-    auto touch = [&](std::uint32_t node) -> std::uint32_t {
-      for (std::size_t s = node_hash(node, mask);; s = (s + 1) & mask) {
-        if (key[s] == node + 1) return pos[s];
-        if (key[s] == 0) {
-          key[s] = node + 1;
-          pos[s] = static_cast<std::uint32_t>(ws.new_nodes.size());
-          ws.used_slots.push_back(static_cast<std::uint32_t>(s));
-          ws.new_nodes.push_back(node);
-          return pos[s];
-        }
-      }
-    };
     std::uint32_t* corner = ws.corner.data();
-    for (std::size_t r = 0; r < n; ++r) {
-      if (ci[r] < 0) continue;
-      const auto u = static_cast<std::uint32_t>(lat->index(ci[r], cj[r]));
-      corner[4 * r] = touch(u);
-      corner[4 * r + 1] = touch(u + 1);
-      corner[4 * r + 2] = touch(u + nx);
-      corner[4 * r + 3] = touch(u + nx + 1);
+    if (node_cost() <= kCellListingCost) {
+      for (std::size_t r = 0; r < n; ++r) {
+        if (ci[r] < 0) continue;
+        const auto u = static_cast<std::uint32_t>(lat->index(ci[r], cj[r]));
+        const std::size_t s = node_hash(u, mask);
+        if (key[s] != u + 1) {
+          if (key[s] == 0) ws.used_slots.push_back(static_cast<std::uint32_t>(s));
+          key[s] = u + 1;
+          pos[s] = static_cast<std::uint32_t>(ws.new_nodes.size());
+          ws.new_nodes.insert(ws.new_nodes.end(), {u, u + 1, u + nx, u + nx + 1});
+        }
+        for (std::uint32_t c = 0; c < 4; ++c) corner[4 * r + c] = pos[s] + c;
+      }
+    } else {
+      auto touch = [&](std::uint32_t node) -> std::uint32_t {
+        for (std::size_t s = node_hash(node, mask);; s = (s + 1) & mask) {
+          if (key[s] == node + 1) return pos[s];
+          if (key[s] == 0) {
+            key[s] = node + 1;
+            pos[s] = static_cast<std::uint32_t>(ws.new_nodes.size());
+            ws.used_slots.push_back(static_cast<std::uint32_t>(s));
+            ws.new_nodes.push_back(node);
+            return pos[s];
+          }
+        }
+      };
+      for (std::size_t r = 0; r < n; ++r) {
+        if (ci[r] < 0) continue;
+        const auto u = static_cast<std::uint32_t>(lat->index(ci[r], cj[r]));
+        corner[4 * r] = touch(u);
+        corner[4 * r + 1] = touch(u + 1);
+        corner[4 * r + 2] = touch(u + nx);
+        corner[4 * r + 3] = touch(u + nx + 1);
+      }
     }
     for (const std::uint32_t s : ws.used_slots) key[s] = 0;
     ws.used_slots.clear();

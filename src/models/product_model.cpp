@@ -43,7 +43,7 @@ std::unique_ptr<ModelWorkspace> ProductModel::make_workspace() const {
 void ProductModel::reserve(std::size_t n, ModelWorkspace& base) const {
   MeasurementModel::reserve(n, base);
   auto& ws = static_cast<Workspace&>(base);
-  ws.part.reserve(std::max(n, common_ ? std::min(common_->nodes(), 4 * n) : 0));
+  ws.part.reserve(std::max(n, common_ ? 4 * n : 0));  // the sparse path may list a node twice (cell listing)
   for (std::size_t j = 0; j < parts_.size(); ++j) {
     parts_[j]->reserve(n, *ws.parts[j]);
     ws.parts[j]->reserved = std::max(ws.parts[j]->reserved, n);
@@ -73,6 +73,12 @@ void ProductModel::node_log_likelihood(std::span<const std::uint32_t> nodes, dou
     parts_[j]->node_log_likelihood(nodes, ws.part.data(), *ws.parts[j]);
     for (std::size_t r = 0; r < nodes.size(); ++r) out[r] += ws.part[r];
   }
+}
+
+double ProductModel::node_cost() const {
+  double c = 0.0;
+  for (const auto& p : parts_) c += p->node_cost();
+  return c;
 }
 
 double ProductModel::node_bytes() const {

@@ -171,7 +171,10 @@ TEST_P(ModelLattice, DenseAndSparseEvaluationAgree) {
 // lattice model with known node values (i + 10 j, node (2, 2) at -inf), on both paths.
 class KnownNodes final : public MeasurementModel {
  public:
-  KnownNodes() { lattice_.spacing = 1.0, lattice_.nx = 5, lattice_.ny = 5; }
+  explicit KnownNodes(double cost = std::numeric_limits<double>::infinity()) : cost_(cost) {
+    lattice_.spacing = 1.0, lattice_.nx = 5, lattice_.ny = 5;
+  }
+  double node_cost() const override { return cost_; }
   std::string name() const override { return "known-nodes"; }
   const std::vector<std::size_t>& channels() const override { return channels_; }
   const StateLattice* lattice() const override { return &lattice_; }
@@ -187,9 +190,37 @@ class KnownNodes final : public MeasurementModel {
   }
 
  private:
+  double cost_;
   StateLattice lattice_;
   std::vector<std::size_t> channels_;
 };
+
+// The sparse path lists nodes once each for a costly node, and each occupied cell's four nodes for
+// a cheap one (node_cost() <= kCellListingCost): the same values either way, a shared node listed
+// once or twice. Two states in each of three cells, two of the cells side by side (sharing two
+// nodes), one of them next to the failed node.
+TEST(ModelLatticeEngine, CheapNodesAreListedPerCellWithTheSameValues) {
+  const Measurement z(0);
+  StateMatrix s(6, 2);
+  s << 0.25, 0.5, 0.75, 0.25, 1.5, 0.5, 1.25, 0.75, 3.5, 3.5, 3.25, 3.75;
+  const KnownNodes costly, cheap(MeasurementModel::kCellListingCost);
+  auto wc = costly.make_workspace(), wq = cheap.make_workspace();
+  Eigen::VectorXd a(s.rows()), b(s.rows());
+  costly.log_likelihood(s, z, a, *wc);
+  cheap.log_likelihood(s, z, b, *wq);
+  EXPECT_EQ(wc->nodes_evaluated, 10u);  // cells (0, 0) and (1, 0) share two nodes
+  EXPECT_EQ(wq->nodes_evaluated, 12u);  // four per cell
+  for (Eigen::Index r = 0; r < s.rows(); ++r) {
+    const double want = s(r, 0) + 10.0 * s(r, 1);  // the bilinear blend of i + 10 j is exact
+    EXPECT_EQ(a(r), want) << "state " << r;
+    EXPECT_EQ(b(r), want) << "state " << r;
+  }
+  StateMatrix failed(1, 2);
+  failed << 1.5, 1.5;  // the failed node (2, 2) has weight 1/4
+  Eigen::VectorXd v(1);
+  cheap.log_likelihood(failed, z, v, *wq);
+  EXPECT_EQ(v(0), -std::numeric_limits<double>::infinity());
+}
 
 TEST(ModelLatticeEngine, AFailedNodeGivesMinusInfinityOnlyWhereItHasWeight) {
   const KnownNodes m;

@@ -47,6 +47,8 @@ class LocalGaussianModel final : public MeasurementModel {
   void prepare(const Measurement& z, ModelWorkspace& ws) const override;
   void exact_log_likelihood(const double* xy, std::size_t n, double* out, ModelWorkspace& ws) const override;
   void node_log_likelihood(std::span<const std::uint32_t> nodes, double* out, ModelWorkspace& ws) const override;
+  /// A node reads its record once: about one multiply-add per double.
+  double node_cost() const override { return node_bytes() / sizeof(double); }
   double node_bytes() const override {
     return static_cast<double>(stride_ * sizeof(double) + (low_rank_ ? params_.k * sizeof(std::uint32_t) : 0));
   }

@@ -12,12 +12,13 @@
 // likelihood of its cell's four nodes; so the per-step cost is bounded by the nodes the particles
 // occupy, not by their number. When the particles outnumber the nodes of their cells' bounding
 // box, every node of the box is evaluated, row by row, into a box-sized array; otherwise only the
-// touched nodes, found through a hash table sized by the state count (nothing lattice-sized is
-// allocated or cleared in a workspace). A finite state beyond the lattice takes the value at the nearest
+// touched nodes (or, for cheap nodes, each occupied cell's four), found through a table sized by
+// the state count (nothing lattice-sized is allocated or cleared in a workspace). A finite state beyond the lattice takes the value at the nearest
 // lattice point (the lattice extends well past the map, where every model already is the map edge's
 // nearest neighbourhood); non-finite states get exact_log_likelihood (-inf). A model without a
 // lattice is evaluated exactly at every state.
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <span>
 #include <string>
@@ -38,8 +39,8 @@ class ModelWorkspace {
   // lattice: a workspace costs the same on any map, and its first call clears nothing lattice-sized.
   std::vector<std::uint32_t> new_nodes;   ///< nodes the states' cells use, in first-touch order
   std::vector<double> new_values;         ///< their values
-  std::vector<std::uint32_t> node_key;    ///< open-addressing table (sparse path): node + 1, 0 = empty
-  std::vector<std::uint32_t> node_pos;    ///< per table slot: the node's position in new_nodes
+  std::vector<std::uint32_t> node_key;    ///< sparse path's table: node (or a cell's lower-left node) + 1, 0 = empty
+  std::vector<std::uint32_t> node_pos;    ///< per table slot: the node's (the cell's first node's) position in new_nodes
   std::vector<std::uint32_t> used_slots;  ///< table slots filled this call (emptied at its end)
   std::vector<std::uint32_t> corner;      ///< per state (sparse path): its 4 nodes' positions in new_nodes
   std::vector<std::int32_t> cell_i, cell_j;  ///< per state: lower-left node (i, j); cell_i -1 = off the lattice
@@ -116,6 +117,12 @@ class MeasurementModel {
   /// Bytes of precomputed model data one node's evaluation reads (its record), for the benchmarks'
   /// memory-traffic bound; 0 for a model that computes its nodes from the training pairs instead.
   virtual double node_bytes() const { return 0.0; }
+  /// About how many multiply-adds node_log_likelihood spends per node. The engine's sparse path
+  /// lists each occupied cell's four nodes without looking for the nodes adjacent cells share when
+  /// this is at most kCellListingCost (a node then costs less than the lookups). The default, for
+  /// models that compute nodes from many training pairs: costly.
+  virtual double node_cost() const { return std::numeric_limits<double>::infinity(); }
+  static constexpr double kCellListingCost = 256.0;
   /// log p(z | node) at the lattice nodes `nodes` (StateLattice::index order); only called if
   /// lattice() is non-null. out has nodes.size() entries.
   virtual void node_log_likelihood(std::span<const std::uint32_t> nodes, double* out, ModelWorkspace& ws) const;

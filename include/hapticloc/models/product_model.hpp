@@ -26,6 +26,7 @@ class ProductModel final : public MeasurementModel {
   void node_log_likelihood(std::span<const std::uint32_t> nodes, double* out, ModelWorkspace& ws) const override;
   /// The parts' records at a node of the shared lattice (0 without one: the parts count their own).
   double node_bytes() const override;
+  double node_cost() const override;  ///< the parts' sum
 
   const std::vector<MeasurementModelPtr>& parts() const { return parts_; }
   std::vector<const MeasurementModel*> components() const override {
