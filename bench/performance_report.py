@@ -43,6 +43,13 @@ def main():
       f"{cfg['max_seconds']} s are spent; the baseline: the same steps, ≥ 2, budget {cfg['baseline_max_seconds']} s. "
       f"Lattice spacing (state_grid) {cfg['state_grid']} in; `exact` is state_grid = 0, the reference path.")
     w("- A whole step is resample, inject 13 %, predict, weight (the model), estimate: `Localizer::process` on one row.")
+    cold = [x for x in j["rows"] if x.get("cold_step_ms")]
+    if cold:
+        c = max(cold, key=lambda x: x["cold_step_ms"])
+        w("- Before its first measurement each model takes one untimed step of a 75-particle filter (the baseline's "
+          "models are warm from its agreement check): the first call after a model is built brings its memory into "
+          f"cache, once per process. That cold step took {statistics.median(x['cold_step_ms'] for x in cold):.3f} ms "
+          f"(median), at most {c['cold_step_ms']:.3f} ms (`{c['model']}`, {c['path']}, {c['corpus']}).")
     if not j.get("complete", True):
         w(f"- **Interrupted run: {len(j['corpora'])} corpora done; the figures are over those only.**")
     if cfg.get("only"):

@@ -227,7 +227,8 @@ void add_bench(CLI::App& app) {
                            {"steps", a.steps},
                            {"seconds", a.seconds},
                            {"model_seconds", a.model_seconds},
-                           {"updates_per_s", a.updates_per_s}});
+                           {"updates_per_s", a.updates_per_s},
+                           {"cold_step_seconds", a.cold_step_seconds}});
     write_json(args->json, j);
   });
 }

@@ -81,6 +81,7 @@ json row_json(const std::string& corpus, const FilterBenchRow& r, const std::map
             {"filter_ms", 1e3 * std::max(0.0, per_step - model_per_step)},
             {"model_share", r.seconds > 0 ? r.model_seconds / r.seconds : 0.0},
             {"node_bytes_per_step", r.node_bytes_per_step}};
+  if (r.cold_step_seconds > 0.0) j["cold_step_ms"] = 1e3 * r.cold_step_seconds;
   const auto bw = bandwidth.find(r.particles);
   if (bw != bandwidth.end() && bw->second > 0 && per_step > 0)
     j["bandwidth_fraction"] =

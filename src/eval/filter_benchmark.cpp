@@ -64,6 +64,16 @@ FilterBenchRow time_filter(const MeasurementModelPtr& model, const HapticMap& ma
   return row;
 }
 
+// One untimed step of a kWarmUpParticles filter over the model (FilterBenchRow::cold_step_seconds).
+double warm_up(const MeasurementModelPtr& model, const HapticMap& map, const Corpus& log, LocalizerOptions options) {
+  options.filter.particles = kWarmUpParticles;
+  Localizer loc(model, map.bounds(), options);
+  const LogRow row = log.row(0);
+  const auto t0 = std::chrono::steady_clock::now();
+  loc.process(row);
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
 }  // namespace
 
 FilterBenchResult bench_filter(std::shared_ptr<const HapticMap> map, const Corpus& log, const FilterBenchConfig& cfg,
@@ -83,13 +93,17 @@ FilterBenchResult bench_filter(std::shared_ptr<const HapticMap> map, const Corpu
     exact.state_grid = 0.0;
     const MeasurementModelPtr fast = make_model(name, map, cfg.model);
     const MeasurementModelPtr reference = cfg.exact_baseline ? make_model(name, map, exact) : nullptr;
+    const double cold_fast = warm_up(fast, *map, log, cfg.localizer);
+    const double cold_reference = reference ? warm_up(reference, *map, log, cfg.localizer) : 0.0;
     for (std::size_t n : cfg.particles) {
       out.rows.push_back(time_filter(fast, *map, log, cfg.localizer, n, cfg));
       out.rows.back().lattice = cfg.model.state_grid != 0.0;
+      if (n == cfg.particles.front()) out.rows.back().cold_step_seconds = cold_fast;
       if (progress) progress(out.rows.size(), total);
       if (reference) {
         out.rows.push_back(time_filter(reference, *map, log, cfg.localizer, n, cfg));
         out.rows.back().lattice = false;
+        if (n == cfg.particles.front()) out.rows.back().cold_step_seconds = cold_reference;
         if (progress) progress(out.rows.size(), total);
       }
     }

@@ -1,5 +1,6 @@
 // bench_filter: every (model, particle count, path) is measured over the requested steps, the exact
-// baseline is the state_grid = 0 model, and the log's sample rate is read from its timestamps.
+// baseline is the state_grid = 0 model, each model's untimed warm-up step is reported once, and the
+// log's sample rate is read from its timestamps.
 #include <gtest/gtest.h>
 
 #include "hapticloc/core/error.hpp"
@@ -28,6 +29,11 @@ TEST(FilterBenchmark, MeasuresEveryModelCountAndPath) {
     EXPECT_EQ(row.model, i < 4 ? "proprio" : "tactile-gmm");
     EXPECT_EQ(row.steps, 7u);
     EXPECT_GT(row.updates_per_s, 0.0);
+    // The untimed warm-up step is reported once per model and path, on its first particle count.
+    if (row.particles == 10u)
+      EXPECT_GT(row.cold_step_seconds, 0.0) << row.model << " lattice " << row.lattice;
+    else
+      EXPECT_EQ(row.cold_step_seconds, 0.0) << row.model << " lattice " << row.lattice;
     // The records read: proprio's lattice nodes (3 channels: 10 coefficients, 80 B a node), at most
     // the 4 corners of every particle's cell; none on the exact path or for the mixture.
     if (row.lattice && row.model == "proprio") {

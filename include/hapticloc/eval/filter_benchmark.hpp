@@ -3,7 +3,10 @@
 // real or simulated log, per model and particle count, on the state lattice and on the exact path
 // (the baseline, measured in the same run), plus the log's own sample rate: updates/s over rows/s is
 // the real-time factor. Each row also says how much of the step was the measurement model's
-// log_likelihood (timed alone on the same particle sets in a replay; the rest is the filter's own work). The library side of
+// log_likelihood (timed alone on the same particle sets in a replay; the rest is the filter's own work).
+// Each model is warmed by one untimed step before its first measurement, as the NumPy baseline's
+// models are by its agreement check: the first call after a model is built pays for its memory
+// coming into cache once per process, which 100 timed steps would otherwise count. The library side of
 // `hapticloc bench`; eval/bench_matrix.hpp runs it over a matrix of corpora; Google Benchmark
 // (bench/) covers single model calls.
 #include <functional>
@@ -40,7 +43,14 @@ struct FilterBenchRow {
   /// nodes evaluated, mean over the replayed steps); 0 where the model has none.
   double node_bytes_per_step = 0.0;
   double updates_per_s = 0.0;
+  /// The untimed warm-up before a model's first measurement: one step of a kWarmUpParticles
+  /// filter on the log's first row, the first call after the model is built (its memory still
+  /// cold). Set on that first row of each model and path, 0 on the others.
+  double cold_step_seconds = 0.0;
 };
+
+/// Particles of the warm-up step (FilterBenchRow::cold_step_seconds).
+inline constexpr std::size_t kWarmUpParticles = 75;
 
 struct FilterBenchResult {
   std::vector<FilterBenchRow> rows;
