@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <vector>
 
 #include "hapticloc/core/simd.hpp"
 
@@ -53,27 +54,76 @@ void second_moments(const double* xy, const double* wv, std::size_t n, double mx
 }
 }  // namespace
 
-Estimate estimate_from_weights(const StateMatrix& particles, const Eigen::Ref<const Eigen::VectorXd>& wv) {
+WeightedMoments weighted_moments(const double* xy, const double* w, std::size_t n, std::size_t first) {
+  WeightedMoments m;
+  if (n == 0) return m;
+  const Sums s = first_moments(xy, w, n);
+  m.sw = s.sw;
+  m.s2 = s.s2;
+  m.wx = s.mx;
+  m.wy = s.my;
+  m.best = s.best;
+  std::size_t arg = 0;  // the first particle of the largest weight
+  while (arg + 1 < n && !(w[arg] == s.best)) ++arg;
+  m.arg = first + arg;
+  if (!(s.sw > 0.0)) return m;
+  m.mean_x = s.mx / s.sw;
+  m.mean_y = s.my / s.sw;
+  second_moments(xy, w, n, m.mean_x, m.mean_y, m.sxx, m.sxy, m.syy);
+  return m;
+}
+
+Estimate combine_moments(const StateMatrix& particles, std::span<const WeightedMoments> blocks) {
   Estimate e;
-  const Eigen::Index n = particles.rows();
-  if (n == 0 || wv.size() != n) return e;
-  // Weights renormalized here, so slightly unnormalized input is fine.
-  const double* xy = particles.data();
-  const auto count = static_cast<std::size_t>(n);
-  const Sums m = first_moments(xy, wv.data(), count);
-  if (!(m.sw > 0.0)) return e;
-  const double mx = m.mx / m.sw, my = m.my / m.sw;
+  double sw = 0.0, s2 = 0.0, wx = 0.0, wy = 0.0, best = -std::numeric_limits<double>::infinity();
+  std::size_t arg = 0;
+  for (const WeightedMoments& b : blocks) {
+    if (!(b.sw > 0.0)) continue;  // no weight: nothing to add (and its mean is undefined)
+    sw += b.sw;
+    s2 += b.s2;
+    wx += b.wx;
+    wy += b.wy;
+    if (b.best > best) best = b.best, arg = b.arg;  // strict: the first block of the largest
+  }
+  if (!(sw > 0.0)) return e;
+  const double mx = wx / sw, my = wy / sw;  // one block: its own mean, bit for bit
   double sxx = 0.0, sxy = 0.0, syy = 0.0;
-  second_moments(xy, wv.data(), count, mx, my, sxx, sxy, syy);
-  Eigen::Index arg = 0;  // the first particle of the largest weight
-  while (arg + 1 < n && !(wv[arg] == m.best)) ++arg;
+  for (const WeightedMoments& b : blocks) {
+    if (!(b.sw > 0.0)) continue;
+    const double dx = b.mean_x - mx, dy = b.mean_y - my;
+    sxx += b.sxx + b.sw * dx * dx;
+    sxy += b.sxy + b.sw * dx * dy;
+    syy += b.syy + b.sw * dy * dy;
+  }
   e.mean = {mx, my};
-  e.cov_xx = sxx / m.sw;
-  e.cov_xy = sxy / m.sw;
-  e.cov_yy = syy / m.sw;
-  e.max_weight = {particles(arg, 0), particles(arg, 1)};
-  e.ess = m.s2 > 0.0 ? (m.sw * m.sw) / m.s2 : 0.0;
+  e.cov_xx = sxx / sw;
+  e.cov_xy = sxy / sw;
+  e.cov_yy = syy / sw;
+  e.max_weight = {particles(static_cast<Eigen::Index>(arg), 0), particles(static_cast<Eigen::Index>(arg), 1)};
+  e.ess = s2 > 0.0 ? (sw * sw) / s2 : 0.0;
   return e;
+}
+
+Estimate estimate_from_weights(const StateMatrix& particles, const Eigen::Ref<const Eigen::VectorXd>& wv) {
+  const auto n = static_cast<std::size_t>(particles.rows());
+  if (n == 0 || static_cast<std::size_t>(wv.size()) != n) return {};
+  // Weights renormalized here, so slightly unnormalized input is fine.
+  constexpr std::size_t kMaxBlocks = 64;
+  WeightedMoments local[kMaxBlocks];
+  const std::size_t blocks = (n + kMomentBlock - 1) / kMomentBlock;
+  if (blocks > kMaxBlocks) {  // beyond 64 blocks the sums go to the heap
+    std::vector<WeightedMoments> all(blocks);
+    for (std::size_t b = 0; b < blocks; ++b) {
+      const std::size_t lo = b * kMomentBlock, len = std::min(kMomentBlock, n - lo);
+      all[b] = weighted_moments(particles.data() + 2 * lo, wv.data() + lo, len, lo);
+    }
+    return combine_moments(particles, all);
+  }
+  for (std::size_t b = 0; b < blocks; ++b) {
+    const std::size_t lo = b * kMomentBlock, len = std::min(kMomentBlock, n - lo);
+    local[b] = weighted_moments(particles.data() + 2 * lo, wv.data() + lo, len, lo);
+  }
+  return combine_moments(particles, std::span<const WeightedMoments>(local, blocks));
 }
 
 }  // namespace hapticloc

@@ -39,6 +39,7 @@ ParticleFilter::ParticleFilter(MeasurementModelPtr model, Box2 prior, FilterConf
   pick_.resize(config_.particles);
   block_sum_.resize((config_.particles + kBlock - 1) / kBlock);
   block_run_.resize(block_sum_.size());
+  block_moments_.resize(block_sum_.size());
   reset();
 }
 
@@ -149,6 +150,9 @@ Estimate ParticleFilter::step(Point2 u, const Measurement& z) {
       w = log_lik_.segment(lo, len).array() - mx;
       exp_inplace(w.data(), static_cast<std::size_t>(len));
       block_sum_[static_cast<std::size_t>(b)] = w.sum();
+      // The estimate's sums of this block while its weights and states are in cache.
+      block_moments_[static_cast<std::size_t>(b)] = weighted_moments(
+          particles_.data() + 2 * lo, w.data(), static_cast<std::size_t>(len), static_cast<std::size_t>(lo));
     });
     w_sum_ = block_sum_[0];  // >= 1: the maximum contributes exp(0)
     for (long b = 1; b < blocks; ++b) w_sum_ += block_sum_[static_cast<std::size_t>(b)];
@@ -160,8 +164,9 @@ Estimate ParticleFilter::step(Point2 u, const Measurement& z) {
     log_w_stale_ = false;
     w_.setConstant(1.0);
     w_sum_ = static_cast<double>(n);
+    moments_of_weights();
   }
-  Estimate e = estimate_from_weights(particles_, w_);
+  Estimate e = combine_moments(particles_, block_moments_);
   e.log_evidence = evidence;
   if (!(evidence > kNegInf)) {
     // Every likelihood underflowed: keep the predicted particles with equal weights rather than
@@ -191,7 +196,17 @@ Estimate ParticleFilter::finish_estimate() {
   log_weights();  // materialize before reading log_w_
   w_ = log_w_.array().exp();
   w_sum_ = w_.sum();
-  return estimate_from_weights(particles_, w_);
+  moments_of_weights();
+  return combine_moments(particles_, block_moments_);
+}
+
+void ParticleFilter::moments_of_weights() {
+  const std::size_t n = config_.particles;
+  const auto blocks = static_cast<long>(block_moments_.size());
+  parallel_for(blocks, config_.threads, [&](long b) {
+    const std::size_t lo = static_cast<std::size_t>(b) * kBlock, len = std::min(kBlock, n - lo);
+    block_moments_[static_cast<std::size_t>(b)] = weighted_moments(particles_.data() + 2 * lo, w_.data() + lo, len, lo);
+  });
 }
 
 }  // namespace hapticloc

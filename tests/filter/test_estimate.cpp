@@ -99,5 +99,51 @@ TEST(EstimateFromParticles, EqualWeightsGiveTheSampleMoments) {
   EXPECT_NEAR(e.ess, 200.0, 1e-9);
 }
 
+// Over several blocks (kMomentBlock particles each) the blocks' centred sums, shifted to the overall
+// mean, give the covariance of one centred pass over the set; the belief far from the origin (mean
+// 1e3, spread 1e-3) is where an uncentred sum would cancel. The first of tied largest weights across
+// a block boundary is the one reported, and a block without weight adds nothing.
+TEST(EstimateFromWeights, BlocksCombineToTheMomentsOfOnePass) {
+  const auto n = static_cast<Eigen::Index>(3 * kMomentBlock + 101);
+  Rng rng(9);
+  std::normal_distribution<double> g(0.0, 1e-3);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  StateMatrix p(n, 2);
+  Eigen::VectorXd w(n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    p(i, 0) = 1e3 + g(rng);
+    p(i, 1) = -2e3 + g(rng) + 0.5 * (p(i, 0) - 1e3);
+    w(i) = u(rng);
+  }
+  w.segment(static_cast<Eigen::Index>(kMomentBlock), static_cast<Eigen::Index>(kMomentBlock)).setZero();  // block 1
+  const auto first = static_cast<Eigen::Index>(kMomentBlock - 1), second = static_cast<Eigen::Index>(2 * kMomentBlock);
+  w(first) = 2.0;   // last particle of block 0
+  w(second) = 2.0;  // first of block 2: a later tie
+  long double sw = 0, mx = 0, my = 0;
+  for (Eigen::Index i = 0; i < n; ++i) sw += w(i), mx += w(i) * p(i, 0), my += w(i) * p(i, 1);
+  mx /= sw, my /= sw;
+  long double sxx = 0, sxy = 0, syy = 0;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const long double dx = p(i, 0) - mx, dy = p(i, 1) - my;
+    sxx += w(i) * dx * dx, sxy += w(i) * dx * dy, syy += w(i) * dy * dy;
+  }
+  const Estimate e = estimate_from_weights(p, w);
+  EXPECT_NEAR(e.mean.x, static_cast<double>(mx), 1e-12 * 1e3);
+  EXPECT_NEAR(e.mean.y, static_cast<double>(my), 1e-12 * 2e3);
+  EXPECT_NEAR(e.cov_xx, static_cast<double>(sxx / sw), 1e-9 * static_cast<double>(sxx / sw));
+  EXPECT_NEAR(e.cov_xy, static_cast<double>(sxy / sw), 1e-9 * static_cast<double>(sxx / sw));
+  EXPECT_NEAR(e.cov_yy, static_cast<double>(syy / sw), 1e-9 * static_cast<double>(syy / sw));
+  EXPECT_EQ(e.max_weight.x, p(first, 0));
+  // One block: exactly the two-pass moments of that block alone.
+  const StateMatrix head = p.topRows(static_cast<Eigen::Index>(kMomentBlock));
+  const Eigen::VectorXd wh = w.head(static_cast<Eigen::Index>(kMomentBlock));
+  const WeightedMoments m = weighted_moments(head.data(), wh.data(), kMomentBlock, 0);
+  const Estimate one = estimate_from_weights(head, wh);
+  EXPECT_EQ(one.mean.x, m.wx / m.sw);
+  EXPECT_EQ(one.cov_xx, m.sxx / m.sw);
+  EXPECT_EQ(one.cov_xy, m.sxy / m.sw);
+  EXPECT_EQ(one.ess, m.sw * m.sw / m.s2);
+}
+
 }  // namespace
 }  // namespace hapticloc

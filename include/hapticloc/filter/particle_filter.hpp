@@ -30,6 +30,7 @@ struct FilterConfig {
 class ParticleFilter {
  public:
   static constexpr std::size_t kBlock = 4096;  ///< particles per random stream
+  static_assert(kBlock == kMomentBlock, "the estimate's blocks are the filter's");
 
   /// `prior` is the region particles are drawn from at reset and at injection.
   ParticleFilter(MeasurementModelPtr model, Box2 prior, FilterConfig config);
@@ -65,6 +66,7 @@ class ParticleFilter {
   void predict(Point2 u, std::uint64_t step_seed);
   void resample_and_predict(Point2 u, std::uint64_t step_seed);
   Estimate finish_estimate();
+  void moments_of_weights();  ///< block_moments_ from w_
 
   MeasurementModelPtr model_;
   std::unique_ptr<ModelWorkspace> ws_;
@@ -81,6 +83,7 @@ class ParticleFilter {
   mutable bool log_w_stale_ = false;
   std::vector<std::uint32_t> pick_;       ///< resampling's scratch
   std::vector<std::uint32_t> block_run_;  ///< per block: the running maximum of pick_ before it
+  std::vector<WeightedMoments> block_moments_;  ///< per block: the estimate's sums of w_
   std::size_t underflows_ = 0;
   bool fresh_ = true, resampled_ = false;
 };
