@@ -110,20 +110,15 @@ Estimate estimate_from_weights(const StateMatrix& particles, const Eigen::Ref<co
   // Weights renormalized here, so slightly unnormalized input is fine.
   constexpr std::size_t kMaxBlocks = 64;
   WeightedMoments local[kMaxBlocks];
+  std::vector<WeightedMoments> heap;  // beyond 64 blocks
   const std::size_t blocks = (n + kMomentBlock - 1) / kMomentBlock;
-  if (blocks > kMaxBlocks) {  // beyond 64 blocks the sums go to the heap
-    std::vector<WeightedMoments> all(blocks);
-    for (std::size_t b = 0; b < blocks; ++b) {
-      const std::size_t lo = b * kMomentBlock, len = std::min(kMomentBlock, n - lo);
-      all[b] = weighted_moments(particles.data() + 2 * lo, wv.data() + lo, len, lo);
-    }
-    return combine_moments(particles, all);
-  }
+  if (blocks > kMaxBlocks) heap.resize(blocks);
+  WeightedMoments* sums = blocks > kMaxBlocks ? heap.data() : local;
   for (std::size_t b = 0; b < blocks; ++b) {
     const std::size_t lo = b * kMomentBlock, len = std::min(kMomentBlock, n - lo);
-    local[b] = weighted_moments(particles.data() + 2 * lo, wv.data() + lo, len, lo);
+    sums[b] = weighted_moments(particles.data() + 2 * lo, wv.data() + lo, len, lo);
   }
-  return combine_moments(particles, std::span<const WeightedMoments>(local, blocks));
+  return combine_moments(particles, std::span<const WeightedMoments>(sums, blocks));
 }
 
 }  // namespace hapticloc
