@@ -13,10 +13,10 @@
 // occupy, not by their number. When the particles outnumber the nodes of their cells' bounding
 // box, every node of the box is evaluated, row by row, into a box-sized array; otherwise only the
 // touched nodes (or, for cheap nodes, each occupied cell's four), found through a table sized by
-// the state count (nothing lattice-sized is allocated or cleared in a workspace). A finite state beyond the lattice takes the value at the nearest
-// lattice point (the lattice extends well past the map, where every model already is the map edge's
-// nearest neighbourhood); non-finite states get exact_log_likelihood (-inf). A model without a
-// lattice is evaluated exactly at every state.
+// the state count (nothing lattice-sized is allocated or cleared in a workspace). A finite state
+// beyond the lattice takes the value at the nearest lattice point (the lattice extends well past
+// the map, where every model already is the map edge's nearest neighbourhood); non-finite states
+// get exact_log_likelihood (-inf). A model without a lattice is evaluated exactly at every state.
 #include <cstdint>
 #include <limits>
 #include <memory>
