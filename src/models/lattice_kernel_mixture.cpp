@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <numeric>
 
@@ -32,6 +33,9 @@ constexpr double kUnderflow = 1e-280;
 constexpr double kMaxScaled = 1e15;
 // log_space_value's terms are clamped at exp(-kLogSpaceFloor) of the best: a normal double.
 constexpr double kLogSpaceFloor = 700.0;
+// Spans of at least this many nodes take correlate_row's x-blur (the engine's dense box); shorter
+// ones, as the sparse path's runs, the per-node dot.
+constexpr long kMinCorrelateSpan = 32;
 
 // dz2[j] = sum_c (zq[c] - zt[c * stride + j])^2 for j < len: channel-major, so the inner loop runs
 // over pairs in SIMD lanes.
@@ -57,6 +61,82 @@ double dot(const double* a, const double* b, long n) {
 #pragma omp simd reduction(+ : acc)
   for (long i = 0; i < n; ++i) acc += a[i] * b[i];
   return acc;
+}
+
+// acc[x] += sum over r < rows of w[r] rb[r * stride + x], for x < len: the y-blur of a run of nodes.
+// Each x adds its rows in order r = 0, 1, ..., as a pass per row would (the same sums bit for bit),
+// but a chunk of x stays in registers across the rows instead of a load and store per row.
+HAPTICLOC_SIMD_CLONES_NO_FMA
+void accumulate_rows(const double* rb, std::size_t stride, const double* w, long rows, double* acc, std::size_t len) {
+  // Four 4-lane accumulators (GCC vector types: one AVX2 register each, two SSE2 ones in the
+  // baseline clone), so the lanes run over x, never across rows.
+  typedef double v4 __attribute__((vector_size(32)));
+  constexpr std::size_t kLanes = 4, kChunk = 4 * kLanes;
+  std::size_t x0 = 0;
+  for (; x0 + kChunk <= len; x0 += kChunk) {
+    v4 a0, a1, a2, a3;  // named, not an array: GCC keeps them in registers
+    std::memcpy(&a0, acc + x0, sizeof a0);
+    std::memcpy(&a1, acc + x0 + kLanes, sizeof a1);
+    std::memcpy(&a2, acc + x0 + 2 * kLanes, sizeof a2);
+    std::memcpy(&a3, acc + x0 + 3 * kLanes, sizeof a3);
+    const double* p = rb + x0;
+    for (long r = 0; r < rows; ++r, p += stride) {
+      const v4 wr = {w[r], w[r], w[r], w[r]};
+      v4 v0, v1, v2, v3;
+      std::memcpy(&v0, p, sizeof v0);
+      std::memcpy(&v1, p + kLanes, sizeof v1);
+      std::memcpy(&v2, p + 2 * kLanes, sizeof v2);
+      std::memcpy(&v3, p + 3 * kLanes, sizeof v3);
+      a0 += wr * v0;
+      a1 += wr * v1;
+      a2 += wr * v2;
+      a3 += wr * v3;
+    }
+    std::memcpy(acc + x0, &a0, sizeof a0);
+    std::memcpy(acc + x0 + kLanes, &a1, sizeof a1);
+    std::memcpy(acc + x0 + 2 * kLanes, &a2, sizeof a2);
+    std::memcpy(acc + x0 + 3 * kLanes, &a3, sizeof a3);
+  }
+  for (long r = 0; r < rows; ++r) {
+    const double wr = w[r];
+    const double* p = rb + static_cast<std::size_t>(r) * stride;
+    for (std::size_t x = x0; x < len; ++x) acc[x] += wr * p[x];
+  }
+}
+
+// out[x] = sum over k < taps of w[k] c[x + k], for x < len, each sum in order k = 0, 1, ...: the x-blurs
+// of a run of nodes whose windows lie inside the lattice row (c is the cell of the first node's window
+// start). Lanes over x, like accumulate_rows; the order differs from dot's lanes by rounding only.
+HAPTICLOC_SIMD_CLONES_NO_FMA
+void correlate_row(const double* c, const double* w, long taps, double* out, std::size_t len) {
+  typedef double v4 __attribute__((vector_size(32)));
+  constexpr std::size_t kLanes = 4, kChunk = 4 * kLanes;
+  std::size_t x0 = 0;
+  for (; x0 + kChunk <= len; x0 += kChunk) {
+    v4 a0 = {0, 0, 0, 0}, a1 = a0, a2 = a0, a3 = a0;
+    const double* p = c + x0;
+    for (long k = 0; k < taps; ++k, ++p) {
+      const v4 wk = {w[k], w[k], w[k], w[k]};
+      v4 v0, v1, v2, v3;
+      std::memcpy(&v0, p, sizeof v0);
+      std::memcpy(&v1, p + kLanes, sizeof v1);
+      std::memcpy(&v2, p + 2 * kLanes, sizeof v2);
+      std::memcpy(&v3, p + 3 * kLanes, sizeof v3);
+      a0 += wk * v0;
+      a1 += wk * v1;
+      a2 += wk * v2;
+      a3 += wk * v3;
+    }
+    std::memcpy(out + x0, &a0, sizeof a0);
+    std::memcpy(out + x0 + kLanes, &a1, sizeof a1);
+    std::memcpy(out + x0 + 2 * kLanes, &a2, sizeof a2);
+    std::memcpy(out + x0 + 3 * kLanes, &a3, sizeof a3);
+  }
+  for (std::size_t x = x0; x < len; ++x) {
+    double a = 0.0;
+    for (long k = 0; k < taps; ++k) a += w[k] * c[x + static_cast<std::size_t>(k)];
+    out[x] = a;
+  }
 }
 
 // psi[j] <- exp(max(ref - dz2[j], -kPsiFloor)): psi / exp(-ref), as exp(t / 8)^8, the exp on 8 float
@@ -194,6 +274,8 @@ LatticeKernelMixture::Scratch LatticeKernelMixture::make_scratch() const {
   s.row_blur.assign(lattice_.nodes(), 0.0);
   s.row_ref.assign(lattice_.nodes(), kInf);
   s.run_acc.assign(3 * static_cast<std::size_t>(lattice_.nx), 0.0);
+  s.run_num.assign(static_cast<std::size_t>(lattice_.nx), 0.0);
+  s.run_ref.assign(static_cast<std::size_t>(lattice_.nx), 0.0);
   s.row_stamp.assign(lattice_.nodes(), 0);
   s.span_lo.assign(static_cast<std::size_t>(lattice_.ny), 0);
   s.span_hi.assign(static_cast<std::size_t>(lattice_.ny), 0);
@@ -279,19 +361,45 @@ void LatticeKernelMixture::row_span(long y, long xa, long len, Scratch& s) const
     shared = shared && (s.block_ref[b] == kCommonRef || s.block_ref[b] == kInf);
   }
   const std::size_t key0 = lattice_.index(xa, y);
+  // A long shared span: the x-blurs of its nodes whose windows lie inside the row in one pass with
+  // lanes over x (correlate_row); the nodes near the row's ends below, as before.
+  long va = xa, vb = xa;  // [va, vb): computed by correlate_row
+  if (shared && len >= kMinCorrelateSpan) {
+    va = std::max(xa, half_);
+    vb = std::max(va, std::min(xa + len, lattice_.nx - half_));
+    if (vb > va)
+      correlate_row(s.cell_psi.data() + lattice_.index(va - half_, y), weights_.data(), 2 * half_ + 1,
+                    s.row_blur.data() + lattice_.index(va, y), static_cast<std::size_t>(vb - va));
+  }
+  if (!shared) {
+    for (long x = 0; x < len; ++x)
+      if (s.row_stamp[key0 + static_cast<std::size_t>(x)] != s.epoch) column_blur(xa + x, y, y, s);
+    return;
+  }
+  // Node xn's window [l, h] and its block columns [bl, bh], followed as xn steps right (no division
+  // per node): l grows once xn > H, h while xn + H < nx.
+  const double* bref = s.block_ref.data() + by * nbx_;
+  long l = std::max(0L, xa - half_), h = std::min(lattice_.nx - 1, xa + half_);
+  long bl = l / block_, lr = l % block_, bh = h / block_, hr = h % block_;
   for (long x = 0; x < len; ++x) {
-    const std::size_t key = key0 + static_cast<std::size_t>(x);
-    if (s.row_stamp[key] == s.epoch) continue;
     const long xn = xa + x;
-    if (!shared) {
-      column_blur(xn, y, y, s);
-      continue;
+    if (x > 0) {
+      if (xn - half_ > 0) {
+        ++l;
+        if (++lr == block_) lr = 0, ++bl;
+      }
+      if (xn + half_ < lattice_.nx) {
+        ++h;
+        if (++hr == block_) hr = 0, ++bh;
+      }
     }
-    const long l = std::max(0L, xn - half_), h = std::min(lattice_.nx - 1, xn + half_);
-    double ref = kInf;  // as column_blur: kCommonRef if a block of this window holds pairs, else +inf and 0
-    for (long bx = l / block_; bx <= h / block_; ++bx) ref = std::min(ref, s.block_ref[static_cast<std::size_t>(by * nbx_ + bx)]);
+    const std::size_t key = key0 + static_cast<std::size_t>(x);
+    const bool blurred = xn >= va && xn < vb;
+    if (s.row_stamp[key] == s.epoch && !blurred) continue;
+    double ref = bref[bl];  // as column_blur: kCommonRef if a block of this window holds pairs, else +inf and 0
+    for (long bx = bl + 1; bx <= bh; ++bx) ref = std::min(ref, bref[bx]);
     s.row_stamp[key] = s.epoch;
-    s.row_blur[key] = ref == kCommonRef ? window_dot(y, xn, l, h, s) : 0.0;
+    if (!blurred) s.row_blur[key] = ref == kCommonRef ? window_dot(y, xn, l, h, s) : 0.0;  // else 0 where ref = +inf: no pair
     s.row_ref[key] = ref;
   }
 }
@@ -415,7 +523,6 @@ void LatticeKernelMixture::row_run(long xa, long yn, long len, double* out, Scra
   double* acc = s.run_acc.data();
   std::fill_n(acc, 3 * L, 0.0);
   for (long y = ylo; y <= yhi; ++y) {
-    const std::size_t key0 = lattice_.index(xa, y);
     // Row y's x-blurs over [span_lo, span_hi) are known this call: the dense box asks for the same
     // columns at every node row, so each window row is checked once, not once per node row.
     const auto yy = static_cast<std::size_t>(y);
@@ -432,15 +539,21 @@ void LatticeKernelMixture::row_run(long xa, long yn, long len, double* out, Scra
       }
       s.span_epoch[yy] = s.epoch;
     }
-    const double w = weights_[static_cast<std::size_t>(y - yn + half_)];
-    double* a = acc + static_cast<std::size_t>(y / block_ - bya) * L;
-    const double* rb = s.row_blur.data() + key0;
-    for (std::size_t x = 0; x < L; ++x) a[x] += w * rb[x];
   }
+  // Then the y-blur, per block row (its own accumulator), the rows in order.
+  for (long by = bya; by <= byb; ++by) {
+    const long y0 = std::max(ylo, by * block_), y1 = std::min(yhi, by * block_ + block_ - 1);
+    accumulate_rows(s.row_blur.data() + lattice_.index(xa, y0), static_cast<std::size_t>(lattice_.nx),
+                    weights_.data() + (y0 - yn + half_), y1 - y0 + 1, acc + static_cast<std::size_t>(by - bya) * L, L);
+  }
+  // Each node's sum over its block rows (num, relative to exp(-R)), then the logs of the row's sums
+  // at once: on libmvec's lanes for a long run (the dense box), else std::log per node.
+  double* num = s.run_num.data();
+  double* ref = s.run_ref.data();
   for (std::size_t x = 0; x < L; ++x) {
     const long xn = xa + static_cast<long>(x);
     const double den = den_[lattice_.index(xn, yn)];
-    double refs[3], R = kInf, num = 0.0;
+    double refs[3], R = kInf, sum = 0.0;
     for (long b = 0; b <= byb - bya; ++b) {
       refs[b] = s.row_ref[lattice_.index(xn, std::max(ylo, (bya + b) * block_))];
       R = std::min(R, refs[b]);
@@ -448,18 +561,29 @@ void LatticeKernelMixture::row_run(long xa, long yn, long len, double* out, Scra
     if (den > 0.0 && R < kInf)
       for (long b = 0; b <= byb - bya; ++b) {
         const double e = refs[b] - R;
-        if (e < kMaxExponent) num += (e == 0.0 ? 1.0 : std::exp(-e)) * acc[static_cast<std::size_t>(b) * L + x];
+        if (e < kMaxExponent) sum += (e == 0.0 ? 1.0 : std::exp(-e)) * acc[static_cast<std::size_t>(b) * L + x];
       }
+    num[x] = sum;
+    ref[x] = R;
+    // The fallbacks' sums are not used: 1 keeps their logs finite.
+    out[x] = den > 0.0 && sum > kUnderflow * den ? sum : 1.0;
+  }
+  if (len >= kMinCorrelateSpan) {
+    log_inplace(out, L);
+  } else {
+    for (std::size_t x = 0; x < L; ++x) out[x] = std::log(out[x]);
+  }
+  for (std::size_t x = 0; x < L; ++x) {
+    const long xn = xa + static_cast<long>(x);
+    const double den = den_[lattice_.index(xn, yn)];
     if (!(den > 0.0)) {
       out[x] = exact_.log_density(lattice_.node(xn, yn), s.z, s.exact);
-      continue;
-    }
-    if (!(num > kUnderflow * den)) {
+    } else if (!(num[x] > kUnderflow * den)) {
       out[x] = log_space_value(xn, yn, s);
-      continue;
+    } else {
+      const double v = exact_.log_norm() - ref[x] + out[x] - log_den_[lattice_.index(xn, yn)];
+      out[x] = std::isfinite(v) ? v : kNegInf;
     }
-    const double v = exact_.log_norm() - R + std::log(num) - log_den_[lattice_.index(xn, yn)];
-    out[x] = std::isfinite(v) ? v : kNegInf;
   }
 }
 

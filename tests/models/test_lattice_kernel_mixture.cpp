@@ -9,6 +9,7 @@
 #include <cmath>
 #include <initializer_list>
 #include <limits>
+#include <span>
 #include <utility>
 #include <vector>
 
@@ -133,6 +134,47 @@ TEST_P(LatticeKernelMixtureTest, StaysWithinTheRoundingBoundOfExactEq9) {
     const double ref = mix.exact().log_density(x, z.data(), es);
     EXPECT_LE(std::abs(out[k] - ref), bound) << "at " << x.x << ", " << x.y;
   }
+}
+
+// Whole lattice rows (the engine's dense box asks for these) take row_run's long-span path: the
+// x-blurs with lanes over the row's nodes and the logs on vector lanes. Each value must be the
+// node asked for alone (node_value's per-node dots) to rounding, and the brute-force sum.
+TEST_P(LatticeKernelMixtureTest, WholeRowsEqualTheNodesAskedForOneByOne) {
+  const auto [h, st] = GetParam();
+  const Fixture f = make(43, h, st);
+  const LatticeKernelMixture mix(ExactKernelMixture(f.map, f.ch, {}, f.p), f.lat);
+  ASSERT_GE(f.lat.nx, 4 * mix.half_window());  // rows long enough for interior and edge nodes
+  auto rows = mix.make_scratch(), one = mix.make_scratch();
+  Rng rng(5);
+  int compared = 0, brute = 0;
+  for (Point2 at : {testing::true_state(), testing::flat_state(), Point2{1.4, 0.6}}) {
+    const std::vector<double> z = measurement_at(f, at, rng);
+    mix.prepare(z.data(), rows);
+    const std::vector<std::uint32_t> nodes = node_grid(f.lat, 1, 11);
+    std::vector<double> out(nodes.size());
+    mix.at_nodes(nodes, out.data(), rows);
+    for (std::size_t k = 0; k < nodes.size(); ++k) {
+      mix.prepare(z.data(), one);  // a fresh call per node: nothing cached from its neighbours
+      double v = 0.0;
+      mix.at_nodes(std::span<const std::uint32_t>(&nodes[k], 1), &v, one);
+      const long xn = static_cast<long>(nodes[k] % static_cast<std::uint32_t>(f.lat.nx));
+      const long yn = static_cast<long>(nodes[k] / static_cast<std::uint32_t>(f.lat.nx));
+      if (std::isinf(v)) {
+        EXPECT_EQ(out[k], v) << "node " << xn << ", " << yn;
+      } else {
+        EXPECT_NEAR(out[k], v, 1e-12 * std::max(1.0, std::abs(v))) << "node " << xn << ", " << yn;
+        ++compared;
+      }
+      if (k % 13 == 0) {
+        const double ref = brute_rounded(f, xn, yn, z);
+        if (!std::isfinite(ref)) continue;
+        EXPECT_NEAR(out[k], ref, 1e-5 * std::max(1.0, std::abs(ref))) << "node " << xn << ", " << yn;
+        ++brute;
+      }
+    }
+  }
+  EXPECT_GT(compared, 1000);
+  EXPECT_GT(brute, 50);
 }
 
 INSTANTIATE_TEST_SUITE_P(SpacingsAndKernels, LatticeKernelMixtureTest,

@@ -51,6 +51,7 @@ class LatticeKernelMixture {
     std::vector<double> row_blur;             // per node: the x-blur of its row (see column_blur)
     std::vector<double> row_ref;              // per node: the reference row_blur is relative to
     std::vector<double> run_acc;              // 3 x nx: per block row, the y-blur of a run of nodes
+    std::vector<double> run_num, run_ref;     // nx: a run's sums and their references (row_run)
     std::vector<std::uint32_t> row_stamp;
     std::vector<long> span_lo, span_hi;       // per lattice row: x-blurs known over [lo, hi) (row_run)
     std::vector<std::uint32_t> span_epoch;
