@@ -89,9 +89,17 @@ OnOffMixtureModel::OnOffMixtureModel(std::shared_ptr<const HapticMap> map, std::
     s.off_lower = gauss.factor().triangularView<Eigen::Lower>();
     s.off_log_c = -0.5 * (gauss.log_det() + static_cast<double>(g.channels.size()) * log2pi);
     ExactKernelMixture exact(map_, g.channels, std::move(on_rows), p);
-    if (lattice_)
+    if (lattice_) {
       s.on_lattice.emplace(std::move(exact), *lattice_);
-    else
+      // Each node's branch, once: the region's test per node and call was most of a dense step.
+      s.on_node_bits.assign((lattice_->nodes() + 63) / 64, 0);
+      for (long j = 0; j < lattice_->ny; ++j)
+        for (long i = 0; i < lattice_->nx; ++i)
+          if (region_.contains(lattice_->node(i, j) + s.offset)) {
+            const std::size_t q = lattice_->index(i, j);
+            s.on_node_bits[q >> 6] |= std::uint64_t{1} << (q & 63);
+          }
+    } else
       s.on.emplace(std::move(exact));
     channels_.insert(channels_.end(), g.channels.begin(), g.channels.end());
     s.group = std::move(g);
@@ -174,15 +182,13 @@ void OnOffMixtureModel::node_log_likelihood(std::span<const std::uint32_t> nodes
                                             ModelWorkspace& base) const {
   auto& ws = static_cast<Workspace&>(base);
   std::fill_n(out, nodes.size(), 0.0);
-  const auto nx = static_cast<std::uint32_t>(lattice_->nx);
   for (std::size_t k = 0; k < sensors_.size(); ++k) {
     const Sensor& s = sensors_[k];
     auto& ss = ws.sensors[k];
     ss.on_nodes.clear();
     ss.on_pos.clear();
     for (std::size_t q = 0; q < nodes.size(); ++q) {
-      const Point2 x = lattice_->node(static_cast<long>(nodes[q] % nx), static_cast<long>(nodes[q] / nx));
-      if (region_.contains(x + s.offset)) {
+      if (s.on_node(nodes[q])) {
         ss.on_nodes.push_back(nodes[q]);
         ss.on_pos.push_back(q);
       } else {

@@ -108,6 +108,50 @@ TEST(OnOffMixtureModel, AllOffFeatureStatesShareOneLikelihood) {
   EXPECT_EQ(out(0), out(2));
 }
 
+// On a lattice each node's branch is precomputed per sensor (on_node_bits): it must be the region's
+// answer at the sensor's position A_s(node), for a union of a disc and a box, and the nodes' values
+// must follow it (an off node is the off-feature Gaussian, Eq. 12).
+TEST(OnOffMixtureModel, OnALatticeEachNodeTakesTheBranchOfItsSensorPosition) {
+  const auto map = small_map();
+  ModelConfig cfg;
+  Region region;
+  region.discs.push_back({testing::kBumpCenter, 0.3});
+  region.boxes.push_back(Box2{0.2, 0.1, 0.6, 0.4});  // x_min, y_min, x_max, y_max
+  cfg.on_feature = region;
+  OnOffMixtureModel model(map, tactile_groups(map->channels(), "tact.*"), cfg);
+  const StateLattice& lat = *model.lattice();
+  std::size_t on = 0, off = 0;
+  for (long j = 0; j < lat.ny; ++j)
+    for (long i = 0; i < lat.nx; ++i)
+      for (const auto& sensor : model.sensors()) {
+        const bool expect = region.contains(lat.node(i, j) + sensor.offset);
+        ASSERT_EQ(sensor.on_node(static_cast<std::uint32_t>(lat.index(i, j))), expect) << "node " << i << ", " << j;
+        (expect ? on : off)++;
+      }
+  EXPECT_GT(on, 100u);
+  EXPECT_GT(off, 100u);
+  // Nodes with every sensor off share one value; a node with a sensor on differs from it.
+  Rng rng(64);
+  const Measurement z = testing::synthetic_measurement(testing::true_state(), rng);
+  auto ws = model.make_workspace();
+  model.prepare(z, *ws);
+  std::vector<std::uint32_t> all_off, some_on;
+  for (std::uint32_t q = 0; q < lat.nodes(); ++q) {
+    bool any = false;
+    for (const auto& sensor : model.sensors()) any = any || sensor.on_node(q);
+    (any ? some_on : all_off).push_back(q);
+  }
+  ASSERT_FALSE(all_off.empty());
+  ASSERT_FALSE(some_on.empty());
+  std::vector<double> v_off(all_off.size()), v_on(some_on.size());
+  model.node_log_likelihood(all_off, v_off.data(), *ws);
+  model.node_log_likelihood(some_on, v_on.data(), *ws);
+  for (double v : v_off) EXPECT_EQ(v, v_off[0]);
+  std::size_t differ = 0;
+  for (double v : v_on) differ += v != v_off[0];
+  EXPECT_EQ(differ, v_on.size());
+}
+
 TEST(OnOffMixtureModel, OverridesTakePrecedenceOverTheSidecar) {
   const auto map = small_map();
   const auto groups = tactile_groups(map->channels(), "tact.*");

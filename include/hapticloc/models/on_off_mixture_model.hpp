@@ -11,6 +11,7 @@
 // Both branches are densities in z_s, so on- and off-feature particles compete fairly. On a lattice
 // the branch is chosen per node (the interpolation blends across the region's boundary within one
 // lattice cell). Immutable; const calls are thread-safe.
+#include <cstdint>
 #include <memory>
 #include <optional>
 #include <string>
@@ -64,6 +65,8 @@ class OnOffMixtureModel final : public MeasurementModel {
     Eigen::MatrixXd off_lower;                    ///< its Cholesky factor
     double off_log_c = 0.0;                       ///< -(log|Sigma_off| + d log 2 pi) / 2
     std::size_t on_count = 0, off_count = 0;
+    std::vector<std::uint64_t> on_node_bits;      ///< on a lattice, bit per node: A_s(node) on-feature
+    bool on_node(std::uint32_t node) const { return (on_node_bits[node >> 6] >> (node & 63)) & 1u; }
     const ExactKernelMixture& mixture() const { return on_lattice ? on_lattice->exact() : *on; }
   };
   const std::vector<Sensor>& sensors() const { return sensors_; }
