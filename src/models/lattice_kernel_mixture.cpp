@@ -139,6 +139,32 @@ void correlate_row(const double* c, const double* w, long taps, double* out, std
   }
 }
 
+// row_run's common case: each node's <= 3 block rows (r_b: their references, a_b: their y-blurs)
+// either store psi against the shared reference `ref` or are empty (+inf), and one is not. Then a
+// node's sum is its shared block rows' y-blurs added in order (the general loop's rescaling by
+// exp(0) = 1 is exact and an empty block row adds +0), bit for bit the general loop's. Writes the
+// sums, and each sum or 1 where a fallback will replace it (as row_run's `out`); returns false if
+// some node is not that case (then nothing written is used).
+HAPTICLOC_SIMD_CLONES_NO_FMA
+bool shared_reference_sums(const double* r0, const double* r1, const double* r2, const double* a0, const double* a1,
+                           const double* a2, double ref, const double* den, double* sum, double* out,
+                           std::size_t len) {
+  long other = 0;
+#pragma omp simd reduction(+ : other)
+  for (std::size_t x = 0; x < len; ++x) {
+    const bool c0 = r0[x] == ref, c1 = r1[x] == ref, c2 = r2[x] == ref;
+    const bool ok = (c0 || r0[x] == kInf) && (c1 || r1[x] == kInf) && (c2 || r2[x] == kInf) && (c0 || c1 || c2);
+    double v = 0.0;
+    v += c0 ? a0[x] : 0.0;
+    v += c1 ? a1[x] : 0.0;
+    v += c2 ? a2[x] : 0.0;
+    sum[x] = v;
+    out[x] = den[x] > 0.0 && v > kUnderflow * den[x] ? v : 1.0;
+    other += ok ? 0 : 1;
+  }
+  return other == 0;
+}
+
 // psi[j] <- exp(max(ref - dz2[j], -kPsiFloor)): psi / exp(-ref), as exp(t / 8)^8, the exp on 8 float
 // lanes (normal floats down to t = -696; a float exp(t) would floor at 87 nats), the squarings in
 // double. Relative error ~8 float ulps. dz2 is kept for log_space_value; `tmp` and `psi` hold len values.
@@ -550,7 +576,16 @@ void LatticeKernelMixture::row_run(long xa, long yn, long len, double* out, Scra
   // at once: on libmvec's lanes for a long run (the dense box), else std::log per node.
   double* num = s.run_num.data();
   double* ref = s.run_ref.data();
-  for (std::size_t x = 0; x < L; ++x) {
+  const long nb = byb - bya + 1;
+  const double* rr[3];
+  for (long b = 0; b < 3; ++b)  // a missing third block row: +inf references (in ref, filled below)
+    rr[b] = b < nb ? s.row_ref.data() + lattice_.index(xa, std::max(ylo, (bya + b) * block_)) : ref;
+  if (nb < 3) std::fill_n(ref, L, kInf);
+  const bool shared = len >= kMinCorrelateSpan &&
+                      shared_reference_sums(rr[0], rr[1], rr[2], acc, acc + L, acc + 2 * L, kCommonRef,
+                                            den_.data() + lattice_.index(xa, yn), num, out, L);
+  if (shared) std::fill_n(ref, L, kCommonRef);
+  for (std::size_t x = 0; x < L && !shared; ++x) {
     const long xn = xa + static_cast<long>(x);
     const double den = den_[lattice_.index(xn, yn)];
     double refs[3], R = kInf, sum = 0.0;
