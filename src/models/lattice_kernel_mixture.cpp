@@ -325,7 +325,7 @@ void LatticeKernelMixture::prepare(const double* z, Scratch& s) const {
   }
 }
 
-void LatticeKernelMixture::compute_block(std::size_t b, Scratch& s) const {
+HAPTICLOC_ALIGN_LOOPS void LatticeKernelMixture::compute_block(std::size_t b, Scratch& s) const {
   s.block_stamp[b] = s.epoch;
   const std::uint32_t j0 = block_start_[b], j1 = block_start_[b + 1];
   // The block's nodes restart from zero (only what this block owns is cleared).

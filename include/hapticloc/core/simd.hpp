@@ -7,6 +7,15 @@
 // HAPTICLOC_SIMD_CLONES_NO_FMA: AVX2 lanes without FMA. GCC contracts a * b + c into one rounding
 // wherever FMA is enabled (C++ has no ISO-mode exception), so a clone without it rounds every
 // product and sum as the baseline does: the same values bit for bit on any CPU.
+//
+// HAPTICLOC_ALIGN_LOOPS: start the function's loops on 64-byte boundaries (GCC). Eq. 9's cell-sum loop
+// (LatticeKernelMixture::compute_block) ran ~1.3x slower on this machine's AMD EPYC when a link happened to
+// place it 48 bytes into a 64-byte line: the same instructions, fast or slow by where they landed.
+#if defined(__GNUC__) && !defined(__clang__)
+#define HAPTICLOC_ALIGN_LOOPS __attribute__((optimize("align-loops=64")))
+#else
+#define HAPTICLOC_ALIGN_LOOPS
+#endif
 #if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && !defined(HAPTICLOC_NO_SIMD_CLONES)
 #define HAPTICLOC_SIMD_CLONES __attribute__((target_clones("arch=x86-64-v3", "default")))
 #define HAPTICLOC_SIMD_CLONES_NO_FMA __attribute__((target_clones("avx2", "default")))
