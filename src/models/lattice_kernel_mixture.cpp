@@ -33,7 +33,7 @@ constexpr double kUnderflow = 1e-280;
 constexpr double kMaxScaled = 1e15;
 // log_space_value's terms are clamped at exp(-kLogSpaceFloor) of the best: a normal double.
 constexpr double kLogSpaceFloor = 700.0;
-// Spans of at least this many nodes take correlate_row's x-blur (the engine's dense box); shorter
+// Spans of at least this many nodes take the x-blur with lanes over x (the engine's dense box); shorter
 // ones, as the sparse path's runs, the per-node dot.
 constexpr long kMinCorrelateSpan = 32;
 
@@ -63,9 +63,11 @@ double dot(const double* a, const double* b, long n) {
   return acc;
 }
 
-// acc[x] += sum over r < rows of w[r] rb[r * stride + x], for x < len: the y-blur of a run of nodes.
-// Each x adds its rows in order r = 0, 1, ..., as a pass per row would (the same sums bit for bit),
-// but a chunk of x stays in registers across the rows instead of a load and store per row.
+// acc[x] += sum over r < rows of w[r] rb[r * stride + x], for x < len, each x's terms in order r = 0,
+// 1, ...: with stride = the lattice's row length, the y-blur of a run of nodes (the same sums, bit
+// for bit, as a pass per window row); with stride 1 and acc = 0, the x-blurs of a run whose windows
+// lie inside the row (rb: the cell of the first node's window start), in another order than dot's
+// lanes (rounding only). A chunk of x stays in registers across the terms.
 HAPTICLOC_SIMD_CLONES_NO_FMA
 void accumulate_rows(const double* rb, std::size_t stride, const double* w, long rows, double* acc, std::size_t len) {
   // Four 4-lane accumulators (GCC vector types: one AVX2 register each, two SSE2 ones in the
@@ -101,41 +103,6 @@ void accumulate_rows(const double* rb, std::size_t stride, const double* w, long
     const double wr = w[r];
     const double* p = rb + static_cast<std::size_t>(r) * stride;
     for (std::size_t x = x0; x < len; ++x) acc[x] += wr * p[x];
-  }
-}
-
-// out[x] = sum over k < taps of w[k] c[x + k], for x < len, each sum in order k = 0, 1, ...: the x-blurs
-// of a run of nodes whose windows lie inside the lattice row (c is the cell of the first node's window
-// start). Lanes over x, like accumulate_rows; the order differs from dot's lanes by rounding only.
-HAPTICLOC_SIMD_CLONES_NO_FMA
-void correlate_row(const double* c, const double* w, long taps, double* out, std::size_t len) {
-  typedef double v4 __attribute__((vector_size(32)));
-  constexpr std::size_t kLanes = 4, kChunk = 4 * kLanes;
-  std::size_t x0 = 0;
-  for (; x0 + kChunk <= len; x0 += kChunk) {
-    v4 a0 = {0, 0, 0, 0}, a1 = a0, a2 = a0, a3 = a0;
-    const double* p = c + x0;
-    for (long k = 0; k < taps; ++k, ++p) {
-      const v4 wk = {w[k], w[k], w[k], w[k]};
-      v4 v0, v1, v2, v3;
-      std::memcpy(&v0, p, sizeof v0);
-      std::memcpy(&v1, p + kLanes, sizeof v1);
-      std::memcpy(&v2, p + 2 * kLanes, sizeof v2);
-      std::memcpy(&v3, p + 3 * kLanes, sizeof v3);
-      a0 += wk * v0;
-      a1 += wk * v1;
-      a2 += wk * v2;
-      a3 += wk * v3;
-    }
-    std::memcpy(out + x0, &a0, sizeof a0);
-    std::memcpy(out + x0 + kLanes, &a1, sizeof a1);
-    std::memcpy(out + x0 + 2 * kLanes, &a2, sizeof a2);
-    std::memcpy(out + x0 + 3 * kLanes, &a3, sizeof a3);
-  }
-  for (std::size_t x = x0; x < len; ++x) {
-    double a = 0.0;
-    for (long k = 0; k < taps; ++k) a += w[k] * c[x + static_cast<std::size_t>(k)];
-    out[x] = a;
   }
 }
 
@@ -388,14 +355,17 @@ void LatticeKernelMixture::row_span(long y, long xa, long len, Scratch& s) const
   }
   const std::size_t key0 = lattice_.index(xa, y);
   // A long shared span: the x-blurs of its nodes whose windows lie inside the row in one pass with
-  // lanes over x (correlate_row); the nodes near the row's ends below, as before.
-  long va = xa, vb = xa;  // [va, vb): computed by correlate_row
+  // lanes over x (accumulate_rows with stride 1); the nodes near the row's ends below, as before.
+  long va = xa, vb = xa;  // [va, vb): computed that way
   if (shared && len >= kMinCorrelateSpan) {
     va = std::max(xa, half_);
     vb = std::max(va, std::min(xa + len, lattice_.nx - half_));
-    if (vb > va)
-      correlate_row(s.cell_psi.data() + lattice_.index(va - half_, y), weights_.data(), 2 * half_ + 1,
-                    s.row_blur.data() + lattice_.index(va, y), static_cast<std::size_t>(vb - va));
+    if (vb > va) {
+      double* blur = s.row_blur.data() + lattice_.index(va, y);
+      std::fill_n(blur, vb - va, 0.0);
+      accumulate_rows(s.cell_psi.data() + lattice_.index(va - half_, y), 1, weights_.data(), 2 * half_ + 1, blur,
+                      static_cast<std::size_t>(vb - va));
+    }
   }
   if (!shared) {
     for (long x = 0; x < len; ++x)

@@ -61,6 +61,12 @@ std::vector<std::uint32_t> node_grid(const StateLattice& lat, long di, long dj) 
   return nodes;
 }
 
+// Node index q's (column, row) on the lattice.
+std::pair<long, long> column_row(const StateLattice& lat, std::uint32_t q) {
+  const auto nx = static_cast<std::uint32_t>(lat.nx);
+  return {static_cast<long>(q % nx), static_cast<long>(q / nx)};
+}
+
 // The lattice node (column, row) that pair r's state rounds to.
 std::pair<long, long> rounded_node(const Fixture& f, Eigen::Index r) {
   const double h = f.lat.spacing;
@@ -100,8 +106,7 @@ TEST_P(LatticeKernelMixtureTest, EqualsTheBruteForceSumOnRoundedStatesAtNodes) {
     mix.at_nodes(nodes, out.data(), s);
     const double best = *std::max_element(out.begin(), out.end());
     for (std::size_t k = 0; k < nodes.size(); ++k) {
-      const long xn = static_cast<long>(nodes[k] % static_cast<std::uint32_t>(f.lat.nx));
-      const long yn = static_cast<long>(nodes[k] / static_cast<std::uint32_t>(f.lat.nx));
+      const auto [xn, yn] = column_row(f.lat, nodes[k]);
       const double ref = brute_rounded(f, xn, yn, z);
       if (!std::isfinite(ref)) continue;  // no pair in the window: the exact fallback (tested below)
       // psi is accumulated in float: relative error ~1e-6 of the exponent's scale.
@@ -129,8 +134,8 @@ TEST_P(LatticeKernelMixtureTest, StaysWithinTheRoundingBoundOfExactEq9) {
   // window adds the corner terms (phi < exp(-cutoff^2 / 2) each): |diff| <= 2 bound + log(1 + 1e-3).
   const double bound = 2.0 * mix.rounding_bound() + 1e-3;
   for (std::size_t k = 0; k < nodes.size(); ++k) {
-    const Point2 x = f.lat.node(static_cast<long>(nodes[k] % static_cast<std::uint32_t>(f.lat.nx)),
-                                static_cast<long>(nodes[k] / static_cast<std::uint32_t>(f.lat.nx)));
+    const auto [xn, yn] = column_row(f.lat, nodes[k]);
+    const Point2 x = f.lat.node(xn, yn);
     const double ref = mix.exact().log_density(x, z.data(), es);
     EXPECT_LE(std::abs(out[k] - ref), bound) << "at " << x.x << ", " << x.y;
   }
@@ -157,8 +162,7 @@ TEST_P(LatticeKernelMixtureTest, WholeRowsEqualTheNodesAskedForOneByOne) {
       mix.prepare(z.data(), one);  // a fresh call per node: nothing cached from its neighbours
       double v = 0.0;
       mix.at_nodes(std::span<const std::uint32_t>(&nodes[k], 1), &v, one);
-      const long xn = static_cast<long>(nodes[k] % static_cast<std::uint32_t>(f.lat.nx));
-      const long yn = static_cast<long>(nodes[k] / static_cast<std::uint32_t>(f.lat.nx));
+      const auto [xn, yn] = column_row(f.lat, nodes[k]);
       if (std::isinf(v)) {
         EXPECT_EQ(out[k], v) << "node " << xn << ", " << yn;
       } else {
@@ -222,8 +226,7 @@ void check_against_rounded(const Fixture& f, const LatticeKernelMixture& mix, co
   auto es = mix.exact().make_scratch();
   const long H = mix.half_window();
   for (std::size_t k = 0; k < nodes.size(); ++k) {
-    const long xn = static_cast<long>(nodes[k] % static_cast<std::uint32_t>(f.lat.nx));
-    const long yn = static_cast<long>(nodes[k] / static_cast<std::uint32_t>(f.lat.nx));
+    const auto [xn, yn] = column_row(f.lat, nodes[k]);
     const double ref = brute_rounded(f, xn, yn, z);
     if (!std::isfinite(ref)) continue;
     ASSERT_TRUE(std::isfinite(out[k])) << "node " << xn << ", " << yn;
