@@ -395,7 +395,8 @@ void LatticeKernelMixture::row_span(long y, long xa, long len, Scratch& s) const
     double ref = bref[bl];  // as column_blur: kCommonRef if a block of this window holds pairs, else +inf and 0
     for (long bx = bl + 1; bx <= bh; ++bx) ref = std::min(ref, bref[bx]);
     s.row_stamp[key] = s.epoch;
-    if (!blurred) s.row_blur[key] = ref == kCommonRef ? window_dot(y, xn, l, h, s) : 0.0;  // else 0 where ref = +inf: no pair
+    // A blurred node keeps its lanes' sum (0 where ref = +inf: no pair in its window's blocks).
+    if (!blurred) s.row_blur[key] = ref == kCommonRef ? window_dot(y, xn, l, h, s) : 0.0;
     s.row_ref[key] = ref;
   }
 }
