@@ -37,16 +37,46 @@ constexpr double kLogSpaceFloor = 700.0;
 // ones, as the sparse path's runs, the per-node dot.
 constexpr long kMinCorrelateSpan = 32;
 
-// dz2[j] = sum_c (zq[c] - zt[c * stride + j])^2 for j < len: channel-major, so the inner loop runs
-// over pairs in SIMD lanes.
-HAPTICLOC_SIMD_CLONES
+// dz2[j] = sum_c (zq[c] - zt[c * stride + j])^2 for j < len: channel-major, so the lanes run over
+// pairs. 32 pairs stay in registers across the channels (GCC vector types), so dz2 is stored once,
+// not loaded and stored once per channel; each pair's terms are added in channel order, as a pass per
+// channel would (the same values bit for bit, FMA where the clone has it).
+HAPTICLOC_SIMD_CLONES HAPTICLOC_ALIGN_LOOPS
 void squared_distances(const float* zt, std::size_t stride, const float* zq, std::size_t d, std::size_t len,
                        float* dz2) {
-  std::fill_n(dz2, len, 0.0f);
+  typedef float v8 __attribute__((vector_size(32)));
+  constexpr std::size_t kLanes = 8, kChunk = 4 * kLanes;
+  std::size_t j0 = 0;
+  for (; j0 + kChunk <= len; j0 += kChunk) {
+    v8 a0 = {}, a1 = {}, a2 = {}, a3 = {};  // named, not an array: GCC keeps them in registers
+    const float* col = zt + j0;
+    for (std::size_t c = 0; c < d; ++c, col += stride) {
+      const float q = zq[c];
+      const v8 qv = {q, q, q, q, q, q, q, q};
+      v8 v0, v1, v2, v3;
+      std::memcpy(&v0, col, sizeof v0);
+      std::memcpy(&v1, col + kLanes, sizeof v1);
+      std::memcpy(&v2, col + 2 * kLanes, sizeof v2);
+      std::memcpy(&v3, col + 3 * kLanes, sizeof v3);
+      v0 = qv - v0;
+      v1 = qv - v1;
+      v2 = qv - v2;
+      v3 = qv - v3;
+      a0 += v0 * v0;
+      a1 += v1 * v1;
+      a2 += v2 * v2;
+      a3 += v3 * v3;
+    }
+    std::memcpy(dz2 + j0, &a0, sizeof a0);
+    std::memcpy(dz2 + j0 + kLanes, &a1, sizeof a1);
+    std::memcpy(dz2 + j0 + 2 * kLanes, &a2, sizeof a2);
+    std::memcpy(dz2 + j0 + 3 * kLanes, &a3, sizeof a3);
+  }
+  std::fill(dz2 + j0, dz2 + len, 0.0f);
   for (std::size_t c = 0; c < d; ++c) {
     const float q = zq[c];
     const float* col = zt + c * stride;
-    for (std::size_t j = 0; j < len; ++j) {
+    for (std::size_t j = j0; j < len; ++j) {
       const float e = q - col[j];
       dz2[j] += e * e;
     }
@@ -598,6 +628,13 @@ void LatticeKernelMixture::at_nodes(std::span<const std::uint32_t> nodes, double
   // Runs of consecutive nodes along a row (the engine's dense box, an on-feature rectangle) share
   // their window rows: row_run; scattered nodes one at a time.
   constexpr std::size_t kMinRun = 4;
+  // A scattered node's den and log den are two cache misses on a large lattice (each ~30 % of
+  // node_value's time on a 418 x 417 one): requested a few nodes ahead.
+  constexpr std::size_t kPrefetch = 4;
+  for (std::size_t q = 0; q < std::min(kPrefetch, nodes.size()); ++q) {
+    __builtin_prefetch(den_.data() + nodes[q]);
+    __builtin_prefetch(log_den_.data() + nodes[q]);
+  }
   std::size_t k = 0;
   while (k < nodes.size()) {
     const std::uint32_t first = nodes[k], x0 = first % nx;
@@ -605,6 +642,10 @@ void LatticeKernelMixture::at_nodes(std::span<const std::uint32_t> nodes, double
     while (k + len < nodes.size() && nodes[k + len] == first + len && x0 + len < nx) ++len;
     if (s.exact_only || len < kMinRun) {
       for (std::size_t q = k; q < k + len; ++q) {
+        if (q + kPrefetch < nodes.size()) {
+          __builtin_prefetch(den_.data() + nodes[q + kPrefetch]);
+          __builtin_prefetch(log_den_.data() + nodes[q + kPrefetch]);
+        }
         const long xn = static_cast<long>(nodes[q] % nx), yn = static_cast<long>(nodes[q] / nx);
         out[q] = s.exact_only ? exact_.log_density(lattice_.node(xn, yn), s.z, s.exact) : node_value(xn, yn, s);
       }
