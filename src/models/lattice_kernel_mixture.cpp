@@ -37,15 +37,18 @@ constexpr double kLogSpaceFloor = 700.0;
 // ones, as the sparse path's runs, the per-node dot.
 constexpr long kMinCorrelateSpan = 32;
 
-// dz2[j] = sum_c (zq[c] - zt[c * stride + j])^2 for j < len: channel-major, so the lanes run over
+// dz2[j] = sum_c (zq[c] - zt[c * stride + j])^2 for j < len, and returns the smallest (the block's best
+// pair): channel-major, so the lanes run over
 // pairs. 32 pairs stay in registers across the channels (GCC vector types), so dz2 is stored once,
 // not loaded and stored once per channel; each pair's terms are added in channel order, as a pass per
 // channel would (the same values bit for bit, FMA where the clone has it).
 HAPTICLOC_SIMD_CLONES HAPTICLOC_ALIGN_LOOPS
-void squared_distances(const float* zt, std::size_t stride, const float* zq, std::size_t d, std::size_t len,
-                       float* dz2) {
+float squared_distances(const float* zt, std::size_t stride, const float* zq, std::size_t d, std::size_t len,
+                        float* dz2) {
   typedef float v8 __attribute__((vector_size(32)));
   constexpr std::size_t kLanes = 8, kChunk = 4 * kLanes;
+  constexpr float kBig = std::numeric_limits<float>::infinity();
+  v8 lo = {kBig, kBig, kBig, kBig, kBig, kBig, kBig, kBig};  // the smallest so far, per lane
   std::size_t j0 = 0;
   for (; j0 + kChunk <= len; j0 += kChunk) {
     v8 a0 = {}, a1 = {}, a2 = {}, a3 = {};  // named, not an array: GCC keeps them in registers
@@ -71,7 +74,13 @@ void squared_distances(const float* zt, std::size_t stride, const float* zq, std
     std::memcpy(dz2 + j0 + kLanes, &a1, sizeof a1);
     std::memcpy(dz2 + j0 + 2 * kLanes, &a2, sizeof a2);
     std::memcpy(dz2 + j0 + 3 * kLanes, &a3, sizeof a3);
+    a0 = a0 < a1 ? a0 : a1;
+    a2 = a2 < a3 ? a2 : a3;
+    a0 = a0 < a2 ? a0 : a2;
+    lo = lo < a0 ? lo : a0;
   }
+  float m = kBig;
+  for (std::size_t k = 0; k < kLanes; ++k) m = std::min(m, lo[k]);
   std::fill(dz2 + j0, dz2 + len, 0.0f);
   for (std::size_t c = 0; c < d; ++c) {
     const float q = zq[c];
@@ -81,6 +90,8 @@ void squared_distances(const float* zt, std::size_t stride, const float* zq, std
       dz2[j] += e * e;
     }
   }
+  for (std::size_t j = j0; j < len; ++j) m = std::min(m, dz2[j]);
+  return m;
 }
 
 // sum_i a[i] b[i]: the x-blur of one window row. Four partial sums per vector lane (AVX2 where the CPU
@@ -162,15 +173,42 @@ bool shared_reference_sums(const double* r0, const double* r1, const double* r2,
   return other == 0;
 }
 
+// t[j] = max((ref - dz2[j]) / 8, -kPsiFloor / 8): relative_psi's exponents, on AVX2 lanes where the
+// CPU has them (the library is built for baseline x86-64: SSE2 otherwise).
+HAPTICLOC_SIMD_CLONES_NO_FMA
+void psi_exponents(const float* dz2, float ref, float* t, std::size_t n) {
+  typedef float v8 __attribute__((vector_size(32)));
+  constexpr float kFloor = static_cast<float>(-kPsiFloor / 8.0);
+  const v8 r = {ref, ref, ref, ref, ref, ref, ref, ref}, lo = {kFloor, kFloor, kFloor, kFloor, kFloor, kFloor, kFloor, kFloor};
+  std::size_t j = 0;
+  for (; j + 8 <= n; j += 8) {
+    v8 v;
+    std::memcpy(&v, dz2 + j, sizeof v);
+    v = (r - v) * 0.125f;
+    v = v > lo ? v : lo;
+    std::memcpy(t + j, &v, sizeof v);
+  }
+  for (; j < n; ++j) t[j] = std::max((ref - dz2[j]) * 0.125f, kFloor);
+}
+
+// psi[j] = t[j]^8 in double (three squarings).
+HAPTICLOC_SIMD_CLONES_NO_FMA
+void eighth_powers(const float* t, double* psi, std::size_t n) {
+  for (std::size_t j = 0; j < n; ++j) {
+    double v = static_cast<double>(t[j]);
+    v *= v;
+    v *= v;
+    psi[j] = v * v;
+  }
+}
+
 // psi[j] <- exp(max(ref - dz2[j], -kPsiFloor)): psi / exp(-ref), as exp(t / 8)^8, the exp on 8 float
 // lanes (normal floats down to t = -696; a float exp(t) would floor at 87 nats), the squarings in
 // double. Relative error ~8 float ulps. dz2 is kept for log_space_value; `tmp` and `psi` hold len values.
 void relative_psi(const float* dz2, float* tmp, double* psi, std::size_t len, float ref) {
-  const auto n = static_cast<Eigen::Index>(len);
-  Eigen::Map<Eigen::ArrayXf> t(tmp, n);
-  t = ((ref - Eigen::Map<const Eigen::ArrayXf>(dz2, n)) * 0.125f).max(static_cast<float>(-kPsiFloor / 8.0));
+  psi_exponents(dz2, ref, tmp, len);
   exp_inplace(tmp, len);
-  Eigen::Map<Eigen::ArrayXd>(psi, n) = t.cast<double>().square().square().square();
+  eighth_powers(tmp, psi, len);
 }
 }  // namespace
 
@@ -337,9 +375,7 @@ HAPTICLOC_ALIGN_LOOPS void LatticeKernelMixture::compute_block(std::size_t b, Sc
   const std::size_t d = exact_.dim(), len = j1 - j0;
   float* dz2 = s.dz2.data() + j0;
   double* psi = s.psi.data();  // this block's only: the cell sums below are all that keeps them
-  squared_distances(zt_.data() + static_cast<std::size_t>(j0) * d, len, s.zq.data(), d, len, dz2);
-  Eigen::Map<Eigen::ArrayXf> t(dz2, static_cast<Eigen::Index>(len));
-  const float ref = t.minCoeff();
+  const float ref = squared_distances(zt_.data() + static_cast<std::size_t>(j0) * d, len, s.zq.data(), d, len, dz2);
   // A block whose best pair has psi >= exp(-kCommonRange) stores psi / exp(-kCommonRef) (one
   // multiply per pair), so rows and nodes whose blocks all do sum without a rescaling exp. Others
   // keep their best pair as reference (psi spans ~1000 nats). The choice depends on the block and
