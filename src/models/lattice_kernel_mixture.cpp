@@ -323,6 +323,7 @@ double LatticeKernelMixture::rounding_bound() const {
 
 LatticeKernelMixture::Scratch LatticeKernelMixture::make_scratch() const {
   Scratch s;
+  s.owner = this;
   s.exact = exact_.make_scratch();
   s.zq.resize(exact_.dim());
   s.dz2.resize(exact_.size());
@@ -345,6 +346,9 @@ LatticeKernelMixture::Scratch LatticeKernelMixture::make_scratch() const {
 }
 
 void LatticeKernelMixture::prepare(const double* z, Scratch& s) const {
+  // compute_block writes only the cells that hold this mixture's pairs: another mixture's scratch
+  // would keep its cells' sums.
+  if (s.owner != this) throw ConfigError("lazy mixture: a scratch made by another mixture's make_scratch");
   s.z = z;
   s.exact_only = false;
   for (std::size_t c = 0; c < exact_.dim(); ++c) {
@@ -363,11 +367,8 @@ void LatticeKernelMixture::prepare(const double* z, Scratch& s) const {
 HAPTICLOC_ALIGN_LOOPS void LatticeKernelMixture::compute_block(std::size_t b, Scratch& s) const {
   s.block_stamp[b] = s.epoch;
   const std::uint32_t j0 = block_start_[b], j1 = block_start_[b + 1];
-  // The block's nodes restart from zero (only what this block owns is cleared).
-  const long bx = static_cast<long>(b) % nbx_, by = static_cast<long>(b) / nbx_;
-  const long x0 = bx * block_, x1 = std::min(lattice_.nx, x0 + block_);
-  const long y0 = by * block_, y1 = std::min(lattice_.ny, y0 + block_);
-  for (long y = y0; y < y1; ++y) std::fill_n(s.cell_psi.data() + lattice_.index(x0, y), x1 - x0, 0.0);
+  // Only the cells that hold pairs are written: the others stay at make_scratch's zeros (the pairs'
+  // cells are fixed by the map), so nothing is cleared per call.
   if (j0 == j1) {
     s.block_ref[b] = kInf;
     return;

@@ -289,5 +289,37 @@ TEST(LatticeKernelMixture, RejectsALatticeThatDoesNotCoverThePairs) {
   EXPECT_THROW(LatticeKernelMixture(ExactKernelMixture(f.map, f.ch, {}, f.p), f.lat, 2), ConfigError);
 }
 
+// compute_block writes only the cells that hold pairs (the others stay at make_scratch's zeros): a
+// scratch that served other measurements gives the same values, bit for bit, as a new one, and a
+// scratch made by another mixture is refused.
+TEST(LatticeKernelMixture, AScratchGivesTheSameValuesAfterOtherMeasurementsAndOnlyForItsMixture) {
+  const Fixture f = make(45, 0.02, 0.001);
+  const LatticeKernelMixture mix(ExactKernelMixture(f.map, f.ch, {}, f.p), f.lat);
+  const std::vector<std::uint32_t> nodes = node_grid(f.lat, 3, 4);
+  Rng rng(9);
+  const std::vector<double> z1 = measurement_at(f, testing::true_state(), rng);
+  const std::vector<double> z2 = measurement_at(f, Point2{1.4, 0.6}, rng);
+  auto used = mix.make_scratch();
+  std::vector<double> first(nodes.size()), again(nodes.size()), fresh(nodes.size());
+  mix.prepare(z1.data(), used);
+  mix.at_nodes(nodes, first.data(), used);
+  mix.prepare(z2.data(), used);
+  mix.at_nodes(nodes, again.data(), used);
+  auto s2 = mix.make_scratch();
+  mix.prepare(z2.data(), s2);
+  mix.at_nodes(nodes, fresh.data(), s2);
+  int differ = 0;
+  for (std::size_t k = 0; k < nodes.size(); ++k) {
+    EXPECT_EQ(again[k], fresh[k]) << "node " << nodes[k];
+    differ += first[k] != again[k] ? 1 : 0;
+  }
+  EXPECT_GT(differ, static_cast<int>(nodes.size() / 2));  // the two measurements differ at most nodes
+
+  const Fixture g = make(46, 0.02, 0.001);
+  const LatticeKernelMixture other(ExactKernelMixture(g.map, g.ch, {}, g.p), f.lat);
+  auto foreign = other.make_scratch();
+  EXPECT_THROW(mix.prepare(z1.data(), foreign), ConfigError);
+}
+
 }  // namespace
 }  // namespace hapticloc

@@ -58,12 +58,14 @@ class LatticeKernelMixture {
     std::uint32_t epoch = 0;
     const double* z = nullptr;                // the prepared measurement (double, for fallbacks)
     bool exact_only = false;                  // the measurement does not fit the float path
+    const LatticeKernelMixture* owner = nullptr;  // the mixture whose make_scratch made it (prepare checks)
   };
 
   /// `lattice` must cover the pairs' states (every pair rounds to a node). Throws ConfigError
   /// otherwise, or if the window half-width H exceeds `max_half_window`.
   LatticeKernelMixture(ExactKernelMixture exact, StateLattice lattice, long max_half_window = 256);
 
+  /// A workspace for this mixture only: prepare() throws ConfigError for one made by another.
   Scratch make_scratch() const;
 
   /// Per-measurement work; `z` (dim() values) must stay valid until the next prepare().
