@@ -94,14 +94,60 @@ float squared_distances(const float* zt, std::size_t stride, const float* zq, st
   return m;
 }
 
-// sum_i a[i] b[i]: the x-blur of one window row. Four partial sums per vector lane (AVX2 where the CPU
-// has it): a scalar loop would wait on each add.
+typedef double v4d __attribute__((vector_size(32)));  // one AVX2 register (two SSE2 ones in the baseline clone)
+
+// sum_i a[i] b[i], the x-blur of one window row, in a fixed order: lane k of four sums the terms
+// i = k mod 4 of the whole quads, the rest go to lane 0, then the lanes are added 0, 1, 2, 3 (the
+// order GCC's vectorized loop had). dot4's sums are this, bit for bit.
 HAPTICLOC_SIMD_CLONES
 double dot(const double* a, const double* b, long n) {
-  double acc = 0.0;
-#pragma omp simd reduction(+ : acc)
-  for (long i = 0; i < n; ++i) acc += a[i] * b[i];
-  return acc;
+  v4d acc = {};
+  long i = 0;
+  for (; i + 4 <= n; i += 4) {
+    v4d x, y;
+    std::memcpy(&x, a + i, sizeof x);
+    std::memcpy(&y, b + i, sizeof y);
+    acc += x * y;
+  }
+  double l0 = acc[0];
+  for (; i < n; ++i) l0 += a[i] * b[i];
+  double r = 0.0;
+  r += l0;
+  r += acc[1];
+  r += acc[2];
+  r += acc[3];
+  return r;
+}
+
+// dot(a, b[k], n) into out[k] for k < 4: four rows' chains interleaved, so each waits on its own
+// multiply-adds only a quarter of the time (a single dot is one latency-bound chain per lane).
+HAPTICLOC_SIMD_CLONES
+void dot4(const double* a, const double* const* b, long n, double* out) {
+  v4d c0 = {}, c1 = {}, c2 = {}, c3 = {};  // named, not an array: GCC keeps them in registers
+  long i = 0;
+  for (; i + 4 <= n; i += 4) {
+    v4d x, y0, y1, y2, y3;
+    std::memcpy(&x, a + i, sizeof x);
+    std::memcpy(&y0, b[0] + i, sizeof y0);
+    std::memcpy(&y1, b[1] + i, sizeof y1);
+    std::memcpy(&y2, b[2] + i, sizeof y2);
+    std::memcpy(&y3, b[3] + i, sizeof y3);
+    c0 += x * y0;
+    c1 += x * y1;
+    c2 += x * y2;
+    c3 += x * y3;
+  }
+  const v4d* c[4] = {&c0, &c1, &c2, &c3};
+  for (int k = 0; k < 4; ++k) {
+    double l0 = (*c[k])[0];
+    for (long t = i; t < n; ++t) l0 += a[t] * b[k][t];
+    double r = 0.0;
+    r += l0;
+    r += (*c[k])[1];
+    r += (*c[k])[2];
+    r += (*c[k])[3];
+    out[k] = r;
+  }
 }
 
 // acc[x] += sum over r < rows of w[r] rb[r * stride + x], for x < len, each x's terms in order r = 0,
@@ -487,6 +533,33 @@ void LatticeKernelMixture::column_blur(long xn, long ylo, long yhi, Scratch& s) 
     bool shared = row_ref == kCommonRef;
     for (long bx = bxa; bx <= bxb; ++bx) shared = shared && (ref[bx - bxa] == kCommonRef || ref[bx - bxa] == kInf);
     const long y0 = std::max(ylo, by * block_), y1 = std::min(yhi, by * block_ + block_ - 1);
+    if (shared) {  // the rows not known yet, four dots at a time
+      long pend[kMaxRows + 1];
+      long np = 0;
+      for (long y = y0; y <= y1; ++y)
+        if (s.row_stamp[lattice_.index(xn, y)] != s.epoch) pend[np++] = y;
+      const double* w = weights_.data() + (lo - xn + half_);
+      long k = 0;
+      for (; k + 4 <= np; k += 4) {
+        const double* rows[4];
+        for (int q = 0; q < 4; ++q) rows[q] = s.cell_psi.data() + lattice_.index(lo, pend[k + q]);
+        double v[4];
+        dot4(w, rows, hi - lo + 1, v);
+        for (int q = 0; q < 4; ++q) {
+          const std::size_t key = lattice_.index(xn, pend[k + q]);
+          s.row_stamp[key] = s.epoch;
+          s.row_blur[key] = v[q];
+          s.row_ref[key] = row_ref;
+        }
+      }
+      for (; k < np; ++k) {
+        const std::size_t key = lattice_.index(xn, pend[k]);
+        s.row_stamp[key] = s.epoch;
+        s.row_blur[key] = window_dot(pend[k], xn, lo, hi, s);
+        s.row_ref[key] = row_ref;
+      }
+      continue;
+    }
     for (long y = y0; y <= y1; ++y) {
       const std::size_t key = lattice_.index(xn, y);
       if (s.row_stamp[key] == s.epoch) continue;
