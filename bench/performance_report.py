@@ -14,6 +14,17 @@ TARGET = {75: 10000.0, 100000: 1000.0}  # issue 8: updates/s, worst corpus, one 
 TARGET_RATIO = 100.0
 
 
+
+def short_run_note(j):
+    """How long one timed run of the fewest-particle lattice rows lasted (their median), measured."""
+    rows = [x for x in j["rows"] if x.get("path") == "lattice" and x.get("steps")]
+    if not rows:
+        return ""
+    fewest = min(x["particles"] for x in rows)
+    secs = sorted(x["seconds"] for x in rows if x["particles"] == fewest)
+    return (f"One run at {fewest} particles lasted {1e3 * secs[len(secs) // 2]:.1f} ms (median): "
+            "a single run is one draw of the machine's noise.")
+
 def rate(v):
     if v is None:
         return "–"
@@ -42,6 +53,13 @@ def main():
     w(f"- Each measurement: {cfg['steps']} filter steps (log rows cycled), stopped early after ≥ 3 steps once "
       f"{cfg['max_seconds']} s are spent; the baseline: the same steps, ≥ 2, budget {cfg['baseline_max_seconds']} s. "
       f"Lattice spacing (state_grid) {cfg['state_grid']} in; `exact` is state_grid = 0, the reference path.")
+    if cfg.get("repeats", 1) > 1:
+        runs = [x for x in j["rows"] if len(x.get("runs", [])) > 1]
+        spread = max((max(x["runs"]) / min(x["runs"]) for x in runs if min(x["runs"]) > 0), default=1.0)
+        w(f"- Each of our measurements is the median of up to {cfg['repeats']} timed runs of those steps from the same "
+          f"seed (the same particle sets), as many as fit in {cfg['max_seconds']} s; {len(runs)} of {len(j['rows'])} "
+          f"had more than one run, and their fastest run was up to {spread:.2f}× their slowest (the JSON's `runs`). "
+          + short_run_note(j))
     w("- A whole step is resample, inject 13 %, predict, weight (the model), estimate: `Localizer::process` on one row.")
     cold = [x for x in j["rows"] if x.get("cold_step_ms")]
     if cold:

@@ -82,7 +82,7 @@ void add_bench(CLI::App& app) {
     double baseline_max_seconds = 2.0, tolerance = 1e-8;
     std::string models = "proprio,proprio+tactile,proprio+tactile-gmm,proprio+tactile-gmm-onoff";
     std::string counts = "75,1000,100000";
-    std::size_t steps = 300;
+    std::size_t steps = 300, repeats = 1;
     double max_seconds = 5.0;
     bool no_baseline = false;
     FilterOptions filter;
@@ -112,6 +112,9 @@ void add_bench(CLI::App& app) {
   sub->add_option("--work-dir", args->work_dir, "--matrix: keep the corpora's files here (default: a removed temp dir)");
   add_count(sub, "--steps", args->steps, 1, 1'000'000, "Filter updates per measurement");
   add_real(sub, "--max-seconds", args->max_seconds, 0.0, 86400.0, true, "Stop a measurement early (after >= 3 updates) past this");
+  add_count(sub, "--repeats", args->repeats, 1, 1000,
+            "Timed runs per measurement (the same steps and seed) while they fit in --max-seconds; the median is "
+            "reported (--matrix: 5)");
   sub->add_flag("--no-baseline", args->no_baseline, "Skip the exact-path baseline");
   sub->add_option("--json", args->json, "Also write the table as JSON to this file");
   add_filter_options(sub, args->filter, false);  // --particle-counts replaces --particles
@@ -130,6 +133,7 @@ void add_bench(CLI::App& app) {
                                         limits::kMaxParticles);
       mc.bench.steps = sub->count("--steps") ? args->steps : 100;
       mc.bench.max_seconds = sub->count("--max-seconds") ? args->max_seconds : 2.0;
+      mc.bench.repeats = sub->count("--repeats") ? args->repeats : 5;
       // --state-grid 0: the lattice rows are the exact path already.
       mc.bench.exact_baseline = !args->no_baseline && args->filter.model.state_grid != 0.0;
       mc.bench.localizer = args->filter.localizer;
@@ -175,6 +179,7 @@ void add_bench(CLI::App& app) {
     cfg.particles = counts;
     cfg.steps = args->steps;
     cfg.max_seconds = args->max_seconds;
+    cfg.repeats = args->repeats;
     cfg.exact_baseline = !args->no_baseline;
     // Each model with the values `hapticloc fit` stored for it (unless an option gives them), as localize runs it.
     std::vector<FilterOptions> per_model;
@@ -201,8 +206,9 @@ void add_bench(CLI::App& app) {
       r.log_rows_per_s = part.log_rows_per_s;
     }
     const double rate = r.log_rows_per_s;
-    std::printf("log %s: %zu rows, %.1f rows/s recorded; updates/s (wall) of the whole filter step\n", args->log.c_str(),
-                log.size(), rate);
+    std::printf("log %s: %zu rows, %.1f rows/s recorded; updates/s (wall) of the whole filter step%s\n",
+                args->log.c_str(), log.size(), rate,
+                args->repeats > 1 ? (", median of up to " + std::to_string(args->repeats) + " runs").c_str() : "");
     std::printf("%-26s %10s %14s %14s %9s %11s\n", "model", "particles", "lattice upd/s", "exact upd/s", "speedup",
                 "x realtime");
     nlohmann::json j = {{"log_rows_per_s", rate}, {"rows", nlohmann::json::array()}};
@@ -228,7 +234,8 @@ void add_bench(CLI::App& app) {
                            {"seconds", a.seconds},
                            {"model_seconds", a.model_seconds},
                            {"updates_per_s", a.updates_per_s},
-                           {"cold_step_seconds", a.cold_step_seconds}});
+                           {"cold_step_seconds", a.cold_step_seconds},
+                           {"runs", a.run_updates_per_s}});
     write_json(args->json, j);
   });
 }

@@ -80,7 +80,8 @@ json row_json(const std::string& corpus, const FilterBenchRow& r, const std::map
             {"model_ms", 1e3 * model_per_step},
             {"filter_ms", 1e3 * std::max(0.0, per_step - model_per_step)},
             {"model_share", r.seconds > 0 ? r.model_seconds / r.seconds : 0.0},
-            {"node_bytes_per_step", r.node_bytes_per_step}};
+            {"node_bytes_per_step", r.node_bytes_per_step},
+            {"runs", r.run_updates_per_s}};
   if (r.cold_step_seconds > 0.0) j["cold_step_ms"] = 1e3 * r.cold_step_seconds;
   const auto bw = bandwidth.find(r.particles);
   if (bw != bandwidth.end() && bw->second > 0 && per_step > 0)
@@ -280,6 +281,7 @@ json bench_matrix(const BenchMatrixConfig& cfg, const std::function<void(const M
                    {"particles", cfg.bench.particles},
                    {"steps", cfg.bench.steps},
                    {"max_seconds", cfg.bench.max_seconds},
+                   {"repeats", cfg.bench.repeats},
                    {"quick", cfg.quick},
                    {"only", cfg.only},
                    {"features", cfg.features},

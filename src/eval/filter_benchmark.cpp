@@ -41,6 +41,21 @@ FilterBenchRow time_filter(const MeasurementModelPtr& model, const HapticMap& ma
     }
     row.seconds = elapsed;
   }
+  // Further runs of the same steps while the budget allows: a 100-step run at 75 particles spans
+  // ~10-20 ms, so one run is one draw of the machine's noise (seen here: 1.5x between runs).
+  std::vector<double> seconds{row.seconds};
+  double spent = row.seconds;
+  while (seconds.size() < std::max<std::size_t>(cfg.repeats, 1) && spent + row.seconds <= cfg.max_seconds) {
+    Localizer loc(model, map.bounds(), options);
+    const auto t0 = std::chrono::steady_clock::now();
+    for (std::size_t k = 0; k < row.steps; ++k) loc.process(log.row(k % log.size()));
+    seconds.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    spent += seconds.back();
+  }
+  for (double t : seconds) row.run_updates_per_s.push_back(t > 0.0 ? static_cast<double>(row.steps) / t : 0.0);
+  std::vector<double> sorted = seconds;
+  std::sort(sorted.begin(), sorted.end());
+  row.seconds = sorted[(sorted.size() - 1) / 2];  // the median run (the faster middle one of an even count)
   // Where the time goes: replay the same steps (same seed, so the same particle sets) and time the
   // model's log_likelihood alone on the set each step weighted (after a step the particles are the
   // predicted ones the model scored). Untimed otherwise; it doubles the measurement's run time.

@@ -48,6 +48,40 @@ TEST(FilterBenchmark, MeasuresEveryModelCountAndPath) {
   EXPECT_EQ(bench_filter(map, data.test, cfg).rows.size(), 4u);
 }
 
+// repeats: the same steps timed again while the budget allows; the reported rate is the median run's.
+TEST(FilterBenchmark, RepeatsAMeasurementWithinItsBudgetAndReportsTheMedianRun) {
+  sim::SimConfig sc;
+  sc.protocol.train_scans = 1;
+  sc.protocol.test_swipes = 1;
+  const auto data = sim::simulate(sc, 6);
+  const auto map = HapticMap::build(data.train);
+  FilterBenchConfig cfg;
+  cfg.models = {"proprio"};
+  cfg.particles = {20};
+  cfg.steps = 5;
+  cfg.exact_baseline = false;
+  cfg.repeats = 4;
+  cfg.max_seconds = 1e6;  // every run fits
+  const FilterBenchRow row = bench_filter(map, data.test, cfg).rows.at(0);
+  EXPECT_EQ(row.steps, 5u);
+  ASSERT_EQ(row.run_updates_per_s.size(), 4u);
+  std::size_t at_least = 0, at_most = 0;
+  for (double u : row.run_updates_per_s) {
+    EXPECT_GT(u, 0.0);
+    at_least += u >= row.updates_per_s ? 1 : 0;
+    at_most += u <= row.updates_per_s ? 1 : 0;
+  }
+  EXPECT_GE(at_least, 2u);
+  EXPECT_GE(at_most, 2u);
+  EXPECT_DOUBLE_EQ(row.updates_per_s, 5.0 / row.seconds);
+  // No budget: the first run stops after 3 steps and is the only one.
+  cfg.max_seconds = 0.0;
+  const FilterBenchRow once = bench_filter(map, data.test, cfg).rows.at(0);
+  EXPECT_EQ(once.steps, 3u);
+  EXPECT_EQ(once.run_updates_per_s.size(), 1u);
+  EXPECT_DOUBLE_EQ(once.updates_per_s, once.run_updates_per_s[0]);
+}
+
 TEST(FilterBenchmark, RejectsAnEmptyLogNoModelAndZeroParticles) {
   sim::SimConfig sc;
   sc.protocol.train_scans = 1;

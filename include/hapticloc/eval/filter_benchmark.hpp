@@ -26,6 +26,9 @@ struct FilterBenchConfig {
   std::vector<std::size_t> particles{75, 1000, 100000};
   std::size_t steps = 300;         ///< filter updates per (model, particles, path), rows cycled
   double max_seconds = 5.0;        ///< per measurement: stop early (>= 3 steps) once this is spent
+  /// Timed runs per measurement: the first run's steps again from the same seed (the same particle
+  /// sets), as long as another run fits in max_seconds; updates_per_s is the median run's.
+  std::size_t repeats = 1;
   bool exact_baseline = true;      ///< also time state_grid = 0 (the reference path)
   LocalizerOptions localizer;      ///< particles is overridden per row of the table
   ModelConfig model;
@@ -37,7 +40,8 @@ struct FilterBenchRow {
   bool lattice = true;             ///< false: the exact baseline (state_grid = 0)
   std::size_t threads = 1;         ///< FilterConfig::threads of the run (localizer.filter.threads)
   std::size_t steps = 0;
-  double seconds = 0.0;            ///< wall time of the steps
+  double seconds = 0.0;            ///< wall time of the steps (the median run's)
+  std::vector<double> run_updates_per_s;  ///< each timed run's updates/s, in run order (FilterBenchConfig::repeats)
   double model_seconds = 0.0;      ///< the model's log_likelihood alone on the same particle sets (<= seconds)
   /// Precomputed model data the lattice nodes of a step read (MeasurementModel::node_bytes times the
   /// nodes evaluated, mean over the replayed steps); 0 where the model has none.
