@@ -37,11 +37,10 @@ constexpr double kLogSpaceFloor = 700.0;
 // ones, as the sparse path's runs, the per-node dot.
 constexpr long kMinCorrelateSpan = 32;
 
-// dz2[j] = sum_c (zq[c] - zt[c * stride + j])^2 for j < len, and returns the smallest (the block's best
-// pair): channel-major, so the lanes run over
-// pairs. 32 pairs stay in registers across the channels (GCC vector types), so dz2 is stored once,
-// not loaded and stored once per channel; each pair's terms are added in channel order, as a pass per
-// channel would (the same values bit for bit, FMA where the clone has it).
+// dz2[j] = sum_c (zq[c] - zt[c * stride + j])^2 for j < len; returns the smallest (the block's best
+// pair). Channel-major, so the lanes run over pairs: 32 pairs stay in registers across the channels
+// (GCC vector types) and dz2 is stored once, not loaded and stored once per channel. Each pair's terms
+// are added in channel order, as a pass per channel would (bit for bit; FMA where the clone has it).
 HAPTICLOC_SIMD_CLONES HAPTICLOC_ALIGN_LOOPS
 float squared_distances(const float* zt, std::size_t stride, const float* zq, std::size_t d, std::size_t len,
                         float* dz2) {
