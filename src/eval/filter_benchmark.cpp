@@ -42,7 +42,8 @@ FilterBenchRow time_filter(const MeasurementModelPtr& model, const HapticMap& ma
     row.seconds = elapsed;
   }
   // Further runs of the same steps while the budget allows: a 100-step run at 75 particles spans
-  // ~10-20 ms, so one run is one draw of the machine's noise (seen here: 1.5x between runs).
+  // 0.4-20 ms (the Eq. 9 models the most), so one run is one draw of the machine's noise (seen here:
+  // up to 1.9x between runs of one measurement).
   std::vector<double> seconds{row.seconds};
   double spent = row.seconds;
   while (seconds.size() < std::max<std::size_t>(cfg.repeats, 1) && spent + row.seconds <= cfg.max_seconds) {
