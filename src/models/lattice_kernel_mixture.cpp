@@ -37,60 +37,76 @@ constexpr double kLogSpaceFloor = 700.0;
 // ones, as the sparse path's runs, the per-node dot.
 constexpr long kMinCorrelateSpan = 32;
 
-// dz2[j] = sum_c (zq[c] - zt[c * stride + j])^2 for j < len; returns the smallest (the block's best
-// pair). Channel-major, so the lanes run over pairs: 32 pairs stay in registers across the channels
-// (GCC vector types) and dz2 is stored once, not loaded and stored once per channel. Each pair's terms
-// are added in channel order, as a pass per channel would (bit for bit; FMA where the clone has it).
-HAPTICLOC_SIMD_CLONES HAPTICLOC_ALIGN_LOOPS
-float squared_distances(const float* zt, std::size_t stride, const float* zq, std::size_t d, std::size_t len,
-                        float* dz2) {
-  typedef float v8 __attribute__((vector_size(32)));
-  constexpr std::size_t kLanes = 8, kChunk = 4 * kLanes;
-  constexpr float kBig = std::numeric_limits<float>::infinity();
-  v8 lo = {kBig, kBig, kBig, kBig, kBig, kBig, kBig, kBig};  // the smallest so far, per lane
-  std::size_t j0 = 0;
-  for (; j0 + kChunk <= len; j0 += kChunk) {
-    v8 a0 = {}, a1 = {}, a2 = {}, a3 = {};  // named, not an array: GCC keeps them in registers
-    const float* col = zt + j0;
-    for (std::size_t c = 0; c < d; ++c, col += stride) {
+// dz2 of the pairs of `tiles` consecutive tiles (LatticeKernelMixture::kTile pairs each, channel by
+// channel: zt[(t d + c) kTile + i], padded with +inf): dz2[t kTile + i] = sum_c (zq[c] - zt[..])^2.
+// Returns the smallest (the block's best pair; padding's +inf never is). The tiles are read in order,
+// one stream, and the lanes run over pairs: P tiles' accumulators stay in registers across the
+// channels (GCC vector types; P chains of multiply-adds in flight). Each pair's terms are added in
+// channel order (bit for bit the same values for any P and lane width; FMA where the target has it).
+template <class V, int P>
+[[gnu::always_inline]] inline std::size_t squared_distance_tiles(const float* zt, const float* zq, std::size_t d,
+                                                                 std::size_t tiles, float* dz2, V& lo) {
+  constexpr std::size_t kTile = LatticeKernelMixture::kTile, kLanes = sizeof(V) / sizeof(float);
+  constexpr int kN = P * static_cast<int>(kTile / kLanes);
+  std::size_t t = 0;
+  for (; t + P <= tiles; t += P) {
+    V a[kN] = {};
+    const float* col = zt + t * d * kTile;
+    for (std::size_t c = 0; c < d; ++c, col += kTile) {
       const float q = zq[c];
-      const v8 qv = {q, q, q, q, q, q, q, q};
-      v8 v0, v1, v2, v3;
-      std::memcpy(&v0, col, sizeof v0);
-      std::memcpy(&v1, col + kLanes, sizeof v1);
-      std::memcpy(&v2, col + 2 * kLanes, sizeof v2);
-      std::memcpy(&v3, col + 3 * kLanes, sizeof v3);
-      v0 = qv - v0;
-      v1 = qv - v1;
-      v2 = qv - v2;
-      v3 = qv - v3;
-      a0 += v0 * v0;
-      a1 += v1 * v1;
-      a2 += v2 * v2;
-      a3 += v3 * v3;
+#pragma GCC unroll 16
+      for (int k = 0; k < kN; ++k) {
+        V v;
+        std::memcpy(&v, col + (k / (kTile / kLanes)) * d * kTile + (k % (kTile / kLanes)) * kLanes, sizeof v);
+        v = q - v;  // the scalar broadcast to every lane
+        a[k] += v * v;
+      }
     }
-    std::memcpy(dz2 + j0, &a0, sizeof a0);
-    std::memcpy(dz2 + j0 + kLanes, &a1, sizeof a1);
-    std::memcpy(dz2 + j0 + 2 * kLanes, &a2, sizeof a2);
-    std::memcpy(dz2 + j0 + 3 * kLanes, &a3, sizeof a3);
-    a0 = a0 < a1 ? a0 : a1;
-    a2 = a2 < a3 ? a2 : a3;
-    a0 = a0 < a2 ? a0 : a2;
-    lo = lo < a0 ? lo : a0;
+#pragma GCC unroll 16
+    for (int k = 0; k < kN; ++k) {
+      std::memcpy(dz2 + t * kTile + static_cast<std::size_t>(k) * kLanes, &a[k], sizeof a[k]);
+      lo = lo < a[k] ? lo : a[k];
+    }
+  }
+  return t;
+}
+
+template <class V, int P>
+[[gnu::always_inline]] inline float squared_distances_lanes(const float* zt, const float* zq, std::size_t d,
+                                                            std::size_t tiles, float* dz2) {
+  constexpr std::size_t kLanes = sizeof(V) / sizeof(float);
+  constexpr float kBig = std::numeric_limits<float>::infinity();
+  V lo;  // the smallest so far, per lane
+  for (std::size_t k = 0; k < kLanes; ++k) lo[k] = kBig;
+  const std::size_t done = squared_distance_tiles<V, P>(zt, zq, d, tiles, dz2, lo);
+  if (done < tiles) {
+    constexpr std::size_t kTile = LatticeKernelMixture::kTile;
+    squared_distance_tiles<V, 1>(zt + done * d * kTile, zq, d, tiles - done, dz2 + done * kTile, lo);
   }
   float m = kBig;
   for (std::size_t k = 0; k < kLanes; ++k) m = std::min(m, lo[k]);
-  std::fill(dz2 + j0, dz2 + len, 0.0f);
-  for (std::size_t c = 0; c < d; ++c) {
-    const float q = zq[c];
-    const float* col = zt + c * stride;
-    for (std::size_t j = j0; j < len; ++j) {
-      const float e = q - col[j];
-      dz2[j] += e * e;
-    }
-  }
-  for (std::size_t j = j0; j < len; ++j) m = std::min(m, dz2[j]);
   return m;
+}
+
+typedef float v8f __attribute__((vector_size(32)));
+typedef float v16f __attribute__((vector_size(64)));
+#if HAPTICLOC_HAS_SIMD_CLONES
+// GCC function multiversioning with a body per target: AVX-512's 16 lanes where the CPU has them.
+[[gnu::target("arch=x86-64-v4")]] HAPTICLOC_ALIGN_LOOPS float squared_distances(const float* zt, const float* zq,
+                                                                                std::size_t d, std::size_t tiles,
+                                                                                float* dz2) {
+  return squared_distances_lanes<v16f, 4>(zt, zq, d, tiles, dz2);
+}
+[[gnu::target("arch=x86-64-v3")]] HAPTICLOC_ALIGN_LOOPS float squared_distances(const float* zt, const float* zq,
+                                                                                std::size_t d, std::size_t tiles,
+                                                                                float* dz2) {
+  return squared_distances_lanes<v8f, 2>(zt, zq, d, tiles, dz2);
+}
+[[gnu::target("default")]]
+#endif
+HAPTICLOC_ALIGN_LOOPS float squared_distances(const float* zt, const float* zq, std::size_t d, std::size_t tiles,
+                                             float* dz2) {
+  return squared_distances_lanes<v8f, 2>(zt, zq, d, tiles, dz2);
 }
 
 typedef double v4d __attribute__((vector_size(32)));  // one AVX2 register (two SSE2 ones in the baseline clone)
@@ -332,14 +348,19 @@ LatticeKernelMixture::LatticeKernelMixture(ExactKernelMixture exact, StateLattic
   scale_ = 1.0 / std::sqrt(2.0 * exact_.params().sigma_t);
   mean_.assign(d, 0.0);
   for (std::size_t c = 0; c < d; ++c) mean_[c] = Z.col(static_cast<Eigen::Index>(c)).mean();
-  zt_.resize(d * n);
-  for (std::size_t b = 0; b + 1 < block_start_.size(); ++b) {
-    const std::size_t j0 = block_start_[b], len = block_start_[b + 1] - j0;
-    for (std::size_t c = 0; c < d; ++c)
-      for (std::size_t j = j0; j < j0 + len; ++j)
-        zt_[j0 * d + c * len + (j - j0)] =
+  // Per block, its pairs in tiles of kTile, each tile channel by channel, the last one padded with
+  // +inf (its dz2 never the best): compute_block reads a block as one stream.
+  tile_start_.assign(block_start_.size(), 0);
+  for (std::size_t b = 0; b + 1 < block_start_.size(); ++b)
+    tile_start_[b + 1] = tile_start_[b] + static_cast<std::uint32_t>((block_start_[b + 1] - block_start_[b] + kTile - 1) / kTile);
+  zt_.assign(static_cast<std::size_t>(tile_start_.back()) * d * kTile, std::numeric_limits<float>::infinity());
+  for (std::size_t b = 0; b + 1 < block_start_.size(); ++b)
+    for (std::size_t j = block_start_[b]; j < block_start_[b + 1]; ++j) {
+      const std::size_t i = j - block_start_[b], t = tile_start_[b] + i / kTile;
+      for (std::size_t c = 0; c < d; ++c)
+        zt_[(t * d + c) * kTile + i % kTile] =
             static_cast<float>((Z(pair_member_[j], static_cast<Eigen::Index>(c)) - mean_[c]) * scale_);
-  }
+    }
 
   // den: the separable blur of the counts (x, then y), at every node.
   const long nx = lattice_.nx, ny = lattice_.ny;
@@ -371,7 +392,7 @@ LatticeKernelMixture::Scratch LatticeKernelMixture::make_scratch() const {
   s.owner = this;
   s.exact = exact_.make_scratch();
   s.zq.resize(exact_.dim());
-  s.dz2.resize(exact_.size());
+  s.dz2.resize(static_cast<std::size_t>(tile_start_.back()) * kTile);
   s.psi.resize(max_block_pairs_);
   s.psi_tmp.resize(max_block_pairs_);
   s.log_terms.resize(max_window_pairs_);
@@ -419,9 +440,10 @@ HAPTICLOC_ALIGN_LOOPS void LatticeKernelMixture::compute_block(std::size_t b, Sc
     return;
   }
   const std::size_t d = exact_.dim(), len = j1 - j0;
-  float* dz2 = s.dz2.data() + j0;
+  const std::size_t t0 = tile_start_[b];
+  float* dz2 = s.dz2.data() + t0 * kTile;
   double* psi = s.psi.data();  // this block's only: the cell sums below are all that keeps them
-  const float ref = squared_distances(zt_.data() + static_cast<std::size_t>(j0) * d, len, s.zq.data(), d, len, dz2);
+  const float ref = squared_distances(zt_.data() + t0 * d * kTile, s.zq.data(), d, tile_start_[b + 1] - t0, dz2);
   // A block whose best pair has psi >= exp(-kCommonRange) stores psi / exp(-kCommonRef) (one
   // multiply per pair), so rows and nodes whose blocks all do sum without a rescaling exp. Others
   // keep their best pair as reference (psi spans ~1000 nats). The choice depends on the block and
@@ -627,11 +649,12 @@ double LatticeKernelMixture::log_space_value(long xn, long yn, Scratch& s) const
     for (long bx = xlo / block_; bx <= xhi / block_; ++bx) {
       const auto b = static_cast<std::size_t>(by * nbx_ + bx);
       if (s.block_stamp[b] != s.epoch) compute_block(b, s);
+      const float* dz2 = s.dz2.data() + static_cast<std::size_t>(tile_start_[b]) * kTile - block_start_[b];
       for (std::uint32_t j = block_start_[b]; j < block_start_[b + 1]; ++j) {
         const long dx = std::abs(static_cast<long>(pair_x_[j]) - xn), dy = std::abs(static_cast<long>(pair_y_[j]) - yn);
         if (dx > half_ || dy > half_) continue;
         t[m] = log_weights_[static_cast<std::size_t>(dx)] + log_weights_[static_cast<std::size_t>(dy)] -
-               static_cast<double>(s.dz2[j]);
+               static_cast<double>(dz2[j]);
         best = std::max(best, t[m]);
         ++m;
       }

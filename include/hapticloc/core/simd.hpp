@@ -19,7 +19,9 @@
 #if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && !defined(HAPTICLOC_NO_SIMD_CLONES)
 #define HAPTICLOC_SIMD_CLONES __attribute__((target_clones("arch=x86-64-v3", "default")))
 #define HAPTICLOC_SIMD_CLONES_NO_FMA __attribute__((target_clones("avx2", "default")))
+#define HAPTICLOC_HAS_SIMD_CLONES 1  // a function may also be written once per target (gnu::target)
 #else
+#define HAPTICLOC_HAS_SIMD_CLONES 0
 #define HAPTICLOC_SIMD_CLONES
 #define HAPTICLOC_SIMD_CLONES_NO_FMA
 #endif

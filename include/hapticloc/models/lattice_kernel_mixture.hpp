@@ -37,11 +37,13 @@ class LatticeKernelMixture {
  public:
   /// Largest window half-width H (nodes) the lattice path supports.
   static constexpr long kMaxRows = 256;
+  /// Pairs per tile of the measurement table (compute_block's unit of work).
+  static constexpr std::size_t kTile = 32;
 
   struct Scratch {
     ExactKernelMixture::Scratch exact;
     std::vector<float> zq;                    // the measurement, centred and scaled like the pairs
-    std::vector<float> dz2;                   // per pair, for the blocks computed this call
+    std::vector<float> dz2;                   // per pair (tile order, padded), for the blocks computed this call
     std::vector<double> psi;                  // one block's psi / exp(-ref) (compute_block)
     std::vector<float> psi_tmp;               // one block's exp(t / 8) (compute_block)
     std::vector<double> log_terms;            // log_space_value's terms (a node's window pairs)
@@ -102,8 +104,9 @@ class LatticeKernelMixture {
   std::vector<std::uint32_t> pair_node_;  // per pair (block order): its node
   std::vector<std::uint32_t> pair_member_;  // per pair (block order): position in exact_
   std::vector<std::uint32_t> pair_x_, pair_y_;  // per pair (block order): its node's column and row
-  std::vector<float> zt_;                 // per block, channel-major: zt_[j0 d + c len + i], (z - mean_c) * scale_
-                                          // (block from pair j0, len pairs: one sequential stream per block)
+  std::vector<std::uint32_t> tile_start_;  // tiles of block b: tile_start_[b] .. tile_start_[b + 1]
+  std::vector<float> zt_;                 // per tile t, channel-major: zt_[(t d + c) kTile + i], (z - mean_c) * scale_
+                                          // (pair i of the tile; +inf past a block's last pair)
   std::vector<double> mean_;              // per channel
   double scale_ = 1.0;                    // 1 / sqrt(2 sigma_t)
 };
