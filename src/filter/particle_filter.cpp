@@ -27,9 +27,11 @@ ParticleFilter::ParticleFilter(MeasurementModelPtr model, Box2 prior, FilterConf
     throw ConfigError("inject fraction must lie in [0, 1]");
   if (!(prior_.width() >= 0.0 && prior_.height() >= 0.0) || !std::isfinite(prior_.width() + prior_.height()))
     throw ConfigError("prior region is empty or not finite");
+  if (!(config_.negligible_nats >= 0.0)) throw ConfigError("negligible_nats must be >= 0 (+inf: no cull)");
   if (config_.threads < 1) config_.threads = 1;
   ws_ = model_->make_workspace();
   ws_->set_threads(config_.threads);
+  ws_->negligible = config_.negligible_nats;
   const auto n = static_cast<Eigen::Index>(config_.particles);
   particles_.resize(n, 2);
   scratch_.resize(n, 2);

@@ -1,6 +1,7 @@
 #include "hapticloc/models/lattice_kernel_mixture.hpp"
 
 #include <algorithm>
+#include <cstdio>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -362,6 +363,44 @@ LatticeKernelMixture::LatticeKernelMixture(ExactKernelMixture exact, StateLattic
             static_cast<float>((Z(pair_member_[j], static_cast<Eigen::Index>(c)) - mean_[c]) * scale_);
     }
 
+  // Bounding balls (bounds_at_cells) around the mean of the pairs' zt (the float values, as dz2 sees
+  // them) per bound cell: a square of ~(H + 1) / 4 nodes (a cell's windows meet ~9 x 9), small enough
+  // that a feature's spread of measurements stays in the balls near it (on a 64-channel corpus, balls
+  // of (H + 1) / 2 culled 40 % fewer states). The radius rounded up against double rounding.
+  bound_cell_ = std::max(1L, (block_ + 3) / 4);
+  nbcx_ = (lattice_.nx + bound_cell_ - 1) / bound_cell_;
+  nbcy_ = (lattice_.ny + bound_cell_ - 1) / bound_cell_;
+  const std::size_t ncell = static_cast<std::size_t>(nbcx_ * nbcy_);
+  std::vector<double> sum(ncell * d, 0.0);
+  std::vector<std::uint32_t> members(ncell, 0);
+  auto zt_of = [&](std::size_t j, std::size_t c) {
+    const std::size_t b = static_cast<std::size_t>(std::upper_bound(block_start_.begin(), block_start_.end(), j) - block_start_.begin()) - 1;
+    const std::size_t i = j - block_start_[b], t = tile_start_[b] + i / kTile;
+    return static_cast<double>(zt_[(t * d + c) * kTile + i % kTile]);
+  };
+  auto cell_of = [&](std::size_t j) {
+    return static_cast<std::size_t>((pair_y_[j] / bound_cell_) * nbcx_ + pair_x_[j] / bound_cell_);
+  };
+  for (std::size_t j = 0; j < n; ++j) {
+    const std::size_t k = cell_of(j);
+    ++members[k];
+    for (std::size_t c = 0; c < d; ++c) sum[k * d + c] += zt_of(j, c);
+  }
+  bound_center_.assign(ncell * d, 0.0);
+  bound_radius_.assign(ncell, -1.0);  // < 0: no pair
+  for (std::size_t k = 0; k < ncell; ++k)
+    if (members[k] > 0)
+      for (std::size_t c = 0; c < d; ++c) bound_center_[k * d + c] = sum[k * d + c] / static_cast<double>(members[k]);
+  for (std::size_t j = 0; j < n; ++j) {
+    const std::size_t k = cell_of(j);
+    double e2 = 0.0;
+    for (std::size_t c = 0; c < d; ++c) {
+      const double e = zt_of(j, c) - bound_center_[k * d + c];
+      e2 += e * e;
+    }
+    bound_radius_[k] = std::max(bound_radius_[k], std::sqrt(e2) * (1.0 + 1e-12));
+  }
+
   // den: the separable blur of the counts (x, then y), at every node.
   const long nx = lattice_.nx, ny = lattice_.ny;
   std::vector<double> rows(lattice_.nodes(), 0.0);
@@ -408,6 +447,8 @@ LatticeKernelMixture::Scratch LatticeKernelMixture::make_scratch() const {
   s.span_lo.assign(static_cast<std::size_t>(lattice_.ny), 0);
   s.span_hi.assign(static_cast<std::size_t>(lattice_.ny), 0);
   s.span_epoch.assign(static_cast<std::size_t>(lattice_.ny), 0);
+  s.bound_lb.assign(static_cast<std::size_t>(nbcx_ * nbcy_), 0.0);
+  s.lb_stamp.assign(static_cast<std::size_t>(nbcx_ * nbcy_), 0);
   return s;
 }
 
@@ -426,6 +467,7 @@ void LatticeKernelMixture::prepare(const double* z, Scratch& s) const {
     std::fill(s.block_stamp.begin(), s.block_stamp.end(), 0u);
     std::fill(s.row_stamp.begin(), s.row_stamp.end(), 0u);
     std::fill(s.span_epoch.begin(), s.span_epoch.end(), 0u);
+    std::fill(s.lb_stamp.begin(), s.lb_stamp.end(), 0u);
     s.epoch = 1;
   }
 }
@@ -752,6 +794,52 @@ void LatticeKernelMixture::row_run(long xa, long yn, long len, double* out, Scra
       const double v = exact_.log_norm() - ref[x] + out[x] - log_den_[lattice_.index(xn, yn)];
       out[x] = std::isfinite(v) ? v : kNegInf;
     }
+  }
+}
+
+void LatticeKernelMixture::bounds_at_cells(std::span<const std::uint32_t> cells, double* out, Scratch& s) const {
+  // A node's value is log_norm - log(den) + log(num) with num / den a weighted mean, over its window's
+  // pairs, of psi_i = exp(-dz2_i) (floored pairs: exp(-450) of their block's best, no more than it),
+  // so it is at most log_norm - min dz2 over the pairs of its window's blocks; a cell's four nodes,
+  // over the union of their windows. dz2 >= (|zq - c| - r)^2 for the pairs of a ball of centre c and
+  // radius r (triangle inequality). Float rounding makes a pair's computed dz2 smaller by at most a
+  // relative (d + 8) 2^-23, and psi's exp(t / 8)^8 larger by ~1e-6: both allowed for.
+  const auto nx = static_cast<std::uint32_t>(lattice_.nx);
+  const std::size_t d = exact_.dim();
+  const double shrink = 1.0 - static_cast<double>(d + 8) * 0x1.0p-23;
+  constexpr double kSlack = 1e-5;  // nats: psi's relative error and the logs' rounding, with room
+  auto ball_lb = [&](std::size_t b) {
+    if (s.lb_stamp[b] != s.epoch) {
+      s.lb_stamp[b] = s.epoch;
+      if (bound_radius_[b] < 0.0) {
+        s.bound_lb[b] = kInf;  // no pair: adds nothing to num
+      } else {
+        const double* centre = bound_center_.data() + b * d;
+        double e2 = 0.0;
+        for (std::size_t c = 0; c < d; ++c) {
+          const double e = static_cast<double>(s.zq[c]) - centre[c];
+          e2 += e * e;
+        }
+        const double gap = std::max(0.0, std::sqrt(e2) * (1.0 - 1e-12) - bound_radius_[b]);
+        s.bound_lb[b] = gap * gap * shrink;
+      }
+    }
+    return s.bound_lb[b];
+  };
+  for (std::size_t k = 0; k < cells.size(); ++k) {
+    const std::uint32_t u = cells[k];
+    const long xn = static_cast<long>(u % nx), yn = static_cast<long>(u / nx);
+    // A node without pairs in its window takes the exact fallback: no bound.
+    if (s.exact_only || !(den_[u] > 0.0 && den_[u + 1] > 0.0 && den_[u + nx] > 0.0 && den_[u + nx + 1] > 0.0)) {
+      out[k] = kInf;
+      continue;
+    }
+    const long bx0 = std::max(0L, xn - half_) / bound_cell_, bx1 = std::min(lattice_.nx - 1, xn + 1 + half_) / bound_cell_;
+    const long by0 = std::max(0L, yn - half_) / bound_cell_, by1 = std::min(lattice_.ny - 1, yn + 1 + half_) / bound_cell_;
+    double lb = kInf;
+    for (long by = by0; by <= by1; ++by)
+      for (long bx = bx0; bx <= bx1; ++bx) lb = std::min(lb, ball_lb(static_cast<std::size_t>(by * nbcx_ + bx)));
+    out[k] = exact_.log_norm() - lb + kSlack;  // den > 0: some ball of the window has pairs, lb finite
   }
 }
 

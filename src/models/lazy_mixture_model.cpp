@@ -115,4 +115,11 @@ void LazyMixtureModel::node_log_likelihood(std::span<const std::uint32_t> nodes,
     for (std::size_t i = 0; i < nodes.size(); ++i) out[i] += log_jacobian_;
 }
 
+void LazyMixtureModel::cell_log_likelihood_bound(std::span<const std::uint32_t> cells, double* out,
+                                                 ModelWorkspace& base) const {
+  lattice_mix_->bounds_at_cells(cells, out, static_cast<Workspace&>(base).lattice);
+  if (log_jacobian_ != 0.0)
+    for (std::size_t i = 0; i < cells.size(); ++i) out[i] += log_jacobian_;
+}
+
 }  // namespace hapticloc

@@ -190,6 +190,7 @@ void LocalGaussianModel::build_quadratic_form() {
   stride_ = packed + d + 1;
   nodes_.assign(nodes * stride_, 0.0);
   for (std::size_t c = 0; c < nodes; ++c) nodes_[c * stride_ + stride_ - 1] = kNegInf;
+  node_log_c_.assign(nodes, kNegInf);  // a failed node's value stays -inf
   const double log2pi = std::log(2.0 * std::numbers::pi);
   const auto total = static_cast<long>(nodes);
   // The corpus's range in scaled channels, for needs_direct_form.
@@ -209,6 +210,7 @@ void LocalGaussianModel::build_quadratic_form() {
       knn_moments(*map_, zc_, floor_, params_.k, lattice_->node(i, j), w);
       if (!w.gauss.compute(w.cov)) continue;  // stays (0, ..., 0, -inf)
       const double log_c = -0.5 * (w.gauss.log_det() + static_cast<double>(d) * log2pi);
+      node_log_c_[static_cast<std::size_t>(c)] = log_c;
       // P~ = S Sigma^-1 S from the factor: Sigma^-1 = L^-T L^-1.
       P.setIdentity();
       w.gauss.factor().triangularView<Eigen::Lower>().solveInPlace(P);
@@ -275,6 +277,7 @@ bool LocalGaussianModel::build_low_rank_form() {
   nodes_.assign(nodes * stride_, 0.0);
   nbr_.assign(nodes * k, 0);
   for (std::size_t c = 0; c < nodes; ++c) nodes_[c * stride_] = kNegInf;
+  node_log_c_.assign(nodes, kNegInf);  // a failed node's value stays -inf
   const double log_c0 = -0.5 * (static_cast<double>(d) * std::log(2.0 * std::numbers::pi) + floor_.array().log().sum());
   const double inv_sqrt_k = 1.0 / std::sqrt(static_cast<double>(k));
   const auto total = static_cast<long>(nodes);
@@ -308,6 +311,7 @@ bool LocalGaussianModel::build_low_rank_form() {
       double* f = nodes_.data() + static_cast<std::size_t>(c) * stride_;
       const double mm = m.squaredNorm();
       f[0] = log_c0 - llt.matrixLLT().diagonal().array().log().sum();
+      node_log_c_[static_cast<std::size_t>(c)] = f[0];
       f[1] = mm;
       for (Eigen::Index q = 0; q < ki; ++q) f[2 + q] = Y.row(q).dot(m) * inv_sqrt_k;
       // M packed by rows, off-diagonals doubled: v^T M v = sum_r v_r sum_{q <= r} f_rq v_q.
@@ -454,6 +458,17 @@ void LocalGaussianModel::exact_log_likelihood(const double* xy, std::size_t n, d
     w.gauss.compute(w.cov);
     w.dz = ws.zs - w.mean;
     out[r] = w.gauss.log_density(w.dz);
+  }
+}
+
+void LocalGaussianModel::cell_log_likelihood_bound(std::span<const std::uint32_t> cells, double* out,
+                                                   ModelWorkspace&) const {
+  // log N(z; mean, Sigma) <= its normalizer log_c (z = mean); the records' rounding near the mean is
+  // ~1e-11 nats (needs_direct_form keeps the ill-conditioned ones direct): 1e-6 allowed.
+  const auto nx = static_cast<std::size_t>(lattice_->nx);
+  for (std::size_t k = 0; k < cells.size(); ++k) {
+    const double* c = node_log_c_.data() + cells[k];
+    out[k] = std::max(std::max(c[0], c[1]), std::max(c[nx], c[nx + 1])) + 1e-6;
   }
 }
 

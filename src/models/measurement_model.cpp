@@ -18,6 +18,7 @@ namespace hapticloc {
 
 namespace {
 constexpr double kNegInf = -std::numeric_limits<double>::infinity();
+constexpr double kInf = std::numeric_limits<double>::infinity();
 // Calls with fewer states run their loops on one thread: forking costs more than it saves there.
 constexpr std::size_t kParallelStates = 8192;
 
@@ -194,6 +195,69 @@ void grow_node_table(std::size_t nodes, ModelWorkspace& ws) {
 inline std::size_t node_hash(std::uint32_t node, std::size_t mask) {
   return static_cast<std::size_t>((static_cast<std::uint64_t>(node) * 0x9E3779B97F4A7C15ULL) >> 32) & mask;
 }
+
+// Evaluates the listed nodes marked 1 in ws.node_needed (then 2) into ws.new_values.
+void evaluate_marked(const MeasurementModel& m, ModelWorkspace& ws) {
+  ws.eval_nodes.clear();
+  ws.eval_pos.clear();
+  for (std::size_t k = 0; k < ws.new_nodes.size(); ++k)
+    if (ws.node_needed[k] == 1) {
+      ws.node_needed[k] = 2;
+      ws.eval_nodes.push_back(ws.new_nodes[k]);
+      ws.eval_pos.push_back(static_cast<std::uint32_t>(k));
+    }
+  if (ws.eval_nodes.empty()) return;
+  ws.eval_values.resize(ws.eval_nodes.size());
+  m.node_log_likelihood(ws.eval_nodes, ws.eval_values.data(), ws);
+  ws.nodes_evaluated += ws.eval_nodes.size();
+  for (std::size_t k = 0; k < ws.eval_nodes.size(); ++k)
+    ws.new_values[ws.eval_pos[k]] = std::isnan(ws.eval_values[k]) ? kNegInf : ws.eval_values[k];
+}
+
+// The sparse path's cull of negligible states (ModelWorkspace::negligible, M nats). A state's bound
+// U is its cell's (cell_log_likelihood_bound, over the four nodes): its value, a bilinear
+// interpolation of theirs with weights >= 0, is at most U. The state of the largest U is evaluated
+// first; its value L is a lower bound of the best state's. A state with U < L - M is then more than M
+// nats below the best, and so is U: it gets U, and its nodes are evaluated only if a kept state uses
+// them. Every kept state's value is the one without the cull (a node's value does not depend on which
+// nodes are evaluated with it). Leaves ws.state_bound[r] = U for culled states, +inf for kept ones.
+void evaluate_with_cull(const MeasurementModel& m, std::size_t n, const std::int32_t* ci, const double* frac,
+                        const std::uint32_t* corner, ModelWorkspace& ws) {
+  const std::size_t nodes = ws.new_nodes.size();
+  ws.eval_nodes.clear();  // the states' cells (lower-left nodes)
+  for (std::size_t r = 0; r < n; ++r)
+    if (ci[r] >= 0) ws.eval_nodes.push_back(ws.new_nodes[corner[4 * r]]);
+  ws.node_bound.resize(ws.eval_nodes.size());
+  m.cell_log_likelihood_bound(ws.eval_nodes, ws.node_bound.data(), ws);
+  ws.state_bound.resize(n);
+  std::size_t best = n;
+  for (std::size_t r = 0, k = 0; r < n; ++r) {
+    if (ci[r] < 0) continue;
+    const double u = std::isnan(ws.node_bound[k]) ? kInf : ws.node_bound[k];  // NaN: no bound
+    ++k;
+    ws.state_bound[r] = u;
+    if (best == n || u > ws.state_bound[best]) best = r;
+  }
+  ws.node_needed.assign(nodes, 0);
+  const std::uint32_t* qb = corner + 4 * best;
+  for (int c = 0; c < 4; ++c) ws.node_needed[qb[c]] = 1;
+  evaluate_marked(m, ws);
+  const double* v = ws.new_values.data();
+  const double lower = bilinear(v[qb[0]], v[qb[1]], v[qb[2]], v[qb[3]], frac[2 * best], frac[2 * best + 1]);
+  const double threshold = lower - ws.negligible;  // -inf if lower is: nothing culled
+  for (std::size_t r = 0; r < n; ++r) {
+    if (ci[r] < 0) continue;
+    if (ws.state_bound[r] < threshold) {
+      ++ws.states_culled;
+      continue;
+    }
+    ws.state_bound[r] = kInf;
+    const std::uint32_t* q = corner + 4 * r;
+    for (int c = 0; c < 4; ++c)
+      if (ws.node_needed[q[c]] == 0) ws.node_needed[q[c]] = 1;
+  }
+  evaluate_marked(m, ws);
+}
 }  // namespace
 
 void MeasurementModel::log_likelihood(const StateMatrix& states, const Measurement& z,
@@ -232,12 +296,25 @@ void MeasurementModel::reserve(std::size_t n, ModelWorkspace& ws) const {
   if (lattice()) {
     ws.used_slots.reserve(4 * n);
     ws.corner.reserve(4 * n);
+    if (has_node_bound()) {
+      ws.node_bound.reserve(n);
+      ws.state_bound.reserve(n);
+      ws.node_needed.reserve(4 * n);
+      ws.eval_nodes.reserve(4 * n);
+      ws.eval_pos.reserve(4 * n);
+      ws.eval_values.reserve(4 * n);
+    }
     grow_node_table(std::min(lattice()->nodes(), 4 * n), ws);
   }
 }
 
 void MeasurementModel::node_log_likelihood(std::span<const std::uint32_t>, double*, ModelWorkspace&) const {
   throw ConfigError("model '" + name() + "' has no lattice");
+}
+
+void MeasurementModel::cell_log_likelihood_bound(std::span<const std::uint32_t> cells, double* out,
+                                                 ModelWorkspace&) const {
+  std::fill_n(out, cells.size(), kInf);
 }
 
 void MeasurementModel::evaluate_prepared(const double* xy, std::size_t n, double* out, ModelWorkspace& ws) const {
@@ -382,19 +459,30 @@ void MeasurementModel::evaluate_prepared(const double* xy, std::size_t n, double
     for (const std::uint32_t s : ws.used_slots) key[s] = 0;
     ws.used_slots.clear();
     ws.new_values.resize(ws.new_nodes.size());
-    if (!ws.new_nodes.empty()) {
+    const bool cull = !(ws.negligible >= kInf) && located > 1 && has_node_bound() && ws.cull_pause == 0;
+    if (ws.cull_pause > 0) --ws.cull_pause;
+    if (cull) {
+      const std::uint64_t before = ws.states_culled;
+      evaluate_with_cull(*this, n, ci, frac, corner, ws);
+      if (16 * (ws.states_culled - before) < located) ws.cull_pause = ModelWorkspace::kCullPause;
+    } else if (!ws.new_nodes.empty()) {
       node_log_likelihood(ws.new_nodes, ws.new_values.data(), ws);
       ws.nodes_evaluated += ws.new_nodes.size();
       for (double& v : ws.new_values)
         if (std::isnan(v)) v = kNegInf;
     }
-    // 3. Each state: bilinear interpolation of its cell's log values.
+    // 3. Each state: bilinear interpolation of its cell's log values (a culled state has its bound).
     const double* v = ws.new_values.data();
+    const bool culled = !ws.state_bound.empty();
     parallel_for(count, threads, [&](std::ptrdiff_t r) {
       if (ci[r] < 0) return;
       const std::uint32_t* q = corner + 4 * r;
-      out[r] = bilinear(v[q[0]], v[q[1]], v[q[2]], v[q[3]], frac[2 * r], frac[2 * r + 1]);
+      if (culled && ws.state_bound[static_cast<std::size_t>(r)] < kInf)
+        out[r] = ws.state_bound[static_cast<std::size_t>(r)];
+      else
+        out[r] = bilinear(v[q[0]], v[q[1]], v[q[2]], v[q[3]], frac[2 * r], frac[2 * r + 1]);
     });
+    ws.state_bound.clear();
   }
   // 4. States off the lattice: exactly.
   if (!ws.off_rows.empty()) {

@@ -75,6 +75,21 @@ void ProductModel::node_log_likelihood(std::span<const std::uint32_t> nodes, dou
   }
 }
 
+bool ProductModel::has_node_bound() const {
+  return common_ && std::all_of(parts_.begin(), parts_.end(), [](const MeasurementModelPtr& p) { return p->has_node_bound(); });
+}
+
+void ProductModel::cell_log_likelihood_bound(std::span<const std::uint32_t> cells, double* out,
+                                             ModelWorkspace& base) const {
+  auto& ws = static_cast<Workspace&>(base);
+  ws.part.resize(cells.size());
+  parts_.front()->cell_log_likelihood_bound(cells, out, *ws.parts.front());
+  for (std::size_t j = 1; j < parts_.size(); ++j) {
+    parts_[j]->cell_log_likelihood_bound(cells, ws.part.data(), *ws.parts[j]);
+    for (std::size_t r = 0; r < cells.size(); ++r) out[r] += ws.part[r];  // +inf + -inf = NaN: the engine reads no bound
+  }
+}
+
 double ProductModel::node_cost() const {
   double c = 0.0;
   for (const auto& p : parts_) c += p->node_cost();

@@ -1,5 +1,7 @@
 #include "hapticloc/filter/particle_filter.hpp"
 #include "hapticloc/core/error.hpp"
+#include "hapticloc/models/model_registry.hpp"
+#include "models/synthetic.hpp"
 
 #include <gtest/gtest.h>
 
@@ -271,6 +273,40 @@ TEST(ParticleFilter, RejectsInvalidConfiguration) {
   cfg.particles = 10;
   cfg.inject_fraction = 1.5;
   EXPECT_THROW(ParticleFilter(std::make_shared<ConstantModel>(0.0), {0, 0, 1, 1}, cfg), ConfigError);
+  cfg.inject_fraction = 0.13;
+  for (const double m : {-1.0, std::numeric_limits<double>::quiet_NaN()}) {
+    cfg.negligible_nats = m;
+    EXPECT_THROW(ParticleFilter(std::make_shared<ConstantModel>(0.0), {0, 0, 1, 1}, cfg), ConfigError);
+  }
+}
+
+// negligible_nats: particles whose likelihood is more than 60 nats below the best one's may be
+// weighted by a bound instead (the engine's cull); their weights stay below e^-60 either way, so a
+// swipe's estimates are the exact ones to rounding, while the cull did happen.
+TEST(ParticleFilter, NegligibleParticlesWeightedByABoundGiveTheSameEstimates) {
+  const auto map = HapticMap::build(testing::synthetic_corpus(5));
+  ModelConfig mc;
+  mc.gmm_sigma_t = 0.0002;  // a sharp kernel: far particles are hundreds of nats below the best
+  for (const char* name : {"tactile-gmm", "proprio+tactile-gmm"}) {
+    const auto model = make_model(name, map, mc);
+    FilterConfig exact, cull;
+    exact.negligible_nats = std::numeric_limits<double>::infinity();
+    exact.seed = cull.seed = 4;
+    ParticleFilter a(model, map->bounds(), exact), b(model, map->bounds(), cull);
+    Rng rng(9);
+    const Point2 u{0.035, 0.0};
+    double largest = 0.0;
+    for (int t = 0; t < 40; ++t) {
+      const Measurement z = testing::synthetic_measurement({0.3 + 0.035 * t, 1.0}, rng);
+      const Estimate ea = a.step(u, z), eb = b.step(u, z);
+      largest = std::max({largest, std::abs(ea.mean.x - eb.mean.x), std::abs(ea.mean.y - eb.mean.y),
+                          std::abs(ea.cov_xx - eb.cov_xx), std::abs(ea.cov_yy - eb.cov_yy)});
+      EXPECT_NEAR(ea.log_evidence, eb.log_evidence, 1e-9) << name << " step " << t;
+    }
+    EXPECT_LT(largest, 1e-9) << name;
+    EXPECT_EQ(a.negligible_count(), 0u) << name;
+    EXPECT_GT(b.negligible_count(), 40u) << name;  // more than one particle a step
+  }
 }
 
 }  // namespace

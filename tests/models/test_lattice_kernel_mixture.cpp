@@ -323,3 +323,55 @@ TEST(LatticeKernelMixture, AScratchGivesTheSameValuesAfterOtherMeasurementsAndOn
 
 }  // namespace
 }  // namespace hapticloc
+
+namespace hapticloc {
+namespace {
+
+// bounds_at_cells bounds at_nodes' values at each cell's four nodes, for every cell of the lattice
+// (fallback nodes included: +inf), and it is not vacuous: where the balls lie away from the
+// measurement it is well below the largest bound.
+TEST(LatticeKernelMixture, CellBoundsAreAtLeastTheirNodesValuesAndTightFarAway) {
+  for (const double st : {0.001, 0.0002}) {
+    const Fixture f = make(47, 0.02, st);
+    const StateLattice wide = *StateLattice::covering(f.map->bounds(), 0.02, 0.6, 1e7);
+    const LatticeKernelMixture mix(ExactKernelMixture(f.map, f.ch, {}, f.p), wide);
+    auto s = mix.make_scratch();
+    Rng rng(7);
+    const auto nx = static_cast<std::uint32_t>(wide.nx);
+    std::size_t most_below = 0;
+    for (const Point2 at : {Point2{0.3, 0.1}, Point2{1.1, 0.25}, Point2{-0.4, 0.0}}) {
+      const std::vector<double> z = measurement_at(f, at, rng);
+      mix.prepare(z.data(), s);
+      std::vector<std::uint32_t> cells, nodes;
+      for (long j = 0; j + 1 < wide.ny; ++j)
+        for (long i = 0; i + 1 < wide.nx; ++i) {
+          const auto u = static_cast<std::uint32_t>(wide.index(i, j));
+          cells.push_back(u);
+          nodes.insert(nodes.end(), {u, u + 1, u + nx, u + nx + 1});
+        }
+      std::vector<double> bound(cells.size()), value(nodes.size());
+      mix.bounds_at_cells(cells, bound.data(), s);
+      mix.at_nodes(nodes, value.data(), s);
+      double best = -std::numeric_limits<double>::infinity();
+      for (double v : value) best = std::max(best, v);
+      std::size_t infinite = 0, below = 0;
+      double top = -std::numeric_limits<double>::infinity();
+      for (std::size_t k = 0; k < cells.size(); ++k)
+        if (std::isfinite(bound[k])) top = std::max(top, bound[k]);
+      for (std::size_t k = 0; k < cells.size(); ++k) {
+        for (int c = 0; c < 4; ++c) ASSERT_LE(value[4 * k + c], bound[k]) << "cell " << k << " node " << c;
+        infinite += std::isinf(bound[k]) ? 1 : 0;
+        below += bound[k] < top - 20.0 ? 1 : 0;
+      }
+      EXPECT_GT(infinite, 0u);  // the wide margin's nodes without pairs take the exact fallback
+      EXPECT_GE(top, best);
+      most_below = std::max(most_below, below);
+    }
+    // Not vacuous: for the measurement on the fixture's feature (1.1, 0.25), the balls of the flat
+    // regions exclude it (an off-feature measurement looks like every flat region: bounds near the top).
+    EXPECT_GT(most_below, wide.nodes() / 5) << "sigma_t " << st;
+  }
+}
+
+}  // namespace
+}  // namespace hapticloc

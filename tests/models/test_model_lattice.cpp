@@ -432,3 +432,58 @@ TEST(ModelLatticeConfig, SpacingAndLimits) {
 
 }  // namespace
 }  // namespace hapticloc
+
+namespace hapticloc {
+namespace {
+
+// The engine's cull (ModelWorkspace::negligible, the filter's negligible_nats): with 75 states over
+// the map and a measurement on the feature, a state kept has the value it has without the cull; a
+// culled state gets an upper bound of its value that is still more than the margin below the best
+// state's. Eq. 9 culls states here; a model without bounds none.
+TEST(ModelLatticeEngine, CulledStatesGetAnUpperBoundBelowTheBestByTheMarginOthersTheirValue) {
+  const auto map = HapticMap::build(testing::synthetic_corpus(32));
+  std::size_t models_with_bounds = 0;
+  for (const std::string& name : model_names()) {
+    const auto m = make_model(name, map);
+    if (name.find("onoff") == std::string::npos && name.find("gmm") != std::string::npos) {
+      EXPECT_TRUE(m->has_node_bound()) << name;
+    }
+    const auto exact_ws = m->make_workspace(), cull_ws = m->make_workspace();
+    cull_ws->negligible = 10.0;  // the filter's 60 nats, scaled to this small map's spread of values
+    Rng rng(9);
+    std::uint64_t culled = 0;
+    for (int call = 0; call < 4; ++call) {
+      const Measurement z = testing::synthetic_measurement(testing::true_state(), rng);
+      const StateMatrix s = random_states(rng, 75);
+      Eigen::VectorXd exact(75), cull(75);
+      m->log_likelihood(s, z, exact, *exact_ws);
+      const std::uint64_t before = cull_ws->states_culled;
+      m->log_likelihood(s, z, cull, *cull_ws);
+      culled += cull_ws->states_culled - before;
+      const double best = exact.maxCoeff();
+      for (int r = 0; r < 75; ++r) {
+        ASSERT_FALSE(std::isnan(cull(r))) << name;
+        if (cull(r) == exact(r)) continue;
+        // Kept states' values do not depend on which nodes were evaluated with them, up to the
+        // summation order of the mixture's runs of nodes.
+        if (std::abs(cull(r) - exact(r)) <= 1e-9 * std::max(1.0, std::abs(exact(r)))) continue;
+        EXPECT_GT(cull(r), exact(r)) << name << " state " << r;
+        EXPECT_LT(cull(r), best - 10.0) << name << " state " << r;
+      }
+      cull_ws->cull_pause = 0;  // every call culls here (the pause is a speed choice)
+    }
+    if (!m->has_node_bound()) {
+      EXPECT_EQ(culled, 0u) << name;
+    }
+    // Eq. 9's bounds exclude the flat regions for this on-feature measurement (with the proprioceptive
+    // part, whose bound is its Gaussians' normalizer, this small map's values are too close).
+    if (name == "tactile-gmm") {
+      ++models_with_bounds;
+      EXPECT_GT(culled, 20u) << name;
+    }
+  }
+  EXPECT_EQ(models_with_bounds, 1u);
+}
+
+}  // namespace
+}  // namespace hapticloc

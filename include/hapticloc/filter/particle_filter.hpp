@@ -25,6 +25,11 @@ struct FilterConfig {
   double inject_fraction = 0.13;    ///< fraction re-drawn uniformly over the prior each step (paper: 13 %)
   std::uint64_t seed = 1;
   int threads = 1;                  ///< OpenMP threads for the per-particle loops (results do not depend on it)
+  /// Particles whose likelihood is more than this many nats below the best particle's may be weighted
+  /// by an upper bound of it instead (ModelWorkspace::negligible): their normalized weights stay below
+  /// e^-60 ~ 1e-26 either way, under a double's rounding of the weights' sum even at 10^6 particles.
+  /// +inf: every likelihood exact.
+  double negligible_nats = 60.0;
 };
 
 class ParticleFilter {
@@ -58,6 +63,8 @@ class ParticleFilter {
   const FilterConfig& config() const { return config_; }
   const Box2& prior() const { return prior_; }
   std::size_t underflow_count() const { return underflows_; }
+  /// Particle weights so far from a bound of a negligible likelihood (FilterConfig::negligible_nats).
+  std::uint64_t negligible_count() const { return ws_->states_culled; }
   /// True if the last step resampled and re-drew particles (false on the first step of a swipe).
   bool resampled() const { return resampled_; }
 

@@ -57,6 +57,8 @@ class LatticeKernelMixture {
     std::vector<std::uint32_t> row_stamp;
     std::vector<long> span_lo, span_hi;       // per lattice row: x-blurs known over [lo, hi) (row_run)
     std::vector<std::uint32_t> span_epoch;
+    std::vector<double> bound_lb;             // per bound cell: a lower bound of its pairs' dz2 (bounds_at_cells)
+    std::vector<std::uint32_t> lb_stamp;      // == epoch: bound_lb computed this call
     std::uint32_t epoch = 0;
     const double* z = nullptr;                // the prepared measurement (double, for fallbacks)
     bool exact_only = false;                  // the measurement does not fit the float path
@@ -75,6 +77,11 @@ class LatticeKernelMixture {
 
   /// log p(z | node) of the prepared measurement at lattice nodes `nodes` into out.
   void at_nodes(std::span<const std::uint32_t> nodes, double* out, Scratch& s) const;
+
+  /// For the lattice cells whose lower-left nodes are `cells`: an upper bound of at_nodes' values at
+  /// the cell's four nodes (+inf where one takes the exact fallback), from bounding balls in
+  /// measurement space (bound cells of ~(H + 1) / 2 nodes): a few multiply-adds per bound cell.
+  void bounds_at_cells(std::span<const std::uint32_t> cells, double* out, Scratch& s) const;
 
   const ExactKernelMixture& exact() const { return exact_; }
   const StateLattice& lattice() const { return lattice_; }
@@ -107,6 +114,9 @@ class LatticeKernelMixture {
   std::vector<std::uint32_t> tile_start_;  // tiles of block b: tile_start_[b] .. tile_start_[b + 1]
   std::vector<float> zt_;                 // per tile t, channel-major: zt_[(t d + c) kTile + i], (z - mean_c) * scale_
                                           // (pair i of the tile; +inf past a block's last pair)
+  long bound_cell_ = 1, nbcx_ = 0, nbcy_ = 0;  // bound cells: squares of bound_cell_ nodes (bounds_at_cells)
+  std::vector<double> bound_center_;      // per bound cell, d values: the mean of its pairs' zt (its ball's centre)
+  std::vector<double> bound_radius_;      // per bound cell: the largest |zt - centre| of its pairs, rounded up; -1: none
   std::vector<double> mean_;              // per channel
   double scale_ = 1.0;                    // 1 / sqrt(2 sigma_t)
 };

@@ -47,6 +47,9 @@ class LocalGaussianModel final : public MeasurementModel {
   void prepare(const Measurement& z, ModelWorkspace& ws) const override;
   void exact_log_likelihood(const double* xy, std::size_t n, double* out, ModelWorkspace& ws) const override;
   void node_log_likelihood(std::span<const std::uint32_t> nodes, double* out, ModelWorkspace& ws) const override;
+  bool has_node_bound() const override { return lattice_.has_value(); }
+  /// The largest of the cell's nodes' Gaussian normalizers, their values' maximum over z.
+  void cell_log_likelihood_bound(std::span<const std::uint32_t> cells, double* out, ModelWorkspace& ws) const override;
   /// A node reads its record once: about one multiply-add per double.
   double node_cost() const override { return node_bytes() / sizeof(double); }
   double node_bytes() const override {
@@ -110,6 +113,7 @@ class LocalGaussianModel final : public MeasurementModel {
   bool low_rank_ = false;
   Eigen::VectorXd white_; // 1 / sqrt(floor_)
   std::vector<std::uint32_t> nbr_;
+  std::vector<double> node_log_c_;  // per node: log of its Gaussian's normalizer (cell_log_likelihood_bound)
 
   void build_quadratic_form();
   bool build_low_rank_form();

@@ -47,7 +47,22 @@ class ModelWorkspace {
   std::vector<double> frac;               ///< per state: fx, fy
   std::vector<std::uint32_t> off_rows;    ///< states off the lattice
   std::vector<double> off_xy, off_out;
+  std::vector<double> node_bound;         ///< sparse path's cull: per state on the lattice, its cell's bound
+  std::vector<double> state_bound;        ///< per state: the largest bound of its cell's nodes
+  std::vector<std::uint8_t> node_needed;  ///< per listed node: 1 = some kept state uses it, 2 = evaluated
+  std::vector<std::uint32_t> eval_nodes, eval_pos;  ///< the listed nodes evaluated by one call, their positions
+  std::vector<double> eval_values;
   std::size_t reserved = 0;               ///< largest state count reserve() was called for
+  /// Negligible states (the filter's FilterConfig::negligible_nats): a state whose value is more than
+  /// this many nats below the best state's may be given an upper bound of its value instead, itself
+  /// below the best state's by more than this (sparse path of a model with node bounds). +inf (the
+  /// default): every value exact.
+  double negligible = std::numeric_limits<double>::infinity();
+  std::uint64_t states_culled = 0;        ///< states given a bound this way by this workspace's calls
+  /// Calls left that skip the cull: one that culled under 1/16 of its states pauses it for kCullPause
+  /// calls, where bounds cost more than they save (a map whose states' measurements all look alike).
+  std::uint32_t cull_pause = 0;
+  static constexpr std::uint32_t kCullPause = 8;
   std::uint64_t nodes_evaluated = 0;      ///< lattice nodes evaluated by this workspace's calls (benchmarks read it)
 
   /// OpenMP threads the engine may use for its per-state and per-node loops on large calls (the
@@ -126,6 +141,12 @@ class MeasurementModel {
   /// log p(z | node) at the lattice nodes `nodes` (StateLattice::index order); only called if
   /// lattice() is non-null. out has nodes.size() entries.
   virtual void node_log_likelihood(std::span<const std::uint32_t> nodes, double* out, ModelWorkspace& ws) const;
+  /// Whether cell_log_likelihood_bound gives finite bounds (the engine's cull of negligible states).
+  virtual bool has_node_bound() const { return false; }
+  /// For the lattice cells whose lower-left nodes are `cells`: an upper bound of node_log_likelihood
+  /// at the cell's four nodes for the prepared measurement, much cheaper than the values (+inf where
+  /// there is none; the default everywhere). Only called if lattice() is non-null.
+  virtual void cell_log_likelihood_bound(std::span<const std::uint32_t> cells, double* out, ModelWorkspace& ws) const;
 };
 
 using MeasurementModelPtr = std::shared_ptr<const MeasurementModel>;
