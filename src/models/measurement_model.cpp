@@ -473,16 +473,14 @@ void MeasurementModel::evaluate_prepared(const double* xy, std::size_t n, double
     }
     // 3. Each state: bilinear interpolation of its cell's log values (a culled state has its bound).
     const double* v = ws.new_values.data();
-    const bool culled = !ws.state_bound.empty();
     parallel_for(count, threads, [&](std::ptrdiff_t r) {
       if (ci[r] < 0) return;
       const std::uint32_t* q = corner + 4 * r;
-      if (culled && ws.state_bound[static_cast<std::size_t>(r)] < kInf)
+      if (cull && ws.state_bound[static_cast<std::size_t>(r)] < kInf)
         out[r] = ws.state_bound[static_cast<std::size_t>(r)];
       else
         out[r] = bilinear(v[q[0]], v[q[1]], v[q[2]], v[q[3]], frac[2 * r], frac[2 * r + 1]);
     });
-    ws.state_bound.clear();
   }
   // 4. States off the lattice: exactly.
   if (!ws.off_rows.empty()) {
