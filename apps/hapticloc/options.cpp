@@ -289,6 +289,9 @@ void add_filter_options(CLI::App* sub, FilterOptions& o, bool particles_and_beli
   o.fitted_options.push_back({"inject_fraction", add_real(sub, "--inject-fraction", f.inject_fraction, 0.0, 1.0, false,
                                                           "Fraction re-drawn uniformly each step (default: the map's fitted value, else the paper's 0.13)")});
   add_count(sub, "--filter-threads", f.threads, 1, 256, "Threads of the filter's per-particle loops (results do not depend on it)");
+  add_real(sub, "--negligible-nats", f.negligible_nats, 0.0, 1e300, false,
+           "Particles whose likelihood is this far below the best one's may be weighted by an upper bound of it "
+           "(its weight stays below e^-N of the best one's either way; 1e300: every likelihood exact)");
   if (particles_and_belief)
     sub->add_flag("--keep-belief", o.localizer.keep_belief_across_swipes, "Keep the belief across swipes (multi-swipe tasks)");
   add_model_options(sub, o);

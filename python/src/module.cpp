@@ -256,9 +256,10 @@ FilterConfig filter_config(py::dict& kw) {
   if (auto v = take("process_var")) f.process_var = real_of(*v, "process_var", 0.0, 1e6, false);
   if (auto v = take("inject_fraction")) f.inject_fraction = real_of(*v, "inject_fraction", 0.0, 1.0, false);
   if (auto v = take("threads")) f.threads = static_cast<int>(count_of(*v, "threads", 1, 256));
+  if (auto v = take("negligible_nats")) f.negligible_nats = real_of(*v, "negligible_nats", 0.0, 1e300, false);
   return f;
 }
-const char* kFilterParams = "particles, seed, process_var, inject_fraction, threads";
+const char* kFilterParams = "particles, seed, process_var, inject_fraction, threads, negligible_nats";
 
 // A log as the map reads it: its channels in the map's order (by name); InputError naming the first
 // one it lacks.
@@ -745,7 +746,7 @@ PYBIND11_MODULE(_hapticloc, m) {
            }),
            py::arg("map"), py::arg("model") = "proprio", py::arg("prior") = py::none(),
            "model: a Model or a model name (then model parameters may be given as keywords). Keywords: particles "
-           "(75), seed (1), process_var (0.0004 in^2), inject_fraction (0.13), threads (1). prior: bounds dict "
+           "(75), seed (1), process_var (0.0004 in^2), inject_fraction (0.13), threads (1), negligible_nats (60). prior: bounds dict "
            "(default: the map's bounds).")
       .def("reset", [](PyFilter& f, std::optional<py::object> seed) {
         if (seed) f.pf->reset(seed_of(*seed));

@@ -290,6 +290,8 @@ def test_bad_arguments_raise_value_error(bump_map, test_log):
         hapticloc.ParticleFilter(bump_map, particles=0)
     with pytest.raises(ValueError, match="inject_fraction"):
         hapticloc.ParticleFilter(bump_map, inject_fraction=2.0)
+    with pytest.raises(ValueError, match="negligible_nats"):
+        hapticloc.ParticleFilter(bump_map, negligible_nats=-1.0)
     f = hapticloc.ParticleFilter(bump_map)
     with pytest.raises(ValueError):
         f.step([0.0, 0.0, 0.0], z)
