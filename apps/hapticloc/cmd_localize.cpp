@@ -55,6 +55,7 @@ nlohmann::json run_sidecar(const std::string& map, const std::string& log, const
   j["filter_params"] = {{"particles", o.filter.particles},
                         {"process_var", o.filter.process_var},
                         {"inject_fraction", o.filter.inject_fraction},
+                        {"negligible_nats", o.filter.negligible_nats},
                         {"keep_belief", o.keep_belief_across_swipes}};
   return j;
 }

@@ -160,6 +160,7 @@ TEST_F(BumpPipeline, LocalizeExportsEvidenceResamplingParticlesAndItsSettings) {
   EXPECT_EQ(j["model"], "proprio");
   EXPECT_EQ(j["hapticloc_version"], "0.1.0");
   EXPECT_EQ(j["filter_params"]["particles"], 40);
+  EXPECT_EQ(j["filter_params"]["negligible_nats"], 60.0);  // the default margin of the cull, recorded
   EXPECT_EQ(j["model_params"]["k"], 30);
   EXPECT_EQ(j["rows"], rows);
   // Replaying with the sidecar's settings gives the same estimates.
