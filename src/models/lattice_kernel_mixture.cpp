@@ -366,40 +366,49 @@ LatticeKernelMixture::LatticeKernelMixture(ExactKernelMixture exact, StateLattic
   // Bounding balls (bounds_at_cells) around the mean of the pairs' zt (the float values, as dz2 sees
   // them) per bound cell: a square of ~(H + 1) / 4 nodes (a cell's windows meet ~9 x 9), small enough
   // that a feature's spread of measurements stays in the balls near it (on a 64-channel corpus, balls
-  // of (H + 1) / 2 culled 40 % fewer states). The radius rounded up against double rounding.
+  // of (H + 1) / 2 culled a third fewer states). Coarser where the lattice has more than one cell per
+  // 4 pairs: the balls (d doubles each) stay below half the table's memory. The radius rounded up
+  // against double rounding.
   bound_cell_ = std::max(1L, (block_ + 3) / 4);
-  nbcx_ = (lattice_.nx + bound_cell_ - 1) / bound_cell_;
-  nbcy_ = (lattice_.ny + bound_cell_ - 1) / bound_cell_;
+  const long max_cells = std::max<long>(1, static_cast<long>(n / 4));
+  for (;; ++bound_cell_) {
+    nbcx_ = (lattice_.nx + bound_cell_ - 1) / bound_cell_;
+    nbcy_ = (lattice_.ny + bound_cell_ - 1) / bound_cell_;
+    if (nbcx_ * nbcy_ <= max_cells) break;
+  }
   const std::size_t ncell = static_cast<std::size_t>(nbcx_ * nbcy_);
   std::vector<double> sum(ncell * d, 0.0);
   std::vector<std::uint32_t> members(ncell, 0);
-  auto zt_of = [&](std::size_t j, std::size_t c) {
-    const std::size_t b = static_cast<std::size_t>(std::upper_bound(block_start_.begin(), block_start_.end(), j) - block_start_.begin()) - 1;
-    const std::size_t i = j - block_start_[b], t = tile_start_[b] + i / kTile;
+  // Pair i of block b, channel c, as the tiles hold it.
+  auto zt_of = [&](std::size_t b, std::size_t i, std::size_t c) {
+    const std::size_t t = tile_start_[b] + i / kTile;
     return static_cast<double>(zt_[(t * d + c) * kTile + i % kTile]);
   };
   auto cell_of = [&](std::size_t j) {
     return static_cast<std::size_t>((pair_y_[j] / bound_cell_) * nbcx_ + pair_x_[j] / bound_cell_);
   };
-  for (std::size_t j = 0; j < n; ++j) {
-    const std::size_t k = cell_of(j);
-    ++members[k];
-    for (std::size_t c = 0; c < d; ++c) sum[k * d + c] += zt_of(j, c);
-  }
+  const std::size_t nblocks = block_start_.size() - 1;
+  for (std::size_t b = 0; b < nblocks; ++b)
+    for (std::size_t j = block_start_[b]; j < block_start_[b + 1]; ++j) {
+      const std::size_t k = cell_of(j);
+      ++members[k];
+      for (std::size_t c = 0; c < d; ++c) sum[k * d + c] += zt_of(b, j - block_start_[b], c);
+    }
   bound_center_.assign(ncell * d, 0.0);
   bound_radius_.assign(ncell, -1.0);  // < 0: no pair
   for (std::size_t k = 0; k < ncell; ++k)
     if (members[k] > 0)
       for (std::size_t c = 0; c < d; ++c) bound_center_[k * d + c] = sum[k * d + c] / static_cast<double>(members[k]);
-  for (std::size_t j = 0; j < n; ++j) {
-    const std::size_t k = cell_of(j);
-    double e2 = 0.0;
-    for (std::size_t c = 0; c < d; ++c) {
-      const double e = zt_of(j, c) - bound_center_[k * d + c];
-      e2 += e * e;
+  for (std::size_t b = 0; b < nblocks; ++b)
+    for (std::size_t j = block_start_[b]; j < block_start_[b + 1]; ++j) {
+      const std::size_t k = cell_of(j);
+      double e2 = 0.0;
+      for (std::size_t c = 0; c < d; ++c) {
+        const double e = zt_of(b, j - block_start_[b], c) - bound_center_[k * d + c];
+        e2 += e * e;
+      }
+      bound_radius_[k] = std::max(bound_radius_[k], std::sqrt(e2) * (1.0 + 1e-12));
     }
-    bound_radius_[k] = std::max(bound_radius_[k], std::sqrt(e2) * (1.0 + 1e-12));
-  }
 
   // den: the separable blur of the counts (x, then y), at every node.
   const long nx = lattice_.nx, ny = lattice_.ny;
