@@ -1,7 +1,6 @@
 #include "hapticloc/models/lattice_kernel_mixture.hpp"
 
 #include <algorithm>
-#include <cstdio>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -48,7 +47,7 @@ template <class V, int P>
 [[gnu::always_inline]] inline std::size_t squared_distance_tiles(const float* zt, const float* zq, std::size_t d,
                                                                  std::size_t tiles, float* dz2, V& lo) {
   constexpr std::size_t kTile = LatticeKernelMixture::kTile, kLanes = sizeof(V) / sizeof(float);
-  constexpr int kN = P * static_cast<int>(kTile / kLanes);
+  constexpr int kPerTile = static_cast<int>(kTile / kLanes), kN = P * kPerTile;  // vectors per tile, in flight
   std::size_t t = 0;
   for (; t + P <= tiles; t += P) {
     V a[kN] = {};
@@ -58,7 +57,8 @@ template <class V, int P>
 #pragma GCC unroll 16
       for (int k = 0; k < kN; ++k) {
         V v;
-        std::memcpy(&v, col + (k / (kTile / kLanes)) * d * kTile + (k % (kTile / kLanes)) * kLanes, sizeof v);
+        std::memcpy(&v, col + static_cast<std::size_t>(k / kPerTile) * d * kTile + static_cast<std::size_t>(k % kPerTile) * kLanes,
+                    sizeof v);
         v = q - v;  // the scalar broadcast to every lane
         a[k] += v * v;
       }

@@ -227,13 +227,13 @@ void evaluate_with_cull(const MeasurementModel& m, std::size_t n, const std::int
   ws.eval_nodes.clear();  // the states' cells (lower-left nodes)
   for (std::size_t r = 0; r < n; ++r)
     if (ci[r] >= 0) ws.eval_nodes.push_back(ws.new_nodes[corner[4 * r]]);
-  ws.node_bound.resize(ws.eval_nodes.size());
-  m.cell_log_likelihood_bound(ws.eval_nodes, ws.node_bound.data(), ws);
+  ws.cell_bound.resize(ws.eval_nodes.size());
+  m.cell_log_likelihood_bound(ws.eval_nodes, ws.cell_bound.data(), ws);
   ws.state_bound.resize(n);
   std::size_t best = n;
   for (std::size_t r = 0, k = 0; r < n; ++r) {
     if (ci[r] < 0) continue;
-    const double u = std::isnan(ws.node_bound[k]) ? kInf : ws.node_bound[k];  // NaN: no bound
+    const double u = std::isnan(ws.cell_bound[k]) ? kInf : ws.cell_bound[k];  // NaN: no bound
     ++k;
     ws.state_bound[r] = u;
     if (best == n || u > ws.state_bound[best]) best = r;
@@ -296,8 +296,8 @@ void MeasurementModel::reserve(std::size_t n, ModelWorkspace& ws) const {
   if (lattice()) {
     ws.used_slots.reserve(4 * n);
     ws.corner.reserve(4 * n);
-    if (has_node_bound()) {
-      ws.node_bound.reserve(n);
+    if (has_cell_bound()) {
+      ws.cell_bound.reserve(n);
       ws.state_bound.reserve(n);
       ws.node_needed.reserve(4 * n);
       ws.eval_nodes.reserve(4 * n);
@@ -459,7 +459,7 @@ void MeasurementModel::evaluate_prepared(const double* xy, std::size_t n, double
     for (const std::uint32_t s : ws.used_slots) key[s] = 0;
     ws.used_slots.clear();
     ws.new_values.resize(ws.new_nodes.size());
-    const bool cull = !(ws.negligible >= kInf) && located > 1 && has_node_bound() && ws.cull_pause == 0;
+    const bool cull = !(ws.negligible >= kInf) && located > 1 && has_cell_bound() && ws.cull_pause == 0;
     if (ws.cull_pause > 0) --ws.cull_pause;
     if (cull) {
       const std::uint64_t before = ws.states_culled;

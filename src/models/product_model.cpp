@@ -75,8 +75,8 @@ void ProductModel::node_log_likelihood(std::span<const std::uint32_t> nodes, dou
   }
 }
 
-bool ProductModel::has_node_bound() const {
-  return common_ && std::all_of(parts_.begin(), parts_.end(), [](const MeasurementModelPtr& p) { return p->has_node_bound(); });
+bool ProductModel::has_cell_bound() const {
+  return common_ && std::all_of(parts_.begin(), parts_.end(), [](const MeasurementModelPtr& p) { return p->has_cell_bound(); });
 }
 
 void ProductModel::cell_log_likelihood_bound(std::span<const std::uint32_t> cells, double* out,

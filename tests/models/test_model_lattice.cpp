@@ -446,7 +446,7 @@ TEST(ModelLatticeEngine, CulledStatesGetAnUpperBoundBelowTheBestByTheMarginOther
   for (const std::string& name : model_names()) {
     const auto m = make_model(name, map);
     if (name.find("onoff") == std::string::npos && name.find("gmm") != std::string::npos) {
-      EXPECT_TRUE(m->has_node_bound()) << name;
+      EXPECT_TRUE(m->has_cell_bound()) << name;
     }
     const auto exact_ws = m->make_workspace(), cull_ws = m->make_workspace();
     cull_ws->negligible = 10.0;  // the filter's 60 nats, scaled to this small map's spread of values
@@ -472,7 +472,7 @@ TEST(ModelLatticeEngine, CulledStatesGetAnUpperBoundBelowTheBestByTheMarginOther
       }
       cull_ws->cull_pause = 0;  // every call culls here (the pause is a speed choice)
     }
-    if (!m->has_node_bound()) {
+    if (!m->has_cell_bound()) {
       EXPECT_EQ(culled, 0u) << name;
     }
     // Eq. 9's bounds exclude the flat regions for this on-feature measurement (with the proprioceptive

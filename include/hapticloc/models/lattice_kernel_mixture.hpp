@@ -80,7 +80,8 @@ class LatticeKernelMixture {
 
   /// For the lattice cells whose lower-left nodes are `cells`: an upper bound of at_nodes' values at
   /// the cell's four nodes (+inf where one takes the exact fallback), from bounding balls in
-  /// measurement space (bound cells of ~(H + 1) / 2 nodes): a few multiply-adds per bound cell.
+  /// measurement space (bound cells of ~(H + 1) / 4 nodes, coarser on a sparse lattice): a few
+  /// multiply-adds per bound cell.
   void bounds_at_cells(std::span<const std::uint32_t> cells, double* out, Scratch& s) const;
 
   const ExactKernelMixture& exact() const { return exact_; }

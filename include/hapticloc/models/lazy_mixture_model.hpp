@@ -38,7 +38,7 @@ class LazyMixtureModel final : public MeasurementModel {
   void prepare(const Measurement& z, ModelWorkspace& ws) const override;
   void exact_log_likelihood(const double* xy, std::size_t n, double* out, ModelWorkspace& ws) const override;
   void node_log_likelihood(std::span<const std::uint32_t> nodes, double* out, ModelWorkspace& ws) const override;
-  bool has_node_bound() const override { return lattice_mix_.has_value(); }
+  bool has_cell_bound() const override { return lattice_mix_.has_value(); }
   void cell_log_likelihood_bound(std::span<const std::uint32_t> cells, double* out, ModelWorkspace& ws) const override;
 
   const ExactKernelMixture& mixture() const { return lattice_mix_ ? lattice_mix_->exact() : *exact_mix_; }

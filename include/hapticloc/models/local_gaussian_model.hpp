@@ -47,7 +47,7 @@ class LocalGaussianModel final : public MeasurementModel {
   void prepare(const Measurement& z, ModelWorkspace& ws) const override;
   void exact_log_likelihood(const double* xy, std::size_t n, double* out, ModelWorkspace& ws) const override;
   void node_log_likelihood(std::span<const std::uint32_t> nodes, double* out, ModelWorkspace& ws) const override;
-  bool has_node_bound() const override { return lattice_.has_value(); }
+  bool has_cell_bound() const override { return lattice_.has_value(); }
   /// The largest of the cell's nodes' Gaussian normalizers, their values' maximum over z.
   void cell_log_likelihood_bound(std::span<const std::uint32_t> cells, double* out, ModelWorkspace& ws) const override;
   /// A node reads its record once: about one multiply-add per double.

@@ -47,8 +47,8 @@ class ModelWorkspace {
   std::vector<double> frac;               ///< per state: fx, fy
   std::vector<std::uint32_t> off_rows;    ///< states off the lattice
   std::vector<double> off_xy, off_out;
-  std::vector<double> node_bound;         ///< sparse path's cull: per state on the lattice, its cell's bound
-  std::vector<double> state_bound;        ///< per state: the largest bound of its cell's nodes
+  std::vector<double> cell_bound;         ///< sparse path's cull: per state on the lattice, its cell's bound
+  std::vector<double> state_bound;        ///< per state: its cell's bound if culled, +inf if kept
   std::vector<std::uint8_t> node_needed;  ///< per listed node: 1 = some kept state uses it, 2 = evaluated
   std::vector<std::uint32_t> eval_nodes, eval_pos;  ///< the listed nodes evaluated by one call, their positions
   std::vector<double> eval_values;
@@ -142,7 +142,7 @@ class MeasurementModel {
   /// lattice() is non-null. out has nodes.size() entries.
   virtual void node_log_likelihood(std::span<const std::uint32_t> nodes, double* out, ModelWorkspace& ws) const;
   /// Whether cell_log_likelihood_bound gives finite bounds (the engine's cull of negligible states).
-  virtual bool has_node_bound() const { return false; }
+  virtual bool has_cell_bound() const { return false; }
   /// For the lattice cells whose lower-left nodes are `cells`: an upper bound of node_log_likelihood
   /// at the cell's four nodes for the prepared measurement, much cheaper than the values (+inf where
   /// there is none; the default everywhere). Only called if lattice() is non-null.

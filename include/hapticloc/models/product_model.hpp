@@ -25,7 +25,7 @@ class ProductModel final : public MeasurementModel {
   void exact_log_likelihood(const double* xy, std::size_t n, double* out, ModelWorkspace& ws) const override;
   void node_log_likelihood(std::span<const std::uint32_t> nodes, double* out, ModelWorkspace& ws) const override;
   /// Every part has bounds (a bound of Eq. 8's sum: the parts' bounds added).
-  bool has_node_bound() const override;
+  bool has_cell_bound() const override;
   void cell_log_likelihood_bound(std::span<const std::uint32_t> cells, double* out, ModelWorkspace& ws) const override;
   /// The parts' records at a node of the shared lattice (0 without one: the parts count their own).
   double node_bytes() const override;
