@@ -219,9 +219,38 @@ HAPTICLOC_SIMD_CLONES_NO_FMA
 bool shared_reference_sums(const double* r0, const double* r1, const double* r2, const double* a0, const double* a1,
                            const double* a2, double ref, const double* den, double* sum, double* out,
                            std::size_t len) {
-  long other = 0;
-#pragma omp simd reduction(+ : other)
-  for (std::size_t x = 0; x < len; ++x) {
+  // Four lanes as GCC vector types with selects: the short-circuit form below kept GCC's clones
+  // scalar and branchy (its loop was 10 % of a 100,000-particle Eq. 9 step). The same operations
+  // per node in the same order, so the same values bit for bit; the tail takes the scalar form.
+  typedef double v4 __attribute__((vector_size(32)));
+  typedef long m4 __attribute__((vector_size(32)));
+  constexpr std::size_t kLanes = 4;
+  const v4 vref = {ref, ref, ref, ref}, inf = {kInf, kInf, kInf, kInf}, zero = {0.0, 0.0, 0.0, 0.0};
+  const v4 one = {1.0, 1.0, 1.0, 1.0}, under = {kUnderflow, kUnderflow, kUnderflow, kUnderflow};
+  m4 bad = {0, 0, 0, 0};
+  std::size_t x = 0;
+  for (; x + kLanes <= len; x += kLanes) {
+    v4 q0, q1, q2, b0, b1, b2, dn;
+    std::memcpy(&q0, r0 + x, sizeof q0);
+    std::memcpy(&q1, r1 + x, sizeof q1);
+    std::memcpy(&q2, r2 + x, sizeof q2);
+    std::memcpy(&b0, a0 + x, sizeof b0);
+    std::memcpy(&b1, a1 + x, sizeof b1);
+    std::memcpy(&b2, a2 + x, sizeof b2);
+    std::memcpy(&dn, den + x, sizeof dn);
+    const m4 c0 = q0 == vref, c1 = q1 == vref, c2 = q2 == vref;
+    const m4 ok = (c0 | (q0 == inf)) & (c1 | (q1 == inf)) & (c2 | (q2 == inf)) & (c0 | c1 | c2);
+    v4 v = zero;
+    v += c0 ? b0 : zero;
+    v += c1 ? b1 : zero;
+    v += c2 ? b2 : zero;
+    const v4 o = ((dn > zero) & (v > under * dn)) ? v : one;
+    std::memcpy(sum + x, &v, sizeof v);
+    std::memcpy(out + x, &o, sizeof o);
+    bad |= ~ok;
+  }
+  long other = bad[0] | bad[1] | bad[2] | bad[3];
+  for (; x < len; ++x) {
     const bool c0 = r0[x] == ref, c1 = r1[x] == ref, c2 = r2[x] == ref;
     const bool ok = (c0 || r0[x] == kInf) && (c1 || r1[x] == kInf) && (c2 || r2[x] == kInf) && (c0 || c1 || c2);
     double v = 0.0;
@@ -230,7 +259,7 @@ bool shared_reference_sums(const double* r0, const double* r1, const double* r2,
     v += c2 ? a2[x] : 0.0;
     sum[x] = v;
     out[x] = den[x] > 0.0 && v > kUnderflow * den[x] ? v : 1.0;
-    other += ok ? 0 : 1;
+    other |= ok ? 0 : 1;
   }
   return other == 0;
 }
