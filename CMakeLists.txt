@@ -67,12 +67,13 @@ endfunction()
 hapticloc_layer(core)
 target_link_libraries(hapticloc_core PUBLIC nlohmann_json::nlohmann_json)
 # glibc's vector math library (libmvec, part of libc6-dev): exp, log, sin and cos on 8 or 4 lanes where
-# the CPU has AVX2 (chosen at load time; src/core/vector_math.cpp). GCC only (its function
+# the CPU has AVX2, 16 or 8 where it has AVX-512 (chosen at load time; src/core/vector_math.cpp). GCC only (its function
 # multiversioning); other compilers, and x86-64 CPUs without AVX2, use Eigen's packet math.
 find_library(HAPTICLOC_LIBMVEC mvec)
 if(HAPTICLOC_LIBMVEC AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64" AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   set_source_files_properties(${PROJECT_SOURCE_DIR}/src/core/vector_math.cpp PROPERTIES COMPILE_DEFINITIONS HAPTICLOC_HAVE_LIBMVEC=1)
   target_link_libraries(hapticloc_core PRIVATE mvec)  # by name: installed consumers link -lmvec
+  set(HAPTICLOC_USE_LIBMVEC ON)
 endif()
 hapticloc_layer(io DEPS hapticloc_core)
 hapticloc_layer(sim DEPS hapticloc_io)

@@ -297,7 +297,7 @@ json bench_matrix(const BenchMatrixConfig& cfg, const std::function<void(const M
   // particle count's working set (kBytesPerParticleStep per particle, over the triad's 3 arrays).
   std::map<std::size_t, double> bandwidth;
   json hw = {{"bytes_per_particle_step", kBytesPerParticleStep}, {"cpus_allowed", cpus_allowed()},
-             {"vector_math", vector_math_uses_libmvec() ? "libmvec (AVX2)" : "Eigen"},
+             {"vector_math", vector_math_backend()},
              {"bandwidth", json::array()}};
   if (cfg.measure_bandwidth) {
     report("memory bandwidth");

@@ -2,7 +2,8 @@
 // Elementwise exp, log, sin and cos over arrays, the transcendental part of the hot loops (Eq. 9's
 // psi, the filter's weights, Box-Muller draws). Where the CPU has AVX2+FMA (x86-64-v3) and glibc's
 // vector math library (libmvec) was found at build time, they run on its 8-lane (float) or 4-lane
-// (double) functions, chosen at load time; elsewhere on Eigen's packet math. Both are within a few
+// (double) functions, on AVX-512 (x86-64-v4) on its 16- and 8-lane ones (the same values except log,
+// which stays on AVX2 there), chosen at load time; elsewhere on Eigen's packet math. Both are within a few
 // ulp of the correctly rounded value wherever it is a normal number, so results may differ between
 // the two in the last bits. Below that they part: for exp of x < -709 (-inf included) Eigen 3.4
 // returns ~5.6e-309 where libmvec returns the subnormal or 0 (the callers here use such values only
@@ -22,7 +23,10 @@ void log_inplace(double* v, std::size_t n);
 /// s[i] = sin(a[i]), c[i] = cos(a[i]) for i < n.
 void sin_cos(const float* a, float* s, float* c, std::size_t n);
 
-/// True if this process uses the libmvec (AVX2) versions.
+/// True if this process uses the libmvec (AVX2 or AVX-512) versions.
 bool vector_math_uses_libmvec();
+/// What this process's elementwise functions run on: "libmvec (AVX-512; log on AVX2)", "libmvec (AVX2)"
+/// or "Eigen".
+const char* vector_math_backend();
 
 }  // namespace hapticloc
