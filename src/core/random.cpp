@@ -39,7 +39,7 @@ struct LaneState {
 
 // 2 kLanes outputs per step, out[2 kLanes i + kLanes g + l] = the i-th output of lane l of group g
 // (n a multiple of 2 kLanes).
-HAPTICLOC_SIMD_CLONES
+HAPTICLOC_SIMD_CLONES_WIDE
 void fill_bits(LaneState& st, std::uint64_t* out, std::size_t n) {
   U64x4 a0 = st.s[0][0], a1 = st.s[0][1], a2 = st.s[0][2], a3 = st.s[0][3];
   U64x4 b0 = st.s[1][0], b1 = st.s[1][1], b2 = st.s[1][2], b3 = st.s[1][3];
@@ -57,7 +57,7 @@ void fill_bits(LaneState& st, std::uint64_t* out, std::size_t n) {
 // One 64-bit draw per Box-Muller pair: the high 31 bits give u1 = (k + 1/2) 2^-31 in [2^-32, 1]
 // (never 0, so the log is finite), the low word's top 24 bits the angle k 2^-24 * 2 pi. Both
 // conversions are from 32-bit integers, which AVX2 has (64-bit ones it lacks).
-HAPTICLOC_SIMD_CLONES
+HAPTICLOC_SIMD_CLONES_WIDE
 void uniforms(const std::uint64_t* bits, std::size_t n, float* u1, float* angle) {
   constexpr float kTurn = static_cast<float>(2.0 * std::numbers::pi) * 0x1.0p-24f;
   for (std::size_t i = 0; i < n; ++i) {
@@ -69,7 +69,7 @@ void uniforms(const std::uint64_t* bits, std::size_t n, float* u1, float* angle)
 }
 
 // out = r cos, r sin interleaved, widened to double.
-HAPTICLOC_SIMD_CLONES
+HAPTICLOC_SIMD_CLONES_WIDE
 void polar(const float* radius, const float* s, const float* c, std::size_t pairs, double* out) {
   for (std::size_t i = 0; i < pairs; ++i) {
     out[2 * i] = static_cast<double>(radius[i] * c[i]);

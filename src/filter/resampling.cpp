@@ -59,7 +59,7 @@ namespace {
 // is not, which the caller decides by the merge's own comparisons (almost never: near-ties only).
 constexpr double kMargin = 1e-6;
 
-HAPTICLOC_SIMD_CLONES
+HAPTICLOC_SIMD_CLONES_WIDE
 bool pointer_counts(const double* c, std::size_t len, double inv_step, double u, double span_end, double* k) {
   // Written as min/max/copysign (a branch, or a select GCC must keep under -ftrapping-math, would
   // keep the loop scalar). r = g rounded to nearest by the 2^52 trick (std::floor does not vectorize

@@ -76,7 +76,7 @@ struct CellBox {
 constexpr std::int32_t kBig = std::numeric_limits<std::int32_t>::max();
 
 // Locates states [lo, hi): cell_i, cell_j (cell_i = -1 off the lattice), fractions, and the box.
-HAPTICLOC_SIMD_CLONES
+HAPTICLOC_SIMD_CLONES_WIDE
 CellBox locate_cells(const double* xy, std::ptrdiff_t lo, std::ptrdiff_t hi, CellGeometry g, std::int32_t* ci,
                      std::int32_t* cj, double* frac) {
   std::int32_t i0 = kBig, i1 = -1, j0 = kBig, j1 = -1, off = 0;
