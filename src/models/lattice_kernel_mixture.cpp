@@ -166,13 +166,19 @@ void dot4(const double* a, const double* const* b, long n, double* out) {
   }
 }
 
-// acc[x] += sum over r < rows of w[r] rb[r * stride + x], for x < len, each x's terms in order r = 0,
+// acc[x] = sum over r < rows of w[r] rb[r * stride + x], for x < len, each x's terms in order r = 0,
 // 1, ...: with stride = the lattice's row length, the y-blur of a run of nodes (the same sums, bit
-// for bit, as a pass per window row); with stride 1 and acc = 0, the x-blurs of a run whose windows
-// lie inside the row (rb: the cell of the first node's window start), in another order than dot's
-// lanes (rounding only). A chunk of x stays in registers across the terms.
+// for bit, as a pass per window row); with stride 1, the x-blurs of a run whose windows lie inside
+// the row (rb: the cell of the first node's window start), in another order than dot's lanes
+// (rounding only). A chunk of x stays in registers across the terms. The first term is assigned, not
+// added to a cleared acc: the same value (0 + t = t for the terms here, products of weights and sums
+// of psi, >= +0), without the clearing pass.
 HAPTICLOC_SIMD_CLONES_NO_FMA
 void accumulate_rows(const double* rb, std::size_t stride, const double* w, long rows, double* acc, std::size_t len) {
+  if (rows < 1) {
+    std::fill_n(acc, len, 0.0);
+    return;
+  }
   // Four 4-lane accumulators (GCC vector types: one AVX2 register each, two SSE2 ones in the
   // baseline clone), so the lanes run over x, never across rows.
   typedef double v4 __attribute__((vector_size(32)));
@@ -180,12 +186,21 @@ void accumulate_rows(const double* rb, std::size_t stride, const double* w, long
   std::size_t x0 = 0;
   for (; x0 + kChunk <= len; x0 += kChunk) {
     v4 a0, a1, a2, a3;  // named, not an array: GCC keeps them in registers
-    std::memcpy(&a0, acc + x0, sizeof a0);
-    std::memcpy(&a1, acc + x0 + kLanes, sizeof a1);
-    std::memcpy(&a2, acc + x0 + 2 * kLanes, sizeof a2);
-    std::memcpy(&a3, acc + x0 + 3 * kLanes, sizeof a3);
     const double* p = rb + x0;
-    for (long r = 0; r < rows; ++r, p += stride) {
+    {
+      const v4 wr = {w[0], w[0], w[0], w[0]};
+      v4 v0, v1, v2, v3;
+      std::memcpy(&v0, p, sizeof v0);
+      std::memcpy(&v1, p + kLanes, sizeof v1);
+      std::memcpy(&v2, p + 2 * kLanes, sizeof v2);
+      std::memcpy(&v3, p + 3 * kLanes, sizeof v3);
+      a0 = wr * v0;
+      a1 = wr * v1;
+      a2 = wr * v2;
+      a3 = wr * v3;
+      p += stride;
+    }
+    for (long r = 1; r < rows; ++r, p += stride) {
       const v4 wr = {w[r], w[r], w[r], w[r]};
       v4 v0, v1, v2, v3;
       std::memcpy(&v0, p, sizeof v0);
@@ -202,7 +217,8 @@ void accumulate_rows(const double* rb, std::size_t stride, const double* w, long
     std::memcpy(acc + x0 + 2 * kLanes, &a2, sizeof a2);
     std::memcpy(acc + x0 + 3 * kLanes, &a3, sizeof a3);
   }
-  for (long r = 0; r < rows; ++r) {
+  for (std::size_t x = x0; x < len; ++x) acc[x] = w[0] * rb[x];
+  for (long r = 1; r < rows; ++r) {
     const double wr = w[r];
     const double* p = rb + static_cast<std::size_t>(r) * stride;
     for (std::size_t x = x0; x < len; ++x) acc[x] += wr * p[x];
@@ -576,7 +592,6 @@ void LatticeKernelMixture::row_span(long y, long xa, long len, Scratch& s) const
     vb = std::max(va, std::min(xa + len, lattice_.nx - half_));
     if (vb > va) {
       double* blur = s.row_blur.data() + lattice_.index(va, y);
-      std::fill_n(blur, vb - va, 0.0);
       accumulate_rows(s.cell_psi.data() + lattice_.index(va - half_, y), 1, weights_.data(), 2 * half_ + 1, blur,
                       static_cast<std::size_t>(vb - va));
     }
@@ -759,8 +774,7 @@ void LatticeKernelMixture::row_run(long xa, long yn, long len, double* out, Scra
   const long ylo = std::max(0L, yn - half_), yhi = std::min(lattice_.ny - 1, yn + half_);
   const long bya = ylo / block_, byb = yhi / block_;
   const auto L = static_cast<std::size_t>(len);
-  double* acc = s.run_acc.data();
-  std::fill_n(acc, 3 * L, 0.0);
+  double* acc = s.run_acc.data();  // per block row of the window, written below; the others unread
   for (long y = ylo; y <= yhi; ++y) {
     // Row y's x-blurs over [span_lo, span_hi) are known this call: the dense box asks for the same
     // columns at every node row, so each window row is checked once, not once per node row.
