@@ -98,10 +98,10 @@ HAPTICLOC_V3 void sincos_lanes(const float* a, float* s, float* c, std::size_t n
 HAPTICLOC_V3 bool libmvec_lanes() { return true; }
 HAPTICLOC_V3 const char* backend() { return "libmvec (AVX2)"; }
 
-// AVX-512 (x86-64-v4): libmvec's 16- and 8-lane functions. Checked on this project's machine (glibc 2.36,
-// tests/core/test_vector_math.cpp): expf, exp, logf, sinf and cosf give the AVX2 functions' values bit for
-// bit, so a run does not depend on which of the two the CPU takes. log does not (the last bit of ~2e-4 of
-// inputs), so log stays on AVX2 lanes there.
+// AVX-512 (x86-64-v4): libmvec's 16- and 8-lane functions. On glibc 2.36 expf, exp, logf, sinf and cosf
+// give the AVX2 functions' values bit for bit over the ranges used here (tests/core/test_libmvec_lanes.cpp
+// checks it on the machine that runs it), so a run does not depend on which of the two the CPU takes. log
+// does not (the last bit of ~2e-4 of inputs): it stays on AVX2 lanes.
 template <class V, std::size_t L, class T, class F>
 HAPTICLOC_V4 inline void lanes512(T* v, std::size_t n, F f, V (*load)(const T*), void (*store)(T*, V)) {
   std::size_t i = 0;

@@ -11,7 +11,8 @@
 // HAPTICLOC_SIMD_CLONES_WIDE: HAPTICLOC_SIMD_CLONES plus an AVX-512 (x86-64-v4) clone, for loops whose
 // values do not depend on the vector width: elementwise work and exact reductions (min, max, integer
 // sums), never a floating-point sum, whose order the width would change. The filter's per-particle
-// loops (normal draws, resampling pointers, locating states): ~9 % of a 100,000-particle step.
+// loops (normal draws, resampling pointers, locating states): ~9 % of the filter's own 100,000-particle
+// step (no model).
 //
 // HAPTICLOC_ALIGN_LOOPS: start the function's loops on 64-byte boundaries (GCC). Eq. 9's cell-sum loop
 // (LatticeKernelMixture::compute_block) ran ~1.3x slower on this machine's AMD EPYC when a link happened to
