@@ -381,14 +381,19 @@ void MeasurementModel::evaluate_prepared(const double* xy, std::size_t n, double
   const bool dense = located > 0 && box_nodes <= 2.0 * static_cast<double>(located) &&
                      box_nodes < static_cast<double>(std::numeric_limits<std::int32_t>::max());
   if (dense) {
-    for (long j = j0; j < j0 + bh; ++j)
-      for (long i = i0; i < i0 + bw; ++i) ws.new_nodes.push_back(static_cast<std::uint32_t>(lat->index(i, j)));
+    // The box's node indices row by row (sized once, then filled: no capacity check per node).
+    ws.new_nodes.resize(static_cast<std::size_t>(bw) * static_cast<std::size_t>(bh));
+    std::uint32_t* box = ws.new_nodes.data();
+    for (long j = j0; j < j0 + bh; ++j, box += bw) {
+      const auto first = static_cast<std::uint32_t>(lat->index(i0, j));
+      for (long i = 0; i < bw; ++i) box[i] = first + static_cast<std::uint32_t>(i);
+    }
     ws.new_values.resize(ws.new_nodes.size());
     node_log_likelihood(ws.new_nodes, ws.new_values.data(), ws);
     ws.nodes_evaluated += ws.new_nodes.size();
     double* v = ws.new_values.data();
-    for (std::size_t k = 0; k < ws.new_values.size(); ++k)
-      if (std::isnan(v[k])) v[k] = kNegInf;
+    // NaN -> -inf; std::max(-inf, v) is v otherwise, and a max the compiler keeps in lanes.
+    for (std::size_t k = 0; k < ws.new_values.size(); ++k) v[k] = std::max(kNegInf, v[k]);
     // The box's offsets fit 32 bits (dense's condition).
     const auto row = static_cast<std::int32_t>(bw);
     std::array<bool, kMaxRanges> finite;
