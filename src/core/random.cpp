@@ -95,26 +95,30 @@ void NormalStream::fill(double* out, std::size_t n) {
   // The bits come from the eight lanes, so the generator vectorizes like the transcendental part
   // (vector_math).
   if (n == 0) return;
-  constexpr std::size_t kPairs = kBatch / 2;
+  // Where at least kWide draws remain they are made kWide at a time (the same draws: draw 2i and
+  // 2i + 1 come from the i-th 64-bit output whatever the batch), so the six calls per batch are
+  // paid a quarter as often on long pieces; a short piece (75 particles) still costs one kBatch.
+  constexpr std::size_t kPairs = kBatch / 2, kWide = 4 * kBatch, kWidePairs = kWide / 2;
   static_assert(sizeof(LaneState) == sizeof s_);
   LaneState st;
   std::memcpy(&st, s_, sizeof st);
-  alignas(32) std::uint64_t bits[kPairs];
-  alignas(32) double pair_out[kBatch];
-  alignas(32) float r[kPairs], a[kPairs], sa[kPairs], ca[kPairs];
+  alignas(64) std::uint64_t bits[kWidePairs];
+  alignas(64) double pair_out[kBatch];
+  alignas(64) float r[kWidePairs], a[kWidePairs], sa[kWidePairs], ca[kWidePairs];
   std::size_t done = 0;
   while (done < n) {
-    fill_bits(st, bits, kPairs);
-    uniforms(bits, kPairs, r, a);
-    log_inplace(r, kPairs);
-    Eigen::Map<Eigen::Array<float, kPairs, 1>> radius(r);
+    const std::size_t pairs = n - done >= kWide ? kWidePairs : kPairs, draws = 2 * pairs;
+    fill_bits(st, bits, pairs);
+    uniforms(bits, pairs, r, a);
+    log_inplace(r, pairs);
+    Eigen::Map<Eigen::ArrayXf> radius(r, static_cast<Eigen::Index>(pairs));
     radius = (-2.0f * radius).sqrt();  // Eigen's sqrt: no scalar errno check (log u1 <= 0)
-    sin_cos(a, sa, ca, kPairs);
-    const std::size_t take = std::min(kBatch, n - done);
-    if (take == kBatch) {
-      polar(r, sa, ca, kPairs, out + done);
+    sin_cos(a, sa, ca, pairs);
+    const std::size_t take = std::min(draws, n - done);
+    if (take == draws) {
+      polar(r, sa, ca, pairs, out + done);
     } else {
-      polar(r, sa, ca, kPairs, pair_out);
+      polar(r, sa, ca, pairs, pair_out);
       std::copy_n(pair_out, take, out + done);
     }
     done += take;

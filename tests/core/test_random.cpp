@@ -104,10 +104,12 @@ TEST(FillStandardNormal, ReproducibleAndAShorterCallIsAPrefix) {
 TEST(NormalStream, PiecesOfWholeBatchesGiveTheDrawsOfOnePiece) {
   // What the motion model relies on when it draws a block's noise into an L1 buffer: pieces of
   // kBatch (and a shorter last piece) continue one stream; a piece that is not whole batches drops
-  // the rest of its batch, so the next piece starts on a new one.
+  // the rest of its batch, so the next piece starts on a new one. The one long piece is made four
+  // batches at a time where that many remain (fill's wide batches), the short pieces one batch at a
+  // time: the same draws.
   FastRng a(11), b(11), c(11);
   constexpr std::size_t kB = NormalStream::kBatch;
-  std::vector<double> whole(5 * kB + 37), pieces(whole.size()), ragged(2 * kB);
+  std::vector<double> whole(9 * kB + 37), pieces(whole.size()), ragged(2 * kB);
   fill_standard_normal(a, whole.data(), whole.size());
   NormalStream s(b);
   for (std::size_t lo = 0; lo < pieces.size(); lo += kB) s.fill(pieces.data() + lo, std::min(kB, pieces.size() - lo));
