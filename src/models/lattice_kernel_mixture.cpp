@@ -388,6 +388,30 @@ LatticeKernelMixture::LatticeKernelMixture(ExactKernelMixture exact, StateLattic
     pair_y_[j] = pair_node_[j] / static_cast<std::uint32_t>(lattice_.nx);
   }
 
+  // Per block, its nodes' runs of pairs (pairs are sorted by node) grouped by length, the lengths in
+  // increasing order and each group's nodes in node order.
+  block_group_.assign(block_start_.size(), 0);
+  for (std::size_t b = 0; b + 1 < block_start_.size(); ++b) {
+    std::vector<std::pair<std::uint32_t, std::uint32_t>> runs;  // (length, first pair from the block's)
+    for (std::uint32_t j = block_start_[b]; j < block_start_[b + 1];) {
+      std::uint32_t e = j + 1;
+      while (e < block_start_[b + 1] && pair_node_[e] == pair_node_[j]) ++e;
+      runs.emplace_back(e - j, j - block_start_[b]);
+      j = e;
+    }
+    std::stable_sort(runs.begin(), runs.end(), [](const auto& a, const auto& c) { return a.first < c.first; });
+    for (std::size_t k = 0; k < runs.size(); ++k) {
+      if (k == 0 || runs[k].first != runs[k - 1].first) {
+        group_first_.push_back(static_cast<std::uint32_t>(run_node_.size()));
+        group_len_.push_back(runs[k].first);
+      }
+      run_node_.push_back(pair_node_[block_start_[b] + runs[k].second]);
+      run_start_.push_back(runs[k].second);
+    }
+    block_group_[b + 1] = static_cast<std::uint32_t>(group_len_.size());
+  }
+  group_first_.push_back(static_cast<std::uint32_t>(run_node_.size()));
+
   // Measurements, centred per channel and scaled so that psi = exp(-|zq - zt|^2), channel-major.
   const std::size_t d = exact_.dim();
   const MeasurementMatrix& Z = exact_.measurements();
@@ -551,20 +575,26 @@ HAPTICLOC_ALIGN_LOOPS void LatticeKernelMixture::compute_block(std::size_t b, Sc
   // header bounds the bias). The floor keeps exp's results out of the subnormal range, which the
   // FPU handles ~100x slower.
   relative_psi(dz2, s.psi_tmp.data(), psi, len, ref);
-  // Pairs are sorted by node: sum each node's run in a register, then store once (a += through
-  // memory would wait on the previous store of the same node).
-  const std::uint32_t* node = pair_node_.data() + j0;
-  std::uint32_t cur = node[0];
-  double run = 0.0;
-  for (std::size_t j = 0; j < len; ++j) {
-    if (node[j] != cur) {
-      s.cell_psi[cur] = run * scale;
-      cur = node[j];
-      run = 0.0;
+  // Each node's run summed in a register, in pair order, then stored once: by groups of one run
+  // length, so the loops' trip counts are fixed within a group (a branch per pair on where a run ends
+  // mispredicted once per node: pair counts per node vary). The same sums as 0 + psi_a + psi_b ...
+  for (std::uint32_t g = block_group_[b]; g < block_group_[b + 1]; ++g) {
+    const std::uint32_t* nd = run_node_.data() + group_first_[g];
+    const std::uint32_t* st = run_start_.data() + group_first_[g];
+    const std::size_t m = group_first_[g + 1] - group_first_[g], L = group_len_[g];
+    if (L == 1) {
+      for (std::size_t i = 0; i < m; ++i) s.cell_psi[nd[i]] = psi[st[i]] * scale;
+    } else if (L == 2) {
+      for (std::size_t i = 0; i < m; ++i) s.cell_psi[nd[i]] = (psi[st[i]] + psi[st[i] + 1]) * scale;
+    } else {
+      for (std::size_t i = 0; i < m; ++i) {
+        const double* p = psi + st[i];
+        double run = p[0];
+        for (std::size_t k = 1; k < L; ++k) run += p[k];
+        s.cell_psi[nd[i]] = run * scale;
+      }
     }
-    run += psi[j];
   }
-  s.cell_psi[cur] = run * scale;
 }
 
 double LatticeKernelMixture::window_dot(long y, long xn, long lo, long hi, const Scratch& s) const {

@@ -112,6 +112,11 @@ class LatticeKernelMixture {
   std::vector<std::uint32_t> pair_node_;  // per pair (block order): its node
   std::vector<std::uint32_t> pair_member_;  // per pair (block order): position in exact_
   std::vector<std::uint32_t> pair_x_, pair_y_;  // per pair (block order): its node's column and row
+  // Each block's nodes that hold pairs, grouped by their pair count L (compute_block's sums, one
+  // loop of fixed trip count per group): group g lists run_node_/run_start_[group_first_[g] ..
+  // group_first_[g + 1]), node and first pair (from the block's first) of a run of group_len_[g]
+  // pairs; block b's groups are block_group_[b] .. block_group_[b + 1].
+  std::vector<std::uint32_t> run_node_, run_start_, group_first_, group_len_, block_group_;
   std::vector<std::uint32_t> tile_start_;  // tiles of block b: tile_start_[b] .. tile_start_[b + 1]
   std::vector<float> zt_;                 // per tile t, channel-major: zt_[(t d + c) kTile + i], (z - mean_c) * scale_
                                           // (pair i of the tile; +inf past a block's last pair)
