@@ -2,11 +2,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <utility>
 
 #include "hapticloc/core/error.hpp"
 #include "hapticloc/core/parallel.hpp"
+#include "hapticloc/core/simd.hpp"
 #include "hapticloc/core/vector_math.hpp"
 #include "hapticloc/filter/resampling.hpp"
 
@@ -15,6 +17,42 @@ namespace hapticloc {
 namespace {
 constexpr double kNegInf = -std::numeric_limits<double>::infinity();
 constexpr std::uint64_t kNoiseStream = 0, kInjectStream = 1;
+// Weights below exp(-708) of the best are set to 0 (its exp would be subnormal or 0): libmvec takes
+// a scalar path for such lanes, ~25x slower (1-6 % of 100,000 particles on a sharp likelihood), and
+// a weight that small is absorbed by every sum it enters (the best weight is 1).
+constexpr double kWeightFloor = -708.0;
+
+typedef double v4d __attribute__((vector_size(32)));
+
+// w[i] = max(ll[i] - mx, kWeightFloor): the weights' exponents (AVX2 lanes where the CPU has them).
+HAPTICLOC_SIMD_CLONES_NO_FMA
+void weight_exponents(const double* ll, double mx, double* w, std::size_t n) {
+  const v4d m = {mx, mx, mx, mx}, f = {kWeightFloor, kWeightFloor, kWeightFloor, kWeightFloor};
+  std::size_t i = 0;
+  for (; i + 4 <= n; i += 4) {
+    v4d v;
+    std::memcpy(&v, ll + i, sizeof v);
+    v -= m;
+    v = v > f ? v : f;
+    std::memcpy(w + i, &v, sizeof v);
+  }
+  for (; i < n; ++i) w[i] = std::max(ll[i] - mx, kWeightFloor);
+}
+
+// w[i] = 0 where ll[i] - mx < kWeightFloor (its exp was taken at the floor).
+HAPTICLOC_SIMD_CLONES_NO_FMA
+void zero_floored_weights(const double* ll, double mx, double* w, std::size_t n) {
+  const v4d m = {mx, mx, mx, mx}, f = {kWeightFloor, kWeightFloor, kWeightFloor, kWeightFloor}, zero = {};
+  std::size_t i = 0;
+  for (; i + 4 <= n; i += 4) {
+    v4d v, x;
+    std::memcpy(&v, ll + i, sizeof v);
+    std::memcpy(&x, w + i, sizeof x);
+    x = v - m < f ? zero : x;
+    std::memcpy(w + i, &x, sizeof x);
+  }
+  for (; i < n; ++i) w[i] = ll[i] - mx < kWeightFloor ? 0.0 : w[i];
+}
 }  // namespace
 
 ParticleFilter::ParticleFilter(MeasurementModelPtr model, Box2 prior, FilterConfig config)
@@ -149,8 +187,9 @@ Estimate ParticleFilter::step(Point2 u, const Measurement& z) {
       const auto lo = static_cast<Eigen::Index>(static_cast<std::size_t>(b) * kBlock);
       const auto len = static_cast<Eigen::Index>(std::min(kBlock, n - static_cast<std::size_t>(lo)));
       auto w = w_.segment(lo, len);
-      w = log_lik_.segment(lo, len).array() - mx;
+      weight_exponents(log_lik_.data() + lo, mx, w.data(), static_cast<std::size_t>(len));
       exp_inplace(w.data(), static_cast<std::size_t>(len));
+      zero_floored_weights(log_lik_.data() + lo, mx, w.data(), static_cast<std::size_t>(len));
       block_sum_[static_cast<std::size_t>(b)] = w.sum();
       // The estimate's sums of this block while its weights and states are in cache.
       block_moments_[static_cast<std::size_t>(b)] = weighted_moments(

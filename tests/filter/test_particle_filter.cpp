@@ -155,6 +155,48 @@ TEST(ParticleFilter, LogEvidenceIsTheLogMeanLikelihoodOfTheWeightedParticles) {
   EXPECT_NEAR(flat.step({0, 0}, Measurement::Zero(2)).log_evidence, -3.25, 1e-12);
 }
 
+// A sharp likelihood (thousands of nats across the prior): the weights below exp(-708) of the best,
+// which the filter sets to 0 instead of taking their subnormal exp (libmvec's slow lanes), change
+// no estimate: mean, covariance, ESS and evidence as from the exact weights, in long double.
+TEST(ParticleFilter, WeightsFarBelowTheBestChangeNoEstimate) {
+  auto model = std::make_shared<LinearGaussianModel>(2e-4);
+  FilterConfig cfg;
+  cfg.particles = 20000;
+  cfg.seed = 6;
+  ParticleFilter filter(model, {0.0, 0.0, 2.0, 2.0}, cfg);
+  const Measurement z = (Measurement(2) << 1.1, 0.9).finished();
+  Eigen::VectorXd ll(20000);
+  for (int t = 0; t < 3; ++t) {
+    const Estimate e = filter.step({0.0, 0.0}, z);
+    model->log_likelihood(filter.particles(), z, ll);
+    const double m = ll.maxCoeff();
+    std::size_t floored = 0;
+    long double sw = 0, s2 = 0, mx = 0, my = 0;
+    for (Eigen::Index i = 0; i < ll.size(); ++i) {
+      const long double w = std::exp(static_cast<long double>(ll[i] - m));
+      floored += ll[i] - m < -708.0;
+      sw += w, s2 += w * w, mx += w * filter.particles()(i, 0), my += w * filter.particles()(i, 1);
+    }
+    mx /= sw, my /= sw;
+    long double sxx = 0, syy = 0;
+    for (Eigen::Index i = 0; i < ll.size(); ++i) {
+      const long double w = std::exp(static_cast<long double>(ll[i] - m));
+      const long double dx = filter.particles()(i, 0) - mx, dy = filter.particles()(i, 1) - my;
+      sxx += w * dx * dx, syy += w * dy * dy;
+    }
+    if (t == 0) {
+      EXPECT_GT(floored, 1000u);  // the uniform prior: most particles far below the best
+    }
+    EXPECT_NEAR(e.mean.x, static_cast<double>(mx), 1e-13) << "step " << t;
+    EXPECT_NEAR(e.mean.y, static_cast<double>(my), 1e-13) << "step " << t;
+    EXPECT_NEAR(e.cov_xx, static_cast<double>(sxx / sw), 1e-12 * static_cast<double>(sxx / sw)) << "step " << t;
+    EXPECT_NEAR(e.cov_yy, static_cast<double>(syy / sw), 1e-12 * static_cast<double>(syy / sw)) << "step " << t;
+    EXPECT_NEAR(e.ess, static_cast<double>(sw * sw / s2), 1e-9 * e.ess) << "step " << t;
+    EXPECT_NEAR(e.log_evidence, m + static_cast<double>(std::log(sw)) - std::log(20000.0), 1e-12) << "step " << t;
+    for (Eigen::Index i = 0; i < ll.size(); i += 97) ASSERT_TRUE(std::isfinite(filter.log_weights()[i]));
+  }
+}
+
 // predict_only moves the particles with the hand (Q = 0: exactly by u), keeps their weights and
 // reports the estimate of the moved set.
 TEST(ParticleFilter, PredictOnlyShiftsTheParticlesAndKeepsTheWeights) {
