@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <numbers>
 #include <utility>
@@ -79,15 +80,127 @@ void knn_moments(const HapticMap& map, const MeasurementMatrix& zc, const Eigen:
 // mean and std per channel): log N = log_c - (z~ - mu~)^T P~ (z~ - mu~) / 2 with P~ = S Sigma^-1 S
 // expands to F . zf, F = (-P~_rr / 2 and -P~_rq for q < r packed by rows, P~ mu~, log_c - mu~^T P~
 // mu~ / 2), zf = (z~_r z~_q, z~, 1) formed once per measurement. A node costs d(d+1)/2 + d + 1
-// multiply-adds in SIMD lanes, four nodes at a time, instead of d triangular dot products. The
-// expansion's rounding is ~1e-16 |F| |zf|: at the default floor (P~ <= 400) below 1e-10 nats
-// (tests/models/test_model_lattice.cpp measures it against the exact density at nodes). A node
-// where it could be larger (an ill-conditioned neighbourhood: no floor and k <= d, or unit-vector
-// channels, see needs_direct_form) keeps the direct form instead: F = (its index among them, 0, ...,
-// 0, NaN), so its dot is NaN and the caller evaluates its record (direct_density). A failed
-// factorization stores F = (0, ..., 0, -inf): the node is -inf for every z.
+// multiply-adds instead of d triangular dot products. The expansion's rounding is ~1e-16 |F| |zf|:
+// at the default floor (P~ <= 400) below 1e-10 nats (tests/models/test_model_lattice.cpp measures it
+// against the exact density at nodes). A node where it could be larger (an ill-conditioned
+// neighbourhood: no floor and k <= d, or unit-vector channels, see needs_direct_form) keeps the direct
+// form instead: F = (its index among them, 0, ..., 0, NaN), so its dot is NaN and the caller
+// evaluates its record (direct_density). A failed factorization stores F = (0, ..., 0, -inf): the
+// node is -inf for every z.
+//
+// Short records are stored in groups of kGroup consecutive nodes, term by term: term q of node u at
+// F[(u / kGroup * len + q) kGroup + u % kGroup] (record_at with group kGroup), so a group's kGroup
+// dots are one vector of lanes over nodes, its terms read as one stream (the dense box evaluates
+// whole rows of nodes). A node's value is its lane's, whether its group is evaluated whole or for it
+// alone: the same value either way (and for any thread count). Long ones, one row per node (group 1).
+constexpr std::size_t kGroup = 4;
+constexpr std::size_t kMaxGroupedTerms = 16;  // d <= 4 channels
+
+inline std::size_t record_at(std::size_t u, std::size_t q, std::size_t len, std::size_t group) {
+  return (u / group * len + q) * group + u % group;
+}
+
+// The dots of the G groups g[0], ..., g[G - 1] (kGroup nodes each) into out (kGroup G values): G
+// independent chains of multiply-adds in flight (one chain waits on each add's latency).
+template <int G>
+[[gnu::always_inline]] inline void group_dots(const double* F, const std::size_t* g, std::size_t len, const double* zf,
+                                             double* out) {
+  typedef double v4 __attribute__((vector_size(32)));
+  static_assert(sizeof(v4) == kGroup * sizeof(double));
+  v4 a[G];
+  const double* f[G];
+  for (int i = 0; i < G; ++i) {
+    f[i] = F + g[i] * len * kGroup;
+    v4 x;
+    std::memcpy(&x, f[i], sizeof x);
+    a[i] = x * zf[0];
+  }
+  for (std::size_t q = 1; q < len; ++q)
+    for (int i = 0; i < G; ++i) {
+      v4 x;
+      std::memcpy(&x, f[i] + q * kGroup, sizeof x);
+      a[i] += x * zf[q];
+    }
+  for (int i = 0; i < G; ++i) std::memcpy(out + static_cast<std::size_t>(i) * kGroup, &a[i], sizeof a[i]);
+}
+
+// How many whole groups (at most 4) the nodes from position k on list in order.
+inline int whole_groups(const std::uint32_t* nodes, std::size_t k, std::size_t count) {
+  int m = 0;
+  for (; m < 4; ++m) {
+    const std::size_t at = k + static_cast<std::size_t>(m) * kGroup;
+    if (at + kGroup > count || nodes[at] % kGroup != 0) break;
+    bool whole = true;
+    for (std::size_t l = 1; l < kGroup; ++l) whole = whole && nodes[at + l] == nodes[at] + l;
+    if (!whole || (m > 0 && nodes[at] != nodes[at - kGroup] + kGroup)) break;
+  }
+  return m;
+}
+
 HAPTICLOC_SIMD_CLONES
-void node_dots(const std::uint32_t* nodes, std::size_t count, const double* F, std::size_t len, const double* zf,
+void grouped_dots(const std::uint32_t* nodes, std::size_t count, const double* F, std::size_t len, const double* zf,
+               double* out) {
+  // Runs of whole groups (the dense box's rows) stream, four groups at a time. Other nodes (a
+  // sparse call's cells) are collected until four groups are pending, whose lanes are then computed
+  // together and read by each node; their records, mostly out of cache, are requested when first
+  // met (their group's len kGroup-wide terms).
+  constexpr std::size_t kLine = 64 / sizeof(double), kPending = 64;
+  std::size_t pg[4];                // pending groups
+  int np = 0;                       // how many
+  std::uint32_t pk[kPending];       // pending nodes: position in the list
+  std::uint8_t ps[kPending];        // and the slot of their group
+  std::size_t nk = 0;
+  double lanes[4 * kGroup];
+  auto flush = [&] {
+    if (np == 4) group_dots<4>(F, pg, len, zf, lanes);
+    else if (np == 3) group_dots<3>(F, pg, len, zf, lanes);
+    else if (np == 2) group_dots<2>(F, pg, len, zf, lanes);
+    else if (np == 1) group_dots<1>(F, pg, len, zf, lanes);
+    for (std::size_t i = 0; i < nk; ++i) out[pk[i]] = lanes[ps[i] * kGroup + nodes[pk[i]] % kGroup];
+    np = 0;
+    nk = 0;
+  };
+  std::size_t k = 0;
+  while (k < count) {
+    const int m = whole_groups(nodes, k, count);
+    if (m > 0) {
+      const std::size_t g0 = nodes[k] / kGroup, run[4] = {g0, g0 + 1, g0 + 2, g0 + 3};
+      const int take = m == 4 ? 4 : (m >= 2 ? 2 : 1);
+      if (take == 4) group_dots<4>(F, run, len, zf, out + k);
+      else if (take == 2) group_dots<2>(F, run, len, zf, out + k);
+      else group_dots<1>(F, run, len, zf, out + k);
+      k += static_cast<std::size_t>(take) * kGroup;
+      continue;
+    }
+    const std::size_t g = nodes[k] / kGroup;
+    int slot = 0;
+    while (slot < np && pg[slot] != g) ++slot;
+    if (slot == np) {
+      if (np == 4) {
+        flush();
+        slot = 0;
+      }
+      pg[np++] = g;
+      const double* f = F + g * len * kGroup;
+      for (std::size_t q = 0; q < len * kGroup; q += kLine) __builtin_prefetch(f + q);
+    }
+    if (nk == kPending) {  // many listings of the pending groups' nodes: compute them now
+      flush();
+      pg[0] = g;
+      np = 1;
+      slot = 0;
+    }
+    pk[nk] = static_cast<std::uint32_t>(k);
+    ps[nk++] = static_cast<std::uint8_t>(slot);
+    ++k;
+  }
+  flush();
+}
+
+// The records one row per node (group 1): each node's dot in SIMD lanes over its terms, four nodes
+// at a time.
+HAPTICLOC_SIMD_CLONES
+void row_dots(const std::uint32_t* nodes, std::size_t count, const double* F, std::size_t len, const double* zf,
                double* out) {
   std::size_t k = 0;
   // Records kAhead nodes on are requested now: nodes of few particles spread out (the re-drawn
@@ -188,8 +301,14 @@ void LocalGaussianModel::build_quadratic_form() {
   const auto di = static_cast<Eigen::Index>(d);
   const std::size_t nodes = lattice_->nodes();
   stride_ = packed + d + 1;
-  nodes_.assign(nodes * stride_, 0.0);
-  for (std::size_t c = 0; c < nodes; ++c) nodes_[c * stride_ + stride_ - 1] = kNegInf;
+  // Short records in groups of kGroup nodes (grouped_dots), the last group padded with nodes that are
+  // never read: at 100,000 particles (the dense box) proprio's 10 terms took ~7 % less of the step
+  // that way; a lone node then reads its group's kGroup records (a 75-particle call: 8-channel
+  // records of 45 terms took 2x longer), so long records stay one row per node (row_dots).
+  group_ = stride_ <= kMaxGroupedTerms ? kGroup : 1;
+  const std::size_t padded = (nodes + group_ - 1) / group_ * group_;
+  nodes_.assign(padded * stride_, 0.0);
+  for (std::size_t c = 0; c < padded; ++c) nodes_[record_at(c, stride_ - 1, stride_, group_)] = kNegInf;
   node_log_c_.assign(nodes, kNegInf);  // a failed node's value stays -inf
   const double log2pi = std::log(2.0 * std::numbers::pi);
   const auto total = static_cast<long>(nodes);
@@ -204,6 +323,7 @@ void LocalGaussianModel::build_quadratic_form() {
     w.size_for(params_.k, di);
     Eigen::MatrixXd P(di, di);
     Eigen::VectorXd mu(di), b(di);
+    std::vector<double> rec(stride_);
 #pragma omp for schedule(static)
     for (long c = 0; c < total; ++c) {
       const long i = c % lattice_->nx, j = c / lattice_->nx;
@@ -218,14 +338,15 @@ void LocalGaussianModel::build_quadratic_form() {
       P = scale_.asDiagonal() * P * scale_.asDiagonal();
       mu = (w.mean - center_).cwiseQuotient(scale_);
       b.noalias() = P * mu;
-      double* f = nodes_.data() + static_cast<std::size_t>(c) * stride_;
+      double* f = rec.data();
       for (Eigen::Index r = 0; r < di; ++r) {
         for (Eigen::Index q = 0; q < r; ++q) *f++ = -P(r, q);
         *f++ = -0.5 * P(r, r);
       }
       for (Eigen::Index r = 0; r < di; ++r) *f++ = b(r);
       *f = log_c - 0.5 * mu.dot(b);
-      direct[static_cast<std::size_t>(c)] = needs_direct_form(f - (stride_ - 1), d, r2, w.gauss.jitter());
+      for (std::size_t q = 0; q < stride_; ++q) nodes_[record_at(static_cast<std::size_t>(c), q, stride_, group_)] = rec[q];
+      direct[static_cast<std::size_t>(c)] = needs_direct_form(rec.data(), d, r2, w.gauss.jitter());
     }
   }
   // The direct-form records, in node order (so the same for any thread count).
@@ -238,10 +359,9 @@ void LocalGaussianModel::build_quadratic_form() {
     const auto j = static_cast<long>(c / static_cast<std::size_t>(lattice_->nx));
     knn_moments(*map_, zc_, floor_, params_.k, lattice_->node(i, j), w);
     w.gauss.compute(w.cov);
-    double* f = nodes_.data() + c * stride_;
-    std::fill_n(f, stride_, 0.0);
-    f[0] = static_cast<double>(direct_.size() / rec_len);
-    f[stride_ - 1] = std::numeric_limits<double>::quiet_NaN();
+    for (std::size_t q = 0; q < stride_; ++q) nodes_[record_at(c, q, stride_, group_)] = 0.0;
+    nodes_[record_at(c, 0, stride_, group_)] = static_cast<double>(direct_.size() / rec_len);
+    nodes_[record_at(c, stride_ - 1, stride_, group_)] = std::numeric_limits<double>::quiet_NaN();
     direct_.push_back(-0.5 * (w.gauss.log_det() + static_cast<double>(d) * log2pi));
     for (Eigen::Index r = 0; r < di; ++r) direct_.push_back(w.mean(r));
     // W = L^-1, lower triangular.
@@ -515,16 +635,18 @@ void LocalGaussianModel::node_log_likelihood(std::span<const std::uint32_t> node
   }
   parallel_for(threads, threads, [&](long t) {  // one contiguous range per thread
     const std::ptrdiff_t lo = count * t / threads, hi = count * (t + 1) / threads;
-    node_dots(nodes.data() + lo, static_cast<std::size_t>(hi - lo), nodes_.data(), stride_, ws.zf.data(), out + lo);
+    (group_ == kGroup ? grouped_dots : row_dots)(nodes.data() + lo, static_cast<std::size_t>(hi - lo), nodes_.data(),
+                                                 stride_, ws.zf.data(), out + lo);
   });
   // NaN: a direct-form node (its record), or an overflowing z (-inf, as the exact density's
   // non-finite values); +inf: -inf.
   const std::size_t d = channels_.size(), rec_len = 1 + d + d * (d + 1) / 2;
   for (std::size_t k = 0; k < nodes.size(); ++k) {
     if (out[k] < std::numeric_limits<double>::infinity()) continue;
-    const double* f = nodes_.data() + static_cast<std::size_t>(nodes[k]) * stride_;
-    out[k] = std::isnan(f[stride_ - 1])
-                 ? direct_density(direct_.data() + static_cast<std::size_t>(f[0]) * rec_len, ws.zs.data(), d, ws.dz.data())
+    const std::size_t u = nodes[k];
+    out[k] = std::isnan(nodes_[record_at(u, stride_ - 1, stride_, group_)])
+                 ? direct_density(direct_.data() + static_cast<std::size_t>(nodes_[record_at(u, 0, stride_, group_)]) * rec_len,
+                                  ws.zs.data(), d, ws.dz.data())
                  : kNegInf;
   }
 }

@@ -413,6 +413,49 @@ TEST(LocalGaussianLattice, LowRankPassesAgreeBitwise) {
   }
 }
 
+// Short quadratic-form records (3 channels: 10 terms) are stored in groups of four nodes and
+// evaluated in a group's lanes: a node's value is the same whether its group is listed whole (rows
+// of the dense box, runs of one to four groups), alone, out of order, twice, or split across calls.
+TEST(LocalGaussianLattice, GroupedRecordsGiveOneValuePerNodeWhateverTheListing) {
+  const auto m = HapticMap::build(testing::synthetic_corpus(31));
+  const auto lat = StateLattice::covering(m->bounds(), 0.03, 0.1, 1e6);
+  ASSERT_TRUE(lat);
+  const LocalGaussianModel model(m, {0, 1, 2}, {12, 0.05}, lat);
+  ASSERT_FALSE(model.low_rank());
+  Rng rng(8);
+  const Measurement z = testing::synthetic_measurement({0.7, 1.1}, rng);
+  auto ws = model.make_workspace();
+  model.prepare(z, *ws);
+  std::vector<std::uint32_t> rows(lat->nodes());
+  for (std::size_t c = 0; c < rows.size(); ++c) rows[c] = static_cast<std::uint32_t>(c);
+  std::vector<double> whole(rows.size());
+  model.node_log_likelihood(rows, whole.data(), *ws);
+  // Scattered, each node twice, in chunks of 7 that split groups.
+  std::vector<std::uint32_t> scattered;
+  for (std::size_t c = 0; c < rows.size(); ++c) scattered.push_back(static_cast<std::uint32_t>((c * 7919) % rows.size()));
+  scattered.insert(scattered.end(), scattered.begin(), scattered.end());
+  std::vector<double> out(scattered.size());
+  for (std::size_t lo = 0; lo < scattered.size(); lo += 7) {
+    const std::size_t n = std::min<std::size_t>(7, scattered.size() - lo);
+    model.node_log_likelihood(std::span(scattered).subspan(lo, n), out.data() + lo, *ws);
+  }
+  for (std::size_t k = 0; k < scattered.size(); ++k) ASSERT_EQ(out[k], whole[scattered[k]]) << "node " << scattered[k];
+  // One node at a time, and runs starting off a group boundary.
+  for (std::size_t c = 0; c < rows.size(); c += 13) {
+    double v;
+    model.node_log_likelihood(std::span(rows).subspan(c, 1), &v, *ws);
+    ASSERT_EQ(v, whole[c]) << "node " << c;
+  }
+  for (std::size_t lo = 1; lo + 40 < rows.size(); lo += 37) {
+    std::vector<double> run(40);
+    model.node_log_likelihood(std::span(rows).subspan(lo, 40), run.data(), *ws);
+    for (std::size_t k = 0; k < 40; ++k) ASSERT_EQ(run[k], whole[lo + k]) << "node " << lo + k;
+  }
+  std::size_t finite = 0;
+  for (const double v : whole) finite += std::isfinite(v) ? 1 : 0;
+  EXPECT_EQ(finite, whole.size());
+}
+
 TEST(ModelLatticeConfig, SpacingAndLimits) {
   const auto map = HapticMap::build(testing::synthetic_corpus(31));
   ModelConfig cfg;

@@ -99,15 +99,17 @@ class LocalGaussianModel final : public MeasurementModel {
   MeasurementMatrix zc_;     // training measurements of channels_, contiguous (n x d)
   Eigen::VectorXd floor_;
   std::optional<StateLattice> lattice_;
-  // Per node, one contiguous row (sparse evaluation visits nodes in random order): Eq. 6 as a dot
-  // product with the measurement's features (local_gaussian_model.cpp, node_dots), in channels
-  // scaled by center_ and scale_ (the corpus mean and std of each channel).
+  // The quadratic form: per node, Eq. 6 as a dot product with the measurement's features
+  // (local_gaussian_model.cpp, node_dots), in channels scaled by center_ and scale_ (the corpus mean
+  // and std of each channel); short records term by term in groups of four consecutive nodes
+  // (record_at, group_ = 4), long ones one row per node (group_ = 1).
   std::vector<double> nodes_;
   Eigen::VectorXd center_, scale_;
   // The nodes kept in the direct form (ill-conditioned, see needs_direct_form): per node (log_c,
   // mean, W = L^-1 packed by rows); their rows in nodes_ point here.
   std::vector<double> direct_;
   std::size_t stride_ = 0;
+  std::size_t group_ = 1;  // the quadratic form's records: nodes per group (1: one row per node)
   // The low-rank form (local_gaussian_model.cpp): per node (log_c, |m|^2, c (k), M packed by rows)
   // in nodes_, its k neighbours in nbr_; channels whitened by the floor: y = (z - center_) .* white_.
   bool low_rank_ = false;
