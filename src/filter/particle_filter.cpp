@@ -25,18 +25,28 @@ constexpr double kWeightFloor = -708.0;
 typedef double v4d __attribute__((vector_size(32)));
 
 // w[i] = max(ll[i] - mx, kWeightFloor): the weights' exponents (AVX2 lanes where the CPU has them).
+// Returns whether some exponent was below the floor.
 HAPTICLOC_SIMD_CLONES_NO_FMA
-void weight_exponents(const double* ll, double mx, double* w, std::size_t n) {
+bool weight_exponents(const double* ll, double mx, double* w, std::size_t n) {
+  typedef long long v4l __attribute__((vector_size(32)));
   const v4d m = {mx, mx, mx, mx}, f = {kWeightFloor, kWeightFloor, kWeightFloor, kWeightFloor};
+  v4l below = {0, 0, 0, 0};
   std::size_t i = 0;
   for (; i + 4 <= n; i += 4) {
     v4d v;
     std::memcpy(&v, ll + i, sizeof v);
     v -= m;
-    v = v > f ? v : f;
+    const v4l lo = v < f;
+    below |= lo;
+    v = lo ? f : v;
     std::memcpy(w + i, &v, sizeof v);
   }
-  for (; i < n; ++i) w[i] = std::max(ll[i] - mx, kWeightFloor);
+  bool any = (below[0] | below[1] | below[2] | below[3]) != 0;
+  for (; i < n; ++i) {
+    any = any || ll[i] - mx < kWeightFloor;
+    w[i] = std::max(ll[i] - mx, kWeightFloor);
+  }
+  return any;
 }
 
 // w[i] = 0 where ll[i] - mx < kWeightFloor (its exp was taken at the floor).
@@ -187,9 +197,9 @@ Estimate ParticleFilter::step(Point2 u, const Measurement& z) {
       const auto lo = static_cast<Eigen::Index>(static_cast<std::size_t>(b) * kBlock);
       const auto len = static_cast<Eigen::Index>(std::min(kBlock, n - static_cast<std::size_t>(lo)));
       auto w = w_.segment(lo, len);
-      weight_exponents(log_lik_.data() + lo, mx, w.data(), static_cast<std::size_t>(len));
+      const bool floored = weight_exponents(log_lik_.data() + lo, mx, w.data(), static_cast<std::size_t>(len));
       exp_inplace(w.data(), static_cast<std::size_t>(len));
-      zero_floored_weights(log_lik_.data() + lo, mx, w.data(), static_cast<std::size_t>(len));
+      if (floored) zero_floored_weights(log_lik_.data() + lo, mx, w.data(), static_cast<std::size_t>(len));
       block_sum_[static_cast<std::size_t>(b)] = w.sum();
       // The estimate's sums of this block while its weights and states are in cache.
       block_moments_[static_cast<std::size_t>(b)] = weighted_moments(
