@@ -139,7 +139,7 @@ inline int whole_groups(const std::uint32_t* nodes, std::size_t k, std::size_t c
 
 HAPTICLOC_SIMD_CLONES
 void grouped_dots(const std::uint32_t* nodes, std::size_t count, const double* F, std::size_t len, const double* zf,
-               double* out) {
+                  double* out) {
   // Runs of whole groups (the dense box's rows) stream, four groups at a time. Other nodes (a
   // sparse call's cells) are collected until four groups are pending, whose lanes are then computed
   // together and read by each node; their records, mostly out of cache, are requested when first
@@ -147,7 +147,7 @@ void grouped_dots(const std::uint32_t* nodes, std::size_t count, const double* F
   constexpr std::size_t kLine = 64 / sizeof(double), kPending = 64;
   std::size_t pg[4];                // pending groups
   int np = 0;                       // how many
-  std::uint32_t pk[kPending];       // pending nodes: position in the list
+  std::size_t pk[kPending];         // pending nodes: position in the list
   std::uint8_t ps[kPending];        // and the slot of their group
   std::size_t nk = 0;
   double lanes[4 * kGroup];
@@ -190,7 +190,7 @@ void grouped_dots(const std::uint32_t* nodes, std::size_t count, const double* F
       np = 1;
       slot = 0;
     }
-    pk[nk] = static_cast<std::uint32_t>(k);
+    pk[nk] = k;
     ps[nk++] = static_cast<std::uint8_t>(slot);
     ++k;
   }
