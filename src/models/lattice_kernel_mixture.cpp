@@ -399,7 +399,7 @@ LatticeKernelMixture::LatticeKernelMixture(ExactKernelMixture exact, StateLattic
       runs.emplace_back(e - j, j - block_start_[b]);
       j = e;
     }
-    std::stable_sort(runs.begin(), runs.end(), [](const auto& a, const auto& c) { return a.first < c.first; });
+    std::sort(runs.begin(), runs.end());  // by length, then by first pair (node order: pairs are sorted by node)
     for (std::size_t k = 0; k < runs.size(); ++k) {
       if (k == 0 || runs[k].first != runs[k - 1].first) {
         group_first_.push_back(static_cast<std::uint32_t>(run_node_.size()));
