@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <vector>
 
@@ -52,6 +53,28 @@ void second_moments(const double* xy, const double* wv, std::size_t n, double mx
   sxy = b;
   syy = c;
 }
+// The first i with w[i] == v, n - 1 if none: chunks compared in lanes, then the chunk that holds it
+// element by element (a scalar scan stopped at each element: ~3 % of a 100,000-particle step).
+HAPTICLOC_SIMD_CLONES
+std::size_t first_equal(const double* w, std::size_t n, double v) {
+  // GCC vector types: a plain OR of comparisons stayed scalar (a ucomisd and a cmov per element).
+  typedef double v4 __attribute__((vector_size(32)));
+  typedef long m4 __attribute__((vector_size(32)));
+  constexpr std::size_t kLanes = 4, kChunk = 4 * kLanes;
+  const v4 vv = {v, v, v, v};
+  std::size_t i = 0;
+  for (; i + kChunk <= n; i += kChunk) {
+    v4 a, b, c, d;
+    std::memcpy(&a, w + i, sizeof a);
+    std::memcpy(&b, w + i + kLanes, sizeof b);
+    std::memcpy(&c, w + i + 2 * kLanes, sizeof c);
+    std::memcpy(&d, w + i + 3 * kLanes, sizeof d);
+    const m4 any = (a == vv) | (b == vv) | (c == vv) | (d == vv);
+    if (any[0] | any[1] | any[2] | any[3]) break;
+  }
+  while (i + 1 < n && !(w[i] == v)) ++i;
+  return n == 0 ? 0 : i;
+}
 }  // namespace
 
 WeightedMoments weighted_moments(const double* xy, const double* w, std::size_t n, std::size_t first) {
@@ -63,9 +86,7 @@ WeightedMoments weighted_moments(const double* xy, const double* w, std::size_t 
   m.wx = s.mx;
   m.wy = s.my;
   m.best = s.best;
-  std::size_t arg = 0;  // the first particle of the largest weight
-  while (arg + 1 < n && !(w[arg] == s.best)) ++arg;
-  m.arg = first + arg;
+  m.arg = first + first_equal(w, n, s.best);
   if (!(s.sw > 0.0)) return m;
   m.mean_x = s.mx / s.sw;
   m.mean_y = s.my / s.sw;
