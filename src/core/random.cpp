@@ -77,52 +77,14 @@ void polar(const float* radius, const float* s, const float* c, std::size_t pair
   }
 }
 
-// out[i] = the top 52 bits of bits[i] as a double in [0, 1): exponent 0 OR'ed in, minus 1 (exact;
-// AVX2 has no 64-bit integer conversion).
-HAPTICLOC_SIMD_CLONES_WIDE
-void unit_doubles(const std::uint64_t* bits, std::size_t n, double* out) {
-  for (std::size_t i = 0; i < n; ++i) {
-    const std::uint64_t b = (bits[i] >> 12) | 0x3FF0000000000000ULL;
-    double v;
-    std::memcpy(&v, &b, sizeof v);
-    out[i] = v - 1.0;
-  }
-}
+}  // namespace
 
-// Eight lanes seeded from eight outputs of rng (NormalStream and UniformStream alike).
-void seed_lanes(FastRng& rng, std::uint64_t (&s)[2][4][4]) {
+NormalStream::NormalStream(FastRng& rng) {
   for (std::size_t g = 0; g < 2; ++g)
     for (std::size_t l = 0; l < kLanes; ++l) {
       std::uint64_t z = rng();
-      for (std::size_t w = 0; w < 4; ++w) s[g][w][l] = mix64(z += 0x9E3779B97F4A7C15ULL);
+      for (std::size_t w = 0; w < 4; ++w) s_[g][w][l] = mix64(z += 0x9E3779B97F4A7C15ULL);
     }
-}
-
-}  // namespace
-
-NormalStream::NormalStream(FastRng& rng) { seed_lanes(rng, s_); }
-
-UniformStream::UniformStream(FastRng& rng) { seed_lanes(rng, s_); }
-
-void UniformStream::fill(double* out, std::size_t n) {
-  static_assert(sizeof(LaneState) == sizeof s_ && kBatch == 2 * kLanes);
-  constexpr std::size_t kChunk = 256;  // a multiple of kBatch, in L1
-  LaneState st;
-  std::memcpy(&st, s_, sizeof st);
-  alignas(64) std::uint64_t bits[kChunk];
-  alignas(64) double tail[kChunk];
-  for (std::size_t done = 0; done < n;) {
-    const std::size_t take = std::min(kChunk, n - done), steps = (take + kBatch - 1) / kBatch * kBatch;
-    fill_bits(st, bits, steps);
-    if (take == steps) {
-      unit_doubles(bits, take, out + done);
-    } else {
-      unit_doubles(bits, steps, tail);
-      std::copy_n(tail, take, out + done);
-    }
-    done += take;
-  }
-  std::memcpy(s_, &st, sizeof st);
 }
 
 void NormalStream::fill(double* out, std::size_t n) {

@@ -94,19 +94,10 @@ ParticleFilter::ParticleFilter(MeasurementModelPtr model, Box2 prior, FilterConf
 }
 
 void ParticleFilter::draw_uniform(double* xy, std::size_t n, FastRng& rng) const {
-  // x then y of each state from one stream of uniforms (lanes: one serial generator waited on its
-  // state for each of them), drawn in pieces of kChunk in L1.
   const double w = prior_.width(), h = prior_.height();
-  constexpr std::size_t kChunk = 256;  // draws, a multiple of UniformStream::kBatch
-  alignas(64) double u[kChunk];
-  UniformStream stream(rng);
-  for (std::size_t lo = 0; lo < n; lo += kChunk / 2) {
-    const std::size_t len = std::min(kChunk / 2, n - lo);
-    stream.fill(u, 2 * len);
-    for (std::size_t i = 0; i < len; ++i) {
-      xy[2 * (lo + i)] = prior_.x_min + w * u[2 * i];
-      xy[2 * (lo + i) + 1] = prior_.y_min + h * u[2 * i + 1];
-    }
+  for (std::size_t i = 0; i < n; ++i) {
+    xy[2 * i] = prior_.x_min + w * rng.uniform();
+    xy[2 * i + 1] = prior_.y_min + h * rng.uniform();
   }
 }
 

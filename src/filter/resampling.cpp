@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <string>
 
@@ -150,10 +151,21 @@ std::uint32_t max_resampling_start(std::span<const std::uint32_t> pick, std::siz
 
 std::uint32_t gather_resampled_rows(std::span<const std::uint32_t> pick, std::size_t lo, std::size_t hi,
                                     std::uint32_t run, const double* src, double* dst) {
-  for (std::size_t i = lo; i < hi; ++i) {
+  // The running maximum of each chunk of 8 first (independent of `run`), then each against `run`:
+  // one max per chunk on the loop-carried chain instead of one per row. A row is one 16-byte copy.
+  constexpr std::size_t kChunk = 8;
+  std::size_t i = lo;
+  for (; i + kChunk <= hi; i += kChunk) {
+    std::uint32_t m[kChunk];
+    m[0] = pick[i];
+    for (std::size_t k = 1; k < kChunk; ++k) m[k] = std::max(m[k - 1], pick[i + k]);
+    for (std::size_t k = 0; k < kChunk; ++k)
+      std::memcpy(dst + 2 * (i + k), src + 2 * static_cast<std::size_t>(std::max(run, m[k])), 2 * sizeof(double));
+    run = std::max(run, m[kChunk - 1]);
+  }
+  for (; i < hi; ++i) {
     run = std::max(run, pick[i]);
-    dst[2 * i] = src[2 * static_cast<std::size_t>(run)];
-    dst[2 * i + 1] = src[2 * static_cast<std::size_t>(run) + 1];
+    std::memcpy(dst + 2 * i, src + 2 * static_cast<std::size_t>(run), 2 * sizeof(double));
   }
   return run;
 }

@@ -121,58 +121,5 @@ TEST(NormalStream, PiecesOfWholeBatchesGiveTheDrawsOfOnePiece) {
   for (std::size_t i = 0; i < kB; ++i) EXPECT_EQ(ragged[10 + i], whole[kB + i]) << i;
 }
 
-TEST(UniformStream, MomentsRangeAndLanesIndependent) {
-  // The filter's injection draws x then y from one stream: the moments of U[0, 1), no value outside
-  // [0, 1), and neighbours (different lanes, and the same lane one step apart) uncorrelated.
-  FastRng r(3);
-  const std::size_t n = 200000;
-  std::vector<double> u(n);
-  UniformStream(r).fill(u.data(), n);
-  double s = 0, s2 = 0, lo = 1, hi = 0, c1 = 0, c8 = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    s += u[i];
-    s2 += u[i] * u[i];
-    lo = std::min(lo, u[i]);
-    hi = std::max(hi, u[i]);
-    if (i + 1 < n) c1 += (u[i] - 0.5) * (u[i + 1] - 0.5);
-    if (i + 8 < n) c8 += (u[i] - 0.5) * (u[i + 8] - 0.5);
-  }
-  const double dn = static_cast<double>(n);
-  // Standard errors: mean 6.5e-4, second moment ~6.7e-4, lag covariances 1/(12 sqrt(n)) = 1.9e-4;
-  // 5 sigma tolerances.
-  EXPECT_NEAR(s / dn, 0.5, 0.0033);
-  EXPECT_NEAR(s2 / dn, 1.0 / 3.0, 0.0034);
-  EXPECT_NEAR(c1 / dn, 0.0, 0.00095);
-  EXPECT_NEAR(c8 / dn, 0.0, 0.00095);
-  EXPECT_GE(lo, 0.0);
-  EXPECT_LT(hi, 1.0);
-  EXPECT_LT(lo, 1e-4);
-  EXPECT_GT(hi, 1.0 - 1e-4);
-}
-
-TEST(UniformStream, ReproduciblePiecesOfWholeBatchesContinueOneStream) {
-  // Pieces of kBatch draws (and a shorter last piece) give the draws of one piece; a piece that is
-  // not whole batches drops the rest of its batch. The caller's generator moves on by the seeding
-  // only, so another stream from it differs.
-  FastRng a(11), b(11), c(11);
-  constexpr std::size_t kB = UniformStream::kBatch;
-  std::vector<double> whole(100 * kB + 5), pieces(whole.size()), ragged(2 * kB);
-  UniformStream(a).fill(whole.data(), whole.size());
-  UniformStream s(b);
-  for (std::size_t lo = 0; lo < pieces.size(); lo += 3 * kB) s.fill(pieces.data() + lo, std::min(3 * kB, pieces.size() - lo));
-  for (std::size_t i = 0; i < whole.size(); ++i) ASSERT_EQ(pieces[i], whole[i]) << i;
-  UniformStream t(c);
-  t.fill(ragged.data(), 3);
-  t.fill(ragged.data() + 3, kB);
-  for (std::size_t i = 0; i < 3; ++i) EXPECT_EQ(ragged[i], whole[i]) << i;
-  for (std::size_t i = 0; i < kB; ++i) EXPECT_EQ(ragged[3 + i], whole[kB + i]) << i;
-  EXPECT_EQ(a(), b());
-  std::vector<double> next(whole.size());
-  UniformStream(a).fill(next.data(), next.size());
-  int same = 0;
-  for (std::size_t i = 0; i < next.size(); ++i) same += next[i] == whole[i];
-  EXPECT_EQ(same, 0);
-}
-
 }  // namespace
 }  // namespace hapticloc

@@ -69,20 +69,6 @@ class NormalStream {
   alignas(32) std::uint64_t s_[2][4][4];  ///< group, word, lane
 };
 
-/// Uniform draws in [0, 1) (52 random bits each) from eight xoshiro256++ lanes seeded by eight
-/// outputs of an rng, as NormalStream's: a serial FastRng waits on its state for every draw. A
-/// stream drawn in pieces gives the same numbers as in one piece when every piece but the last is a
-/// multiple of kBatch draws.
-class UniformStream {
- public:
-  static constexpr std::size_t kBatch = 8;  ///< draws per step of the lanes; a shorter last piece drops the rest
-  explicit UniformStream(FastRng& rng);
-  void fill(double* out, std::size_t n);
-
- private:
-  alignas(32) std::uint64_t s_[2][4][4];  ///< group, word, lane
-};
-
 /// n standard normal draws into out: NormalStream(rng).fill(out, n).
 void fill_standard_normal(FastRng& rng, double* out, std::size_t n);
 
