@@ -84,32 +84,39 @@ double ExactKernelMixture::log_density(Point2 x, const double* z, Scratch& s) co
   }
   if (!s.log_phi.empty()) return finish(s.log_phi.size(), s);
   // Off the map: the fallback_k nearest pairs (Eq. 9 over them).
+  nearest_members(x, s);
+  return log_density_over(x, z, s.idx, s);
+}
+
+void ExactKernelMixture::nearest_members(Point2 x, Scratch& s) const {
+  const StateMatrix& X = map_->states();
   const std::size_t k = params_.fallback_k;
   if (member_.empty()) {
-    map_->index().knn(x, k, s.idx, s.dist);
-  } else {  // a subset: brute force (rare: only beyond the cutoff radius of every pair)
-    s.dist.resize(size());
-    s.idx.resize(size());
-    for (std::size_t m = 0; m < size(); ++m) {
-      const double ex = X(rows_[m], 0) - x.x, ey = X(rows_[m], 1) - x.y;
-      s.dist[m] = ex * ex + ey * ey;
-      s.idx[m] = static_cast<std::uint32_t>(m);
-    }
-    std::nth_element(s.idx.begin(), s.idx.begin() + static_cast<std::ptrdiff_t>(k - 1), s.idx.end(),
-                     [&](std::uint32_t a, std::uint32_t b) { return s.dist[a] < s.dist[b] || (s.dist[a] == s.dist[b] && a < b); });
-    s.idx.resize(k);
-    for (auto& m : s.idx) m = rows_[m];
+    map_->index().knn(x, k, s.idx, s.dist);  // map rows, which are the pairs' positions here
+    return;
   }
-  s.log_phi.clear();
-  s.log_term.clear();
-  for (std::uint32_t r : s.idx) {
-    const std::int32_t m = member_.empty() ? static_cast<std::int32_t>(r) : member_[r];
-    const double ex = X(r, 0) - x.x, ey = X(r, 1) - x.y;
-    const double lp = -(ex * ex + ey * ey) * inv2sx;
-    s.log_phi.push_back(lp);
-    s.log_term.push_back(lp - squared_distance(z, z_.data() + static_cast<Eigen::Index>(m) * z_.cols(), d) * inv2st);
+  // A subset: brute force (rare: only beyond the cutoff radius of every pair).
+  s.dist.resize(size());
+  s.idx.resize(size());
+  for (std::size_t m = 0; m < size(); ++m) {
+    const double ex = X(rows_[m], 0) - x.x, ey = X(rows_[m], 1) - x.y;
+    s.dist[m] = ex * ex + ey * ey;
+    s.idx[m] = static_cast<std::uint32_t>(m);
   }
-  return finish(s.log_phi.size(), s);
+  std::nth_element(s.idx.begin(), s.idx.begin() + static_cast<std::ptrdiff_t>(k - 1), s.idx.end(),
+                   [&](std::uint32_t a, std::uint32_t b) { return s.dist[a] < s.dist[b] || (s.dist[a] == s.dist[b] && a < b); });
+  s.idx.resize(k);
+}
+
+bool ExactKernelMixture::fallback_members(Point2 x, std::vector<std::uint32_t>& members, Scratch& s) const {
+  members.clear();
+  if (!std::isfinite(x.x) || !std::isfinite(x.y)) return false;
+  map_->index().radius(x, radius_, s.idx, s.radius);
+  for (std::uint32_t r : s.idx)
+    if (member_.empty() || member_[r] >= 0) return false;  // a pair within the radius: log_density visits those
+  nearest_members(x, s);
+  members.assign(s.idx.begin(), s.idx.end());
+  return true;
 }
 
 double ExactKernelMixture::log_density_over(Point2 x, const double* z, std::span<const std::uint32_t> members,

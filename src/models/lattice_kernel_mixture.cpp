@@ -497,6 +497,34 @@ LatticeKernelMixture::LatticeKernelMixture(ExactKernelMixture exact, StateLattic
     }
   log_den_.resize(den_.size());
   for (std::size_t c = 0; c < den_.size(); ++c) log_den_[c] = den_[c] > 0.0 ? std::log(den_[c]) : kNegInf;
+
+  // The den-0 nodes' fallback pairs (fallback_value), if the table stays within its budget and the
+  // map's index finds them (a subset's search is a pass over its pairs per node: 0.6 s of the on-off
+  // model's construction on the simulator's bump, for nodes it rarely evaluates).
+  const std::size_t empty = static_cast<std::size_t>(std::count_if(den_.begin(), den_.end(), [](double v) { return !(v > 0.0); }));
+  const std::size_t k = exact_.params().fallback_k;
+  if (exact_.whole_map() && empty > 0 && empty <= kMaxFallbackEntries / k) {
+    ExactKernelMixture::Scratch es = exact_.make_scratch();
+    std::vector<std::uint32_t> members;
+    fallback_start_.assign(den_.size() + 1, 0);
+    fallback_members_.reserve(empty * k);
+    for (long yn = 0; yn < ny; ++yn)
+      for (long xn = 0; xn < nx; ++xn) {
+        const std::size_t u = lattice_.index(xn, yn);
+        if (!(den_[u] > 0.0) && exact_.fallback_members(lattice_.node(xn, yn), members, es))
+          fallback_members_.insert(fallback_members_.end(), members.begin(), members.end());
+        fallback_start_[u + 1] = static_cast<std::uint32_t>(fallback_members_.size());
+      }
+  }
+}
+
+double LatticeKernelMixture::fallback_value(long xn, long yn, Scratch& s) const {
+  const Point2 x = lattice_.node(xn, yn);
+  if (!fallback_start_.empty()) {
+    const std::size_t u = lattice_.index(xn, yn), a = fallback_start_[u], b = fallback_start_[u + 1];
+    if (b > a) return exact_.log_density_over(x, s.z, std::span<const std::uint32_t>(fallback_members_.data() + a, b - a), s.exact);
+  }
+  return exact_.log_density(x, s.z, s.exact);
 }
 
 double LatticeKernelMixture::rounding_bound() const {
@@ -755,7 +783,7 @@ double LatticeKernelMixture::node_value(long xn, long yn, Scratch& s) const {
       }
     }
   }
-  if (!(den > 0.0)) return exact_.log_density(lattice_.node(xn, yn), s.z, s.exact);
+  if (!(den > 0.0)) return fallback_value(xn, yn, s);
   if (!(num > kUnderflow * den)) return log_space_value(xn, yn, s);
   const double v = exact_.log_norm() - R + std::log(num) - log_den_[lattice_.index(xn, yn)];
   return std::isfinite(v) ? v : kNegInf;
@@ -869,7 +897,7 @@ void LatticeKernelMixture::row_run(long xa, long yn, long len, double* out, Scra
     const long xn = xa + static_cast<long>(x);
     const double den = den_[lattice_.index(xn, yn)];
     if (!(den > 0.0)) {
-      out[x] = exact_.log_density(lattice_.node(xn, yn), s.z, s.exact);
+      out[x] = fallback_value(xn, yn, s);
     } else if (!(num[x] > kUnderflow * den)) {
       out[x] = log_space_value(xn, yn, s);
     } else {

@@ -112,6 +112,44 @@ TEST(ExactKernelMixture, ASubsetSeesOnlyItsPairs) {
   EXPECT_NEAR(mix.log_density(x, z.data(), s), brute(*map, ch, near, 0.01, 0.05, x, z), 1e-9);
 }
 
+// fallback_members: where no pair lies within the radius, the fallback_k nearest pairs (as
+// positions among the mixture's pairs), over which log_density_over is log_density bit for bit, for
+// the whole map and for a subset; where a pair lies within the radius, false and no members.
+TEST(ExactKernelMixture, FallbackMembersAreThePairsLogDensityVisitsOffTheMap) {
+  const auto map = HapticMap::build(testing::random_corpus(25, 300, 2));
+  const std::vector<std::size_t> ch{0, 1};
+  std::vector<std::uint32_t> subset;
+  for (std::uint32_t r = 0; r < map->size(); ++r)
+    if (map->states()(r, 0) < 0.5) subset.push_back(r);
+  for (const auto& rows : {std::vector<std::uint32_t>{}, subset}) {
+    const ExactKernelMixture mix(map, ch, rows, {0.001, 0.05, 4.0, 7});
+    EXPECT_EQ(mix.whole_map(), rows.empty());
+    auto s = mix.make_scratch();
+    std::vector<std::uint32_t> members;
+    for (Point2 x : {Point2{5.0, 5.0}, Point2{-2.0, 0.5}, Point2{0.5, 3.0}}) {
+      ASSERT_TRUE(mix.fallback_members(x, members, s));
+      ASSERT_EQ(members.size(), 7u);
+      // The 7 nearest of the mixture's pairs.
+      std::vector<std::uint32_t> order(mix.size());
+      std::iota(order.begin(), order.end(), 0u);
+      auto dist = [&](std::uint32_t m) {
+        return std::hypot(map->states()(mix.row(m), 0) - x.x, map->states()(mix.row(m), 1) - x.y);
+      };
+      std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) { return dist(a) < dist(b); });
+      std::vector<std::uint32_t> got = members;
+      std::sort(got.begin(), got.end());
+      order.resize(7);
+      std::sort(order.begin(), order.end());
+      EXPECT_EQ(got, order);
+      for (const std::vector<double>& z : {std::vector<double>{0.5, 0.5}, std::vector<double>{0.1, 0.9}})
+        EXPECT_EQ(mix.log_density_over(x, z.data(), members, s), mix.log_density(x, z.data(), s));
+    }
+    const Point2 at{map->states()(mix.row(0), 0), map->states()(mix.row(0), 1)};
+    EXPECT_FALSE(mix.fallback_members(at, members, s));
+    EXPECT_TRUE(members.empty());
+  }
+}
+
 // Column divisors (the per-channel Sigma_t of LazyMixtureModel) give exactly the mixture over a
 // copy of the map with those channels divided, as the model built before it shared the map.
 TEST(ExactKernelMixture, ColumnDivisorsEqualAScaledCopyOfTheMapExactly) {

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <initializer_list>
 #include <limits>
+#include <numeric>
 #include <span>
 #include <utility>
 #include <vector>
@@ -185,21 +186,54 @@ INSTANTIATE_TEST_SUITE_P(SpacingsAndKernels, LatticeKernelMixtureTest,
                          ::testing::Values(std::make_tuple(0.02, 0.001), std::make_tuple(0.03, 0.001),
                                            std::make_tuple(0.02, 0.01), std::make_tuple(0.05, 0.0002)));
 
-TEST(LatticeKernelMixture, NodesWithoutPairsInTheirWindowUseTheExactFallback) {
+TEST(LatticeKernelMixture, NodesWithoutPairsInTheirWindowTakeTheExactMixtureBitForBit) {
+  // A lattice with a wide margin: nodes far outside the map have no pair in their window, and take
+  // the exact mixture (its fallback_k nearest pairs there), found once at construction for a mixture
+  // over the whole map and by the search per call for a subset: either way log_density's value, bit
+  // for bit, whether the node is asked for alone or in a whole row.
   const Fixture f = make(43, 0.02, 0.001);
-  // A lattice with a wide margin: nodes far outside the map have no pair in their window.
-  const StateLattice wide = *StateLattice::covering(f.map->bounds(), 0.02, 1.5, 1e7);
-  const LatticeKernelMixture mix(ExactKernelMixture(f.map, f.ch, {}, f.p), wide);
-  auto s = mix.make_scratch();
-  auto es = mix.exact().make_scratch();
-  const std::vector<double> z(f.ch.size(), 0.35);
-  mix.prepare(z.data(), s);
-  const std::vector<std::uint32_t> nodes{0, static_cast<std::uint32_t>(wide.nodes() - 1)};
-  std::vector<double> out(2);
-  mix.at_nodes(nodes, out.data(), s);
-  EXPECT_DOUBLE_EQ(out[0], mix.exact().log_density(wide.node(0, 0), z.data(), es));
-  EXPECT_DOUBLE_EQ(out[1], mix.exact().log_density(wide.node(wide.nx - 1, wide.ny - 1), z.data(), es));
-  EXPECT_TRUE(std::isfinite(out[0]));
+  const StateLattice wide = *StateLattice::covering(f.map->bounds(), 0.04, 1.0, 1e7);
+  std::vector<std::uint32_t> every_other;
+  for (std::uint32_t r = 0; r < f.map->size(); r += 2) every_other.push_back(r);
+  for (const auto& rows : {std::vector<std::uint32_t>{}, every_other}) {
+    const LatticeKernelMixture mix(ExactKernelMixture(f.map, f.ch, rows, f.p), wide);
+    const ExactKernelMixture& ex = mix.exact();
+    const long H = mix.half_window();
+    // The nodes no pair of the mixture rounds within H of (the lattice's den = 0).
+    std::vector<char> near(wide.nodes(), 0);
+    for (std::size_t m = 0; m < ex.size(); ++m) {
+      const Eigen::Index r = ex.row(m);
+      const long i = std::lround(f.map->states()(r, 0) / wide.spacing) - wide.ix0;
+      const long j = std::lround(f.map->states()(r, 1) / wide.spacing) - wide.iy0;
+      for (long y = std::max(0L, j - H); y <= std::min(wide.ny - 1, j + H); ++y)
+        for (long x = std::max(0L, i - H); x <= std::min(wide.nx - 1, i + H); ++x) near[wide.index(x, y)] = 1;
+    }
+    std::vector<std::uint32_t> lone;
+    for (std::uint32_t u = 0; u < wide.nodes(); ++u)
+      if (!near[u]) lone.push_back(u);
+    ASSERT_GT(lone.size(), 1000u) << (rows.empty() ? "whole map" : "subset");
+    std::vector<std::uint32_t> all(wide.nodes());
+    std::iota(all.begin(), all.end(), 0u);
+    auto s = mix.make_scratch();
+    auto es = ex.make_scratch();
+    std::vector<std::uint32_t> members;
+    for (double level : {0.35, 0.8}) {
+      const std::vector<double> z(f.ch.size(), level);
+      mix.prepare(z.data(), s);
+      std::vector<double> alone(lone.size()), rowwise(all.size());
+      mix.at_nodes(lone, alone.data(), s);
+      mix.at_nodes(all, rowwise.data(), s);
+      for (std::size_t q = 0; q < lone.size(); ++q) {
+        const auto [x, y] = column_row(wide, lone[q]);
+        const double want = ex.log_density(wide.node(x, y), z.data(), es);
+        ASSERT_TRUE(std::isfinite(want));
+        ASSERT_EQ(alone[q], want) << "node " << x << ", " << y;
+        ASSERT_EQ(rowwise[lone[q]], want) << "node " << x << ", " << y;
+        ASSERT_TRUE(ex.fallback_members(wide.node(x, y), members, es));
+        ASSERT_EQ(members.size(), f.p.fallback_k);
+      }
+    }
+  }
 }
 
 // The smallest |z - z_i|^2 / (2 sigma_t) over the pairs rounded within `reach` nodes of (xn, yn).

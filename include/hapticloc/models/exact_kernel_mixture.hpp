@@ -47,11 +47,19 @@ class ExactKernelMixture {
   /// log p(z | x) of Eq. 9; `z` points at dim() values (the mixture's channels). Finite, or -inf.
   double log_density(Point2 x, const double* z, Scratch& s) const;
 
-  /// The same, visiting exactly the pairs `members` (positions in 0..size()): the brute-force
-  /// reference for tests.
+  /// The same, visiting exactly the pairs `members` (positions in 0..size()), in that order: the
+  /// brute-force reference for tests, and the lattice's fallback at nodes far from every pair.
   double log_density_over(Point2 x, const double* z, std::span<const std::uint32_t> members, Scratch& s) const;
 
+  /// Where no pair lies within radius() of x: the pairs log_density visits there (the fallback_k
+  /// nearest, positions in 0..size()), in its order, and true; so log_density_over(x, z, members)
+  /// is log_density(x, z) bit for bit, for every z. False (members empty) otherwise.
+  bool fallback_members(Point2 x, std::vector<std::uint32_t>& members, Scratch& s) const;
+
   std::size_t size() const { return rows_.size(); }
+  /// Whether the pairs are every row of the map (its neighbour index answers the fallback's
+  /// nearest-pair search; a subset's is a pass over its pairs).
+  bool whole_map() const { return member_.empty(); }
   std::size_t dim() const { return static_cast<std::size_t>(z_.cols()); }
   double radius() const { return radius_; }
   const KernelMixtureParams& params() const { return params_; }
@@ -65,6 +73,7 @@ class ExactKernelMixture {
 
  private:
   double finish(std::size_t n, Scratch& s) const;
+  void nearest_members(Point2 x, Scratch& s) const;  // the fallback_k nearest pairs' positions into s.idx
 
   std::shared_ptr<const HapticMap> map_;
   std::vector<std::uint32_t> rows_;      // pair m -> map row

@@ -39,6 +39,8 @@ class LatticeKernelMixture {
   static constexpr long kMaxRows = 256;
   /// Pairs per tile of the measurement table (compute_block's unit of work).
   static constexpr std::size_t kTile = 32;
+  /// Most entries (4 bytes each) of the den-0 nodes' fallback table (16 MiB).
+  static constexpr std::size_t kMaxFallbackEntries = std::size_t{1} << 22;
 
   struct Scratch {
     ExactKernelMixture::Scratch exact;
@@ -108,6 +110,13 @@ class LatticeKernelMixture {
   std::size_t max_block_pairs_ = 0;       // most pairs in one block
   std::vector<double> den_;               // per node
   std::vector<double> log_den_;           // per node: log den_ (-inf where 0), measurement-independent
+  // Nodes whose window holds no pair (den 0) take the exact mixture, whose fallback there visits the
+  // fallback_k nearest pairs whatever z is: found once here (a k-nearest search per call was ~15 %
+  // of a 100,000-particle step on the simulator's maps). Node u's are fallback_members_[
+  // fallback_start_[u] .. fallback_start_[u + 1]) (empty for den > 0). Without a table (more than
+  // kMaxFallbackEntries entries), or where a node's list is empty, the search per call.
+  std::vector<std::uint32_t> fallback_start_, fallback_members_;
+  double fallback_value(long xn, long yn, Scratch& s) const;
   std::vector<std::uint32_t> block_start_;  // pairs of block b: block_start_[b] .. block_start_[b + 1]
   std::vector<std::uint32_t> pair_node_;  // per pair (block order): its node
   std::vector<std::uint32_t> pair_member_;  // per pair (block order): position in exact_
