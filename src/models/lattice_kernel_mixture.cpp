@@ -317,6 +317,20 @@ void relative_psi(const float* dz2, float* tmp, double* psi, std::size_t len, fl
   exp_inplace(tmp, len);
   eighth_powers(tmp, psi, len);
 }
+
+// cell[nd[i]] = (psi[st[i]] + ... + psi[st[i] + L - 1]) * scale for i < m: the runs of L pairs of
+// compute_block's nodes, each summed in pair order from its first term.
+template <std::size_t L>
+inline void run_sums(const std::uint32_t* nd, const std::uint32_t* st, std::size_t m, const double* psi, double scale,
+                     double* cell) {
+  for (std::size_t i = 0; i < m; ++i) {
+    const double* p = psi + st[i];
+    double run = p[0];
+#pragma GCC unroll 8
+    for (std::size_t k = 1; k < L; ++k) run += p[k];
+    cell[nd[i]] = run * scale;
+  }
+}
 }  // namespace
 
 LatticeKernelMixture::LatticeKernelMixture(ExactKernelMixture exact, StateLattice lattice, long max_half_window)
@@ -553,6 +567,9 @@ LatticeKernelMixture::Scratch LatticeKernelMixture::make_scratch() const {
   s.span_lo.assign(static_cast<std::size_t>(lattice_.ny), 0);
   s.span_hi.assign(static_cast<std::size_t>(lattice_.ny), 0);
   s.span_epoch.assign(static_cast<std::size_t>(lattice_.ny), 0);
+  s.col_lo.assign(static_cast<std::size_t>(lattice_.nx), 0);
+  s.col_hi.assign(static_cast<std::size_t>(lattice_.nx), -1);
+  s.col_epoch.assign(static_cast<std::size_t>(lattice_.nx), 0);
   s.bound_lb.assign(static_cast<std::size_t>(nbcx_ * nbcy_), 0.0);
   s.lb_stamp.assign(static_cast<std::size_t>(nbcx_ * nbcy_), 0);
   return s;
@@ -573,6 +590,7 @@ void LatticeKernelMixture::prepare(const double* z, Scratch& s) const {
     std::fill(s.block_stamp.begin(), s.block_stamp.end(), 0u);
     std::fill(s.row_stamp.begin(), s.row_stamp.end(), 0u);
     std::fill(s.span_epoch.begin(), s.span_epoch.end(), 0u);
+    std::fill(s.col_epoch.begin(), s.col_epoch.end(), 0u);
     std::fill(s.lb_stamp.begin(), s.lb_stamp.end(), 0u);
     s.epoch = 1;
   }
@@ -610,17 +628,23 @@ HAPTICLOC_ALIGN_LOOPS void LatticeKernelMixture::compute_block(std::size_t b, Sc
     const std::uint32_t* nd = run_node_.data() + group_first_[g];
     const std::uint32_t* st = run_start_.data() + group_first_[g];
     const std::size_t m = group_first_[g + 1] - group_first_[g], L = group_len_[g];
-    if (L == 1) {
-      for (std::size_t i = 0; i < m; ++i) s.cell_psi[nd[i]] = psi[st[i]] * scale;
-    } else if (L == 2) {
-      for (std::size_t i = 0; i < m; ++i) s.cell_psi[nd[i]] = (psi[st[i]] + psi[st[i] + 1]) * scale;
-    } else {
-      for (std::size_t i = 0; i < m; ++i) {
-        const double* p = psi + st[i];
-        double run = p[0];
-        for (std::size_t k = 1; k < L; ++k) run += p[k];
-        s.cell_psi[nd[i]] = run * scale;
-      }
+    double* cell = s.cell_psi.data();
+    switch (L) {  // runs of up to 8 pairs unrolled (no inner loop per node: its exit test cost more than its adds)
+      case 1: run_sums<1>(nd, st, m, psi, scale, cell); break;
+      case 2: run_sums<2>(nd, st, m, psi, scale, cell); break;
+      case 3: run_sums<3>(nd, st, m, psi, scale, cell); break;
+      case 4: run_sums<4>(nd, st, m, psi, scale, cell); break;
+      case 5: run_sums<5>(nd, st, m, psi, scale, cell); break;
+      case 6: run_sums<6>(nd, st, m, psi, scale, cell); break;
+      case 7: run_sums<7>(nd, st, m, psi, scale, cell); break;
+      case 8: run_sums<8>(nd, st, m, psi, scale, cell); break;
+      default:
+        for (std::size_t i = 0; i < m; ++i) {
+          const double* p = psi + st[i];
+          double run = p[0];
+          for (std::size_t k = 1; k < L; ++k) run += p[k];
+          cell[nd[i]] = run * scale;
+        }
     }
   }
 }
@@ -689,6 +713,28 @@ void LatticeKernelMixture::row_span(long y, long xa, long len, Scratch& s) const
 }
 
 void LatticeKernelMixture::column_blur(long xn, long ylo, long yhi, Scratch& s) const {
+  // column_rows for the rows of [ylo, yhi] outside the column's known range (the rows of a run of
+  // node_value calls in one column overlap but one or two): their stamps need no checking. The known
+  // range stays one interval: the union where they overlap or touch, else the longer one.
+  const auto c = static_cast<std::size_t>(xn);
+  long& lo = s.col_lo[c];
+  long& hi = s.col_hi[c];
+  if (s.col_epoch[c] == s.epoch && ylo <= hi + 1 && yhi + 1 >= lo) {
+    if (ylo < lo) column_rows(xn, ylo, lo - 1, s);
+    if (yhi > hi) column_rows(xn, hi + 1, yhi, s);
+    lo = std::min(lo, ylo);
+    hi = std::max(hi, yhi);
+    return;
+  }
+  column_rows(xn, ylo, yhi, s);
+  if (s.col_epoch[c] != s.epoch || yhi - ylo > hi - lo) {
+    lo = ylo;
+    hi = yhi;
+  }
+  s.col_epoch[c] = s.epoch;
+}
+
+void LatticeKernelMixture::column_rows(long xn, long ylo, long yhi, Scratch& s) const {
   // The x-blurs at (xn, ylo .. yhi), each over the <= 3 blocks of its row that xn's window meets,
   // relative to the best of their references (row_ref), cached with row_ref per (xn, y): a value
   // depends on nothing else. The rows of one block row share their blocks: looked up once per block row.
@@ -756,37 +802,131 @@ void LatticeKernelMixture::column_blur(long xn, long ylo, long yhi, Scratch& s) 
   }
 }
 
-double LatticeKernelMixture::node_value(long xn, long yn, Scratch& s) const {
-  const double den = den_[lattice_.index(xn, yn)];
+bool LatticeKernelMixture::shared_window(long xn, long ylo, long yhi, bool& any, const Scratch& s) const {
+  // A row's reference depends on its block row only (the blocks its window meets): one per block row.
+  const auto nx = static_cast<std::size_t>(lattice_.nx);
+  const double* rr = s.row_ref.data() + lattice_.index(xn, ylo);
+  bool common = true;
+  any = false;
+  for (long by = ylo / block_; by <= yhi / block_; ++by) {
+    const double r = rr[static_cast<std::size_t>(std::max(ylo, by * block_) - ylo) * nx];
+    common = common && (r == kCommonRef || r == kInf);
+    any = any || r == kCommonRef;
+  }
+  return common;
+}
+
+double LatticeKernelMixture::window_sum(long xn, long yn, double& R, const Scratch& s) const {
   const long ylo = std::max(0L, yn - half_), yhi = std::min(lattice_.ny - 1, yn + half_);
-  double num = 0.0, R = kInf;
-  if (den > 0.0) {
-    // Rows of one block row share their reference: rescale once per block row (<= 3), not per row.
-    double vals[2 * kMaxRows + 1], refs[2 * kMaxRows + 1];
-    column_blur(xn, ylo, yhi, s);
-    for (long y = ylo; y <= yhi; ++y) {
-      const std::size_t key = lattice_.index(xn, y);
-      vals[y - ylo] = s.row_blur[key];
-      refs[y - ylo] = s.row_ref[key];
-      R = std::min(R, refs[y - ylo]);
+  const auto nx = static_cast<std::size_t>(lattice_.nx);
+  const double* rb = s.row_blur.data() + lattice_.index(xn, ylo);
+  double num = 0.0;
+  R = kInf;
+  // Every window row against kCommonRef or empty (+inf, its x-blur 0), the common case: their
+  // rescaling factors are 1 and 0, so the sum is the weighted x-blurs in row order, the general
+  // loop's sum bit for bit (w 1 v = w v, and an empty row adds w 0 = +0), without its min chain.
+  bool any = false;
+  if (shared_window(xn, ylo, yhi, any, s)) {
+    if (any) {
+      R = kCommonRef;
+      const double* w = weights_.data() + (ylo - yn + half_);
+      for (std::size_t i = 0; i <= static_cast<std::size_t>(yhi - ylo); ++i) num += w[i] * rb[i * nx];
     }
-    if (R < kInf) {
-      double g = 0.0, gref = kNegInf;
-      for (long y = ylo; y <= yhi; ++y) {
-        const double r = refs[y - ylo];
-        if (r != gref) {
-          const double e = r - R;
-          g = e < kMaxExponent ? (e == 0.0 ? 1.0 : std::exp(-e)) : 0.0;
-          gref = r;
-        }
-        num += weights_[static_cast<std::size_t>(y - yn + half_)] * g * vals[y - ylo];
+    return num;
+  }
+  // Rows of one block row share their reference: rescale once per block row (<= 3), not per row.
+  double vals[2 * kMaxRows + 1], refs[2 * kMaxRows + 1];
+  for (long y = ylo; y <= yhi; ++y) {
+    const std::size_t key = lattice_.index(xn, y);
+    vals[y - ylo] = s.row_blur[key];
+    refs[y - ylo] = s.row_ref[key];
+    R = std::min(R, refs[y - ylo]);
+  }
+  if (R < kInf) {
+    double g = 0.0, gref = kNegInf;
+    for (long y = ylo; y <= yhi; ++y) {
+      const double r = refs[y - ylo];
+      if (r != gref) {
+        const double e = r - R;
+        g = e < kMaxExponent ? (e == 0.0 ? 1.0 : std::exp(-e)) : 0.0;
+        gref = r;
       }
+      num += weights_[static_cast<std::size_t>(y - yn + half_)] * g * vals[y - ylo];
     }
   }
+  return num;
+}
+
+double LatticeKernelMixture::node_finish(long xn, long yn, double num, double R, Scratch& s) const {
+  const double den = den_[lattice_.index(xn, yn)];
   if (!(den > 0.0)) return fallback_value(xn, yn, s);
   if (!(num > kUnderflow * den)) return log_space_value(xn, yn, s);
   const double v = exact_.log_norm() - R + std::log(num) - log_den_[lattice_.index(xn, yn)];
   return std::isfinite(v) ? v : kNegInf;
+}
+
+double LatticeKernelMixture::node_value(long xn, long yn, Scratch& s) const {
+  double num = 0.0, R = kInf;
+  if (den_[lattice_.index(xn, yn)] > 0.0) {
+    column_blur(xn, std::max(0L, yn - half_), std::min(lattice_.ny - 1, yn + half_), s);
+    num = window_sum(xn, yn, R, s);
+  }
+  return node_finish(xn, yn, num, R, s);
+}
+
+void LatticeKernelMixture::scattered_values(const std::uint32_t* nodes, std::size_t count, double* out,
+                                            Scratch& s) const {
+  // node_value for scattered nodes, four at a time: their x-blurs first, then, where all four
+  // windows are whole and shared (the common case), their y-sums as four interleaved chains (one
+  // node's sum is a chain of 2H + 1 dependent adds). Each sum in its own row order: node_value's
+  // values bit for bit. Only x-blurs are shared between the four, and those depend on nothing else.
+  const auto nx = static_cast<std::size_t>(lattice_.nx);
+  constexpr std::size_t kPrefetch = 4;
+  for (std::size_t q0 = 0; q0 < count; q0 += 4) {
+    const std::size_t m = std::min<std::size_t>(4, count - q0);
+    long xs[4], ys[4];
+    bool whole = m == 4;
+    for (std::size_t j = 0; j < m; ++j) {
+      const std::size_t q = q0 + j;
+      if (q + kPrefetch < count) {
+        __builtin_prefetch(den_.data() + nodes[q + kPrefetch]);
+        __builtin_prefetch(log_den_.data() + nodes[q + kPrefetch]);
+      }
+      xs[j] = static_cast<long>(nodes[q] % nx);
+      ys[j] = static_cast<long>(nodes[q] / nx);
+      const long ylo = std::max(0L, ys[j] - half_), yhi = std::min(lattice_.ny - 1, ys[j] + half_);
+      bool any = false;
+      if (den_[nodes[q]] > 0.0) {
+        column_blur(xs[j], ylo, yhi, s);
+        whole = whole && ylo == ys[j] - half_ && yhi == ys[j] + half_ && shared_window(xs[j], ylo, yhi, any, s) && any;
+      } else {
+        whole = false;
+      }
+    }
+    if (whole) {
+      const double* r0 = s.row_blur.data() + lattice_.index(xs[0], ys[0] - half_);
+      const double* r1 = s.row_blur.data() + lattice_.index(xs[1], ys[1] - half_);
+      const double* r2 = s.row_blur.data() + lattice_.index(xs[2], ys[2] - half_);
+      const double* r3 = s.row_blur.data() + lattice_.index(xs[3], ys[3] - half_);
+      const double* w = weights_.data();
+      double n0 = 0.0, n1 = 0.0, n2 = 0.0, n3 = 0.0;
+      for (std::size_t i = 0; i <= static_cast<std::size_t>(2 * half_); ++i) {
+        const std::size_t o = i * nx;
+        n0 += w[i] * r0[o];
+        n1 += w[i] * r1[o];
+        n2 += w[i] * r2[o];
+        n3 += w[i] * r3[o];
+      }
+      const double nums[4] = {n0, n1, n2, n3};
+      for (std::size_t j = 0; j < 4; ++j) out[q0 + j] = node_finish(xs[j], ys[j], nums[j], kCommonRef, s);
+      continue;
+    }
+    for (std::size_t j = 0; j < m; ++j) {
+      double num = 0.0, R = kInf;
+      if (den_[nodes[q0 + j]] > 0.0) num = window_sum(xs[j], ys[j], R, s);
+      out[q0 + j] = node_finish(xs[j], ys[j], num, R, s);
+    }
+  }
 }
 
 double LatticeKernelMixture::log_space_value(long xn, long yn, Scratch& s) const {
@@ -956,7 +1096,7 @@ void LatticeKernelMixture::bounds_at_cells(std::span<const std::uint32_t> cells,
 void LatticeKernelMixture::at_nodes(std::span<const std::uint32_t> nodes, double* out, Scratch& s) const {
   const auto nx = static_cast<std::uint32_t>(lattice_.nx);
   // Runs of consecutive nodes along a row (the engine's dense box, an on-feature rectangle) share
-  // their window rows: row_run; scattered nodes one at a time.
+  // their window rows: row_run; scattered nodes between them together (scattered_values).
   constexpr std::size_t kMinRun = 4;
   // A scattered node's den and log den are two cache misses on a large lattice (each ~30 % of
   // node_value's time on a 418 x 417 one): requested a few nodes ahead.
@@ -965,25 +1105,26 @@ void LatticeKernelMixture::at_nodes(std::span<const std::uint32_t> nodes, double
     __builtin_prefetch(den_.data() + nodes[q]);
     __builtin_prefetch(log_den_.data() + nodes[q]);
   }
-  std::size_t k = 0;
+  if (s.exact_only) {
+    for (std::size_t q = 0; q < nodes.size(); ++q)
+      out[q] = exact_.log_density(lattice_.node(static_cast<long>(nodes[q] % nx), static_cast<long>(nodes[q] / nx)), s.z, s.exact);
+    return;
+  }
+  std::size_t k = 0, scattered = 0;  // nodes [scattered, k) are scattered ones not evaluated yet
   while (k < nodes.size()) {
     const std::uint32_t first = nodes[k], x0 = first % nx;
     std::size_t len = 1;
     while (k + len < nodes.size() && nodes[k + len] == first + len && x0 + len < nx) ++len;
-    if (s.exact_only || len < kMinRun) {
-      for (std::size_t q = k; q < k + len; ++q) {
-        if (q + kPrefetch < nodes.size()) {
-          __builtin_prefetch(den_.data() + nodes[q + kPrefetch]);
-          __builtin_prefetch(log_den_.data() + nodes[q + kPrefetch]);
-        }
-        const long xn = static_cast<long>(nodes[q] % nx), yn = static_cast<long>(nodes[q] / nx);
-        out[q] = s.exact_only ? exact_.log_density(lattice_.node(xn, yn), s.z, s.exact) : node_value(xn, yn, s);
-      }
-    } else {
+    if (len >= kMinRun) {
+      // In node order, as before: a long run's x-blurs (row_span's lanes) round otherwise than a
+      // scattered node's dot, so which comes first decides the values the later one reads.
+      scattered_values(nodes.data() + scattered, k - scattered, out + scattered, s);
       row_run(static_cast<long>(x0), static_cast<long>(first / nx), static_cast<long>(len), out + k, s);
+      scattered = k + len;
     }
     k += len;
   }
+  scattered_values(nodes.data() + scattered, nodes.size() - scattered, out + scattered, s);
 }
 
 }  // namespace hapticloc

@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <bit>
 #include <cmath>
 #include <initializer_list>
 #include <limits>
@@ -185,6 +186,43 @@ TEST_P(LatticeKernelMixtureTest, WholeRowsEqualTheNodesAskedForOneByOne) {
 INSTANTIATE_TEST_SUITE_P(SpacingsAndKernels, LatticeKernelMixtureTest,
                          ::testing::Values(std::make_tuple(0.02, 0.001), std::make_tuple(0.03, 0.001),
                                            std::make_tuple(0.02, 0.01), std::make_tuple(0.05, 0.0002)));
+
+TEST(LatticeKernelMixture, ScatteredNodesTogetherEqualTheNodesAskedForOneByOneBitForBit) {
+  // Every 3rd node of every 2nd row: runs of one node, evaluated four at a time (their y-sums
+  // interleaved) with the windows of a column overlapping (its x-blurs known over a range of rows),
+  // edge rows and columns among them. Each must equal the node asked for alone, bit for bit, for
+  // measurements near the pairs (shared references) and far from all (a reference per block).
+  const Fixture f = make(43, 0.02, 0.001);
+  const LatticeKernelMixture mix(ExactKernelMixture(f.map, f.ch, {}, f.p), f.lat);
+  const long H = mix.half_window();
+  auto all = mix.make_scratch(), one = mix.make_scratch();
+  const std::vector<std::uint32_t> nodes = node_grid(f.lat, 3, 2);
+  Rng rng(9);
+  int compared = 0, edge = 0, finite = 0;
+  for (int far = 0; far < 2; ++far)
+    for (Point2 at : {testing::true_state(), testing::flat_state(), Point2{1.4, 0.6}}) {
+      std::vector<double> z = measurement_at(f, at, rng);
+      if (far == 1)
+        for (double& v : z) v += 3.0;
+      mix.prepare(z.data(), all);
+      std::vector<double> out(nodes.size());
+      mix.at_nodes(nodes, out.data(), all);
+      for (std::size_t k = 0; k < nodes.size(); ++k) {
+        mix.prepare(z.data(), one);
+        double v = 0.0;
+        mix.at_nodes(std::span<const std::uint32_t>(&nodes[k], 1), &v, one);
+        const auto [xn, yn] = column_row(f.lat, nodes[k]);
+        ASSERT_EQ(std::bit_cast<std::uint64_t>(out[k]), std::bit_cast<std::uint64_t>(v))
+            << "node " << xn << ", " << yn << (far ? ", far measurement" : "") << ": " << out[k] << " vs " << v;
+        ++compared;
+        edge += yn < H || yn + H >= f.lat.ny;
+        finite += std::isfinite(v);
+      }
+    }
+  EXPECT_GT(compared, 5000);
+  EXPECT_GT(edge, 100);
+  EXPECT_GT(finite, compared / 2);
+}
 
 TEST(LatticeKernelMixture, NodesWithoutPairsInTheirWindowTakeTheExactMixtureBitForBit) {
   // A lattice with a wide margin: nodes far outside the map have no pair in their window, and take

@@ -59,6 +59,8 @@ class LatticeKernelMixture {
     std::vector<std::uint32_t> row_stamp;
     std::vector<long> span_lo, span_hi;       // per lattice row: x-blurs known over [lo, hi) (row_run)
     std::vector<std::uint32_t> span_epoch;
+    std::vector<long> col_lo, col_hi;         // per lattice column: x-blurs known over rows [lo, hi] (column_blur)
+    std::vector<std::uint32_t> col_epoch;
     std::vector<double> bound_lb;             // per bound cell: a lower bound of its pairs' dz2 (bounds_at_cells)
     std::vector<std::uint32_t> lb_stamp;      // == epoch: bound_lb computed this call
     std::uint32_t epoch = 0;
@@ -95,9 +97,14 @@ class LatticeKernelMixture {
  private:
   void compute_block(std::size_t b, Scratch& s) const;
   void column_blur(long xn, long ylo, long yhi, Scratch& s) const;
+  void column_rows(long xn, long ylo, long yhi, Scratch& s) const;
   void row_span(long y, long xa, long len, Scratch& s) const;
   double window_dot(long y, long xn, long lo, long hi, const Scratch& s) const;
   double node_value(long xn, long yn, Scratch& s) const;
+  bool shared_window(long xn, long ylo, long yhi, bool& any, const Scratch& s) const;
+  double window_sum(long xn, long yn, double& R, const Scratch& s) const;
+  double node_finish(long xn, long yn, double num, double R, Scratch& s) const;
+  void scattered_values(const std::uint32_t* nodes, std::size_t count, double* out, Scratch& s) const;
   void row_run(long xa, long yn, long len, double* out, Scratch& s) const;
   double log_space_value(long xn, long yn, Scratch& s) const;
 
