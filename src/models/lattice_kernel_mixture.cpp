@@ -225,6 +225,45 @@ void accumulate_rows(const double* rb, std::size_t stride, const double* w, long
   }
 }
 
+// row_run's values from its sums: out[x] = log_norm - ref[x] + out[x] - log_den[x] (out: log num;
+// -inf where not finite) at each node with den > 0 and num > kUnderflow den, the others left for
+// their fallbacks; returns true if there is one. On four lanes (GCC vector types), the same
+// operations in the same order as the scalar tail.
+HAPTICLOC_SIMD_CLONES_NO_FMA
+bool finish_values(const double* den, const double* log_den, const double* num, const double* ref, double log_norm,
+                   double* out, std::size_t len) {
+  typedef double v4 __attribute__((vector_size(32)));
+  typedef long m4 __attribute__((vector_size(32)));
+  constexpr std::size_t kLanes = 4;
+  const v4 ln = {log_norm, log_norm, log_norm, log_norm}, zero = {0.0, 0.0, 0.0, 0.0};
+  const v4 under = {kUnderflow, kUnderflow, kUnderflow, kUnderflow}, ninf = {kNegInf, kNegInf, kNegInf, kNegInf};
+  m4 other = {0, 0, 0, 0};
+  std::size_t x = 0;
+  for (; x + kLanes <= len; x += kLanes) {
+    v4 d, ld, n, r, o;
+    std::memcpy(&d, den + x, sizeof d);
+    std::memcpy(&ld, log_den + x, sizeof ld);
+    std::memcpy(&n, num + x, sizeof n);
+    std::memcpy(&r, ref + x, sizeof r);
+    std::memcpy(&o, out + x, sizeof o);
+    const m4 ok = (d > zero) & (n > under * d);
+    const v4 v = ln - r + o - ld;
+    const v4 w = ok ? ((v - v) == zero ? v : ninf) : o;
+    std::memcpy(out + x, &w, sizeof w);
+    other |= ~ok;
+  }
+  bool any = (other[0] | other[1] | other[2] | other[3]) != 0;
+  for (; x < len; ++x) {
+    if (!(den[x] > 0.0) || !(num[x] > kUnderflow * den[x])) {
+      any = true;
+      continue;
+    }
+    const double v = log_norm - ref[x] + out[x] - log_den[x];
+    out[x] = std::isfinite(v) ? v : kNegInf;
+  }
+  return any;
+}
+
 // row_run's common case: each node's <= 3 block rows (r_b: their references, a_b: their y-blurs)
 // either store psi against the shared reference `ref` or are empty (+inf), and one is not. Then a
 // node's sum is its shared block rows' y-blurs added in order (the general loop's rescaling by
@@ -683,33 +722,52 @@ void LatticeKernelMixture::row_span(long y, long xa, long len, Scratch& s) const
       if (s.row_stamp[key0 + static_cast<std::size_t>(x)] != s.epoch) column_blur(xa + x, y, y, s);
     return;
   }
-  // Node xn's window [l, h] and its block columns [bl, bh], followed as xn steps right (no division
-  // per node): l grows once xn > H, h while xn + H < nx.
   const double* bref = s.block_ref.data() + by * nbx_;
-  long l = std::max(0L, xa - half_), h = std::min(lattice_.nx - 1, xa + half_);
-  long bl = l / block_, lr = l % block_, bh = h / block_, hr = h % block_;
-  for (long x = 0; x < len; ++x) {
-    const long xn = xa + x;
-    if (x > 0) {
-      if (xn - half_ > 0) {
-        ++l;
-        if (++lr == block_) lr = 0, ++bl;
-      }
-      if (xn + half_ < lattice_.nx) {
-        ++h;
-        if (++hr == block_) hr = 0, ++bh;
-      }
-    }
-    const std::size_t key = key0 + static_cast<std::size_t>(x);
-    const bool blurred = xn >= va && xn < vb;
-    if (s.row_stamp[key] == s.epoch && !blurred) continue;
-    double ref = bref[bl];  // as column_blur: kCommonRef if a block of this window holds pairs, else +inf and 0
+  // A node's reference, as column_blur: the least of its window's blocks' (kCommonRef if one holds
+  // pairs, else +inf and its x-blur 0).
+  auto window_ref = [&](long bl, long bh) {
+    double ref = bref[bl];
     for (long bx = bl + 1; bx <= bh; ++bx) ref = std::min(ref, bref[bx]);
-    s.row_stamp[key] = s.epoch;
-    // A blurred node keeps its lanes' sum (0 where ref = +inf: no pair in its window's blocks).
-    if (!blurred) s.row_blur[key] = ref == kCommonRef ? window_dot(y, xn, l, h, s) : 0.0;
-    s.row_ref[key] = ref;
+    return ref;
+  };
+  // The blurred nodes keep their lanes' sums: their stamps and references per stretch of nodes whose
+  // windows meet the same blocks (windows inside the row: l = xn - H, h = xn + H), filled at once.
+  for (long xn = va; xn < vb;) {
+    const long bl = (xn - half_) / block_, bh = (xn + half_) / block_;
+    const long e = std::min({vb, (bl + 1) * block_ + half_, (bh + 1) * block_ - half_});
+    const std::size_t k = key0 + static_cast<std::size_t>(xn - xa), n = static_cast<std::size_t>(e - xn);
+    std::fill_n(s.row_stamp.data() + k, n, s.epoch);
+    std::fill_n(s.row_ref.data() + k, n, window_ref(bl, bh));
+    xn = e;
   }
+  // The others (all of a short span; a long one's nodes near the row's ends) one by one, their x-blurs
+  // dots. Node xn's window [l, h] and its block columns [bl, bh] followed as xn steps right (no
+  // division per node): l grows once xn > H, h while xn + H < nx.
+  auto one_by_one = [&](long from, long to) {
+    if (from >= to) return;
+    long l = std::max(0L, from - half_), h = std::min(lattice_.nx - 1, from + half_);
+    long bl = l / block_, lr = l % block_, bh = h / block_, hr = h % block_;
+    for (long xn = from; xn < to; ++xn) {
+      if (xn > from) {
+        if (xn - half_ > 0) {
+          ++l;
+          if (++lr == block_) lr = 0, ++bl;
+        }
+        if (xn + half_ < lattice_.nx) {
+          ++h;
+          if (++hr == block_) hr = 0, ++bh;
+        }
+      }
+      const std::size_t key = key0 + static_cast<std::size_t>(xn - xa);
+      if (s.row_stamp[key] == s.epoch) continue;
+      const double ref = window_ref(bl, bh);
+      s.row_stamp[key] = s.epoch;
+      s.row_blur[key] = ref == kCommonRef ? window_dot(y, xn, l, h, s) : 0.0;
+      s.row_ref[key] = ref;
+    }
+  };
+  one_by_one(xa, va);
+  one_by_one(vb, xa + len);
 }
 
 void LatticeKernelMixture::column_blur(long xn, long ylo, long yhi, Scratch& s) const {
@@ -1033,16 +1091,15 @@ void LatticeKernelMixture::row_run(long xa, long yn, long len, double* out, Scra
   } else {
     for (std::size_t x = 0; x < L; ++x) out[x] = std::log(out[x]);
   }
-  for (std::size_t x = 0; x < L; ++x) {
+  const std::size_t u0 = lattice_.index(xa, yn);
+  if (!finish_values(den_.data() + u0, log_den_.data() + u0, num, ref, exact_.log_norm(), out, L)) return;
+  for (std::size_t x = 0; x < L; ++x) {  // the fallbacks
     const long xn = xa + static_cast<long>(x);
-    const double den = den_[lattice_.index(xn, yn)];
+    const double den = den_[u0 + x];
     if (!(den > 0.0)) {
       out[x] = fallback_value(xn, yn, s);
     } else if (!(num[x] > kUnderflow * den)) {
       out[x] = log_space_value(xn, yn, s);
-    } else {
-      const double v = exact_.log_norm() - ref[x] + out[x] - log_den_[lattice_.index(xn, yn)];
-      out[x] = std::isfinite(v) ? v : kNegInf;
     }
   }
 }
