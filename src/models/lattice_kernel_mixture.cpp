@@ -771,8 +771,8 @@ void LatticeKernelMixture::row_span(long y, long xa, long len, Scratch& s) const
 }
 
 void LatticeKernelMixture::column_blur(long xn, long ylo, long yhi, Scratch& s) const {
-  // column_rows for the rows of [ylo, yhi] outside the column's known range (the rows of a run of
-  // node_value calls in one column overlap but one or two): their stamps need no checking. The known
+  // column_rows for the rows of [ylo, yhi] outside the column's known range (the windows of a
+  // column's scattered nodes overlap but for one or two rows): their stamps need no checking. The known
   // range stays one interval: the union where they overlap or touch, else the longer one.
   const auto c = static_cast<std::size_t>(xn);
   long& lo = s.col_lo[c];
@@ -923,21 +923,12 @@ double LatticeKernelMixture::node_finish(long xn, long yn, double num, double R,
   return std::isfinite(v) ? v : kNegInf;
 }
 
-double LatticeKernelMixture::node_value(long xn, long yn, Scratch& s) const {
-  double num = 0.0, R = kInf;
-  if (den_[lattice_.index(xn, yn)] > 0.0) {
-    column_blur(xn, std::max(0L, yn - half_), std::min(lattice_.ny - 1, yn + half_), s);
-    num = window_sum(xn, yn, R, s);
-  }
-  return node_finish(xn, yn, num, R, s);
-}
-
 void LatticeKernelMixture::scattered_values(const std::uint32_t* nodes, std::size_t count, double* out,
                                             Scratch& s) const {
-  // node_value for scattered nodes, four at a time: their x-blurs first, then, where all four
+  // Scattered nodes' values, four at a time: their x-blurs first (column_blur), then, where all four
   // windows are whole and shared (the common case), their y-sums as four interleaved chains (one
-  // node's sum is a chain of 2H + 1 dependent adds). Each sum in its own row order: node_value's
-  // values bit for bit. Only x-blurs are shared between the four, and those depend on nothing else.
+  // node's sum is a chain of 2H + 1 dependent adds), else one by one (window_sum). Each sum in its
+  // own row order: a node's value is the same whichever way, bit for bit. Only x-blurs are shared between the four, and those depend on nothing else.
   const auto nx = static_cast<std::size_t>(lattice_.nx);
   constexpr std::size_t kPrefetch = 4;
   for (std::size_t q0 = 0; q0 < count; q0 += 4) {
@@ -1023,10 +1014,10 @@ double LatticeKernelMixture::log_space_value(long xn, long yn, Scratch& s) const
 }
 
 void LatticeKernelMixture::row_run(long xa, long yn, long len, double* out, Scratch& s) const {
-  // node_value for the nodes (xa .. xa + len - 1, yn) of one lattice row at once: each window row's
+  // The values at the nodes (xa .. xa + len - 1, yn) of one lattice row at once: each window row's
   // x-blurs are made sure of in one pass, then the y-blur runs across the row's nodes (contiguous, so
   // it vectorizes), summed per block row (<= 3: a window of 2H + 1 rows meets at most three blocks of
-  // H + 1), each block row rescaled once per node. The same sums as node_value, in another order.
+  // H + 1), each block row rescaled once per node. The same sums as window_sum, in another order.
   const long ylo = std::max(0L, yn - half_), yhi = std::min(lattice_.ny - 1, yn + half_);
   const long bya = ylo / block_, byb = yhi / block_;
   const auto L = static_cast<std::size_t>(len);
@@ -1156,7 +1147,7 @@ void LatticeKernelMixture::at_nodes(std::span<const std::uint32_t> nodes, double
   // their window rows: row_run; scattered nodes between them together (scattered_values).
   constexpr std::size_t kMinRun = 4;
   // A scattered node's den and log den are two cache misses on a large lattice (each ~30 % of
-  // node_value's time on a 418 x 417 one): requested a few nodes ahead.
+  // a scattered node's time on a 418 x 417 one): requested a few nodes ahead.
   constexpr std::size_t kPrefetch = 4;
   for (std::size_t q = 0; q < std::min(kPrefetch, nodes.size()); ++q) {
     __builtin_prefetch(den_.data() + nodes[q]);

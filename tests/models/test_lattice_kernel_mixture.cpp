@@ -145,7 +145,7 @@ TEST_P(LatticeKernelMixtureTest, StaysWithinTheRoundingBoundOfExactEq9) {
 
 // Whole lattice rows (the engine's dense box asks for these) take row_run's long-span path: the
 // x-blurs with lanes over the row's nodes and the logs on vector lanes. Each value must be the
-// node asked for alone (node_value's per-node dots) to rounding, and the brute-force sum.
+// node asked for alone (the scattered path's per-node dots) to rounding, and the brute-force sum.
 TEST_P(LatticeKernelMixtureTest, WholeRowsEqualTheNodesAskedForOneByOne) {
   const auto [h, st] = GetParam();
   const Fixture f = make(43, h, st);

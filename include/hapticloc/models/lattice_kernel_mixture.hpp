@@ -100,7 +100,6 @@ class LatticeKernelMixture {
   void column_rows(long xn, long ylo, long yhi, Scratch& s) const;
   void row_span(long y, long xa, long len, Scratch& s) const;
   double window_dot(long y, long xn, long lo, long hi, const Scratch& s) const;
-  double node_value(long xn, long yn, Scratch& s) const;
   bool shared_window(long xn, long ylo, long yhi, bool& any, const Scratch& s) const;
   double window_sum(long xn, long yn, double& R, const Scratch& s) const;
   double node_finish(long xn, long yn, double num, double R, Scratch& s) const;
