@@ -166,63 +166,90 @@ void dot4(const double* a, const double* const* b, long n, double* out) {
   }
 }
 
-// acc[x] = sum over r < rows of w[r] rb[r * stride + x], for x < len, each x's terms in order r = 0,
-// 1, ...: with stride = the lattice's row length, the y-blur of a run of nodes (the same sums, bit
-// for bit, as a pass per window row); with stride 1, the x-blurs of a run whose windows lie inside
-// the row (rb: the cell of the first node's window start), in another order than dot's lanes
-// (rounding only). A chunk of x stays in registers across the terms. The first term is assigned, not
-// added to a cleared acc: the same value (0 + t = t for the terms here, products of weights and sums
-// of psi, >= +0), without the clearing pass.
-HAPTICLOC_SIMD_CLONES_NO_FMA
-void accumulate_rows(const double* rb, std::size_t stride, const double* w, long rows, double* acc, std::size_t len) {
-  if (rows < 1) {
-    std::fill_n(acc, len, 0.0);
-    return;
-  }
-  // Four 4-lane accumulators (GCC vector types: one AVX2 register each, two SSE2 ones in the
-  // baseline clone), so the lanes run over x, never across rows.
-  typedef double v4 __attribute__((vector_size(32)));
-  constexpr std::size_t kLanes = 4, kChunk = 4 * kLanes;
-  std::size_t x0 = 0;
+// Chunks of N vectors V from x0 on (lanes over x, the N accumulators in registers across the rows:
+// N chains of adds in flight); returns where they end. The weight is broadcast as a scalar operand.
+template <class V, int N>
+[[gnu::always_inline]] inline std::size_t accumulate_chunks(const double* rb, std::size_t stride, const double* w,
+                                                            long rows, double* acc, std::size_t x0, std::size_t len) {
+  constexpr std::size_t kLanes = sizeof(V) / sizeof(double), kChunk = N * kLanes;
   for (; x0 + kChunk <= len; x0 += kChunk) {
-    v4 a0, a1, a2, a3;  // named, not an array: GCC keeps them in registers
+    V a[N];
     const double* p = rb + x0;
-    {
-      const v4 wr = {w[0], w[0], w[0], w[0]};
-      v4 v0, v1, v2, v3;
-      std::memcpy(&v0, p, sizeof v0);
-      std::memcpy(&v1, p + kLanes, sizeof v1);
-      std::memcpy(&v2, p + 2 * kLanes, sizeof v2);
-      std::memcpy(&v3, p + 3 * kLanes, sizeof v3);
-      a0 = wr * v0;
-      a1 = wr * v1;
-      a2 = wr * v2;
-      a3 = wr * v3;
-      p += stride;
+#pragma GCC unroll 16
+    for (int k = 0; k < N; ++k) {
+      V v;
+      std::memcpy(&v, p + k * kLanes, sizeof v);
+      a[k] = w[0] * v;
     }
+    p += stride;
     for (long r = 1; r < rows; ++r, p += stride) {
-      const v4 wr = {w[r], w[r], w[r], w[r]};
-      v4 v0, v1, v2, v3;
-      std::memcpy(&v0, p, sizeof v0);
-      std::memcpy(&v1, p + kLanes, sizeof v1);
-      std::memcpy(&v2, p + 2 * kLanes, sizeof v2);
-      std::memcpy(&v3, p + 3 * kLanes, sizeof v3);
-      a0 += wr * v0;
-      a1 += wr * v1;
-      a2 += wr * v2;
-      a3 += wr * v3;
+      const double wr = w[r];
+#pragma GCC unroll 16
+      for (int k = 0; k < N; ++k) {
+        V v;
+        std::memcpy(&v, p + k * kLanes, sizeof v);
+        a[k] += wr * v;
+      }
     }
-    std::memcpy(acc + x0, &a0, sizeof a0);
-    std::memcpy(acc + x0 + kLanes, &a1, sizeof a1);
-    std::memcpy(acc + x0 + 2 * kLanes, &a2, sizeof a2);
-    std::memcpy(acc + x0 + 3 * kLanes, &a3, sizeof a3);
+#pragma GCC unroll 16
+    for (int k = 0; k < N; ++k) std::memcpy(acc + x0 + k * kLanes, &a[k], sizeof a[k]);
   }
+  return x0;
+}
+
+[[gnu::always_inline]] inline void accumulate_tail(const double* rb, std::size_t stride, const double* w, long rows,
+                                                   double* acc, std::size_t x0, std::size_t len) {
   for (std::size_t x = x0; x < len; ++x) acc[x] = w[0] * rb[x];
   for (long r = 1; r < rows; ++r) {
     const double wr = w[r];
     const double* p = rb + static_cast<std::size_t>(r) * stride;
     for (std::size_t x = x0; x < len; ++x) acc[x] += wr * p[x];
   }
+}
+
+typedef double v4d_acc __attribute__((vector_size(32)));  // one AVX2 register (two SSE2 ones in the baseline)
+typedef double v8d_acc __attribute__((vector_size(64)));  // one AVX-512 register
+
+// acc[x] = sum over r < rows of w[r] rb[r * stride + x], for x < len, each x's terms in order r = 0,
+// 1, ...: with stride = the lattice's row length, the y-blur of a run of nodes (the same sums, bit
+// for bit, as a pass per window row); with stride 1, the x-blurs of a run whose windows lie inside
+// the row (rb: the cell of the first node's window start), in another order than dot's lanes
+// (rounding only). A chunk of x stays in registers across the terms. The first term is assigned, not
+// added to a cleared acc: the same value (0 + t = t for the terms here, products of weights and sums
+// of psi, >= +0), without the clearing pass. Lanes run over x, never across rows, so every target
+// gives the same values bit for bit: no FMA (contraction off on AVX-512, whose FMA comes with it),
+// AVX-512's 8 lanes (2x the multiply-adds per cycle of AVX2 on this machine's Zen 5) or AVX2's 4.
+template <class V, int N>
+struct Chunks {
+  using type = V;
+  static constexpr int value = N;
+};
+// The whole of accumulate_rows: chunks of each vector type in turn, then the scalar tail.
+template <class... V>
+[[gnu::always_inline]] inline void accumulate_all(const double* rb, std::size_t stride, const double* w, long rows,
+                                                  double* acc, std::size_t len) {
+  if (rows < 1) {
+    std::fill_n(acc, len, 0.0);
+    return;
+  }
+  std::size_t x0 = 0;
+  ((x0 = accumulate_chunks<typename V::type, V::value>(rb, stride, w, rows, acc, x0, len)), ...);
+  accumulate_tail(rb, stride, w, rows, acc, x0, len);
+}
+
+#if HAPTICLOC_HAS_SIMD_CLONES
+[[gnu::target("arch=x86-64-v4"), gnu::optimize("fp-contract=off")]] void accumulate_rows(
+    const double* rb, std::size_t stride, const double* w, long rows, double* acc, std::size_t len) {
+  accumulate_all<Chunks<v8d_acc, 8>, Chunks<v8d_acc, 2>, Chunks<v4d_acc, 1>>(rb, stride, w, rows, acc, len);
+}
+[[gnu::target("avx2")]] void accumulate_rows(const double* rb, std::size_t stride, const double* w, long rows,
+                                             double* acc, std::size_t len) {
+  accumulate_all<Chunks<v4d_acc, 4>>(rb, stride, w, rows, acc, len);
+}
+[[gnu::target("default")]]
+#endif
+void accumulate_rows(const double* rb, std::size_t stride, const double* w, long rows, double* acc, std::size_t len) {
+  accumulate_all<Chunks<v4d_acc, 4>>(rb, stride, w, rows, acc, len);
 }
 
 // row_run's values from its sums: out[x] = log_norm - ref[x] + out[x] - log_den[x] (out: log num;

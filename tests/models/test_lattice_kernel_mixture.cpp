@@ -183,6 +183,39 @@ TEST_P(LatticeKernelMixtureTest, WholeRowsEqualTheNodesAskedForOneByOne) {
   EXPECT_GT(brute, 50);
 }
 
+// Runs of every length from 4 nodes (at_nodes' shortest run) to the lattice's row: the y-blur (and,
+// from 32 nodes, the x-blur) in lanes over the run's nodes, chunks of 64, 16 and 4 nodes and a scalar
+// tail on AVX-512 (16 and a tail on AVX2). Each value must be the node asked for alone to rounding.
+TEST(LatticeKernelMixture, RunsOfEveryLengthEqualTheNodesAskedForOneByOne) {
+  const Fixture f = make(44, 0.02, 0.001);
+  const LatticeKernelMixture mix(ExactKernelMixture(f.map, f.ch, {}, f.p), f.lat);
+  ASSERT_GE(f.lat.nx, 100);
+  auto run = mix.make_scratch(), one = mix.make_scratch();
+  Rng rng(6);
+  const std::vector<double> z = measurement_at(f, testing::true_state(), rng);
+  int compared = 0;
+  for (long len = 4; len <= f.lat.nx; ++len) {
+    const long xa = (len * 7) % (f.lat.nx - len + 1), yn = (len * 5) % f.lat.ny;
+    std::vector<std::uint32_t> nodes;
+    for (long x = xa; x < xa + len; ++x) nodes.push_back(static_cast<std::uint32_t>(f.lat.index(x, yn)));
+    mix.prepare(z.data(), run);  // a fresh call per run
+    std::vector<double> out(nodes.size());
+    mix.at_nodes(nodes, out.data(), run);
+    for (std::size_t k = 0; k < nodes.size(); ++k) {
+      mix.prepare(z.data(), one);
+      double v = 0.0;
+      mix.at_nodes(std::span<const std::uint32_t>(&nodes[k], 1), &v, one);
+      if (std::isinf(v)) {
+        EXPECT_EQ(out[k], v) << "run of " << len << ", node " << k;
+      } else {
+        EXPECT_NEAR(out[k], v, 1e-12 * std::max(1.0, std::abs(v))) << "run of " << len << ", node " << k;
+        ++compared;
+      }
+    }
+  }
+  EXPECT_GT(compared, 3000);
+}
+
 INSTANTIATE_TEST_SUITE_P(SpacingsAndKernels, LatticeKernelMixtureTest,
                          ::testing::Values(std::make_tuple(0.02, 0.001), std::make_tuple(0.03, 0.001),
                                            std::make_tuple(0.02, 0.01), std::make_tuple(0.05, 0.0002)));
