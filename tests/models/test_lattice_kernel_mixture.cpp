@@ -91,6 +91,23 @@ double brute_rounded(const Fixture& f, long xn, long yn, const std::vector<doubl
   return log_sum_exp(lterm) - log_sum_exp(lphi);
 }
 
+// The mixture's values at `nodes` asked for together in one call, and at one node asked for alone
+// in a fresh call (nothing cached from its neighbours).
+std::vector<double> values_together(const LatticeKernelMixture& mix, const std::vector<double>& z,
+                                    const std::vector<std::uint32_t>& nodes, LatticeKernelMixture::Scratch& s) {
+  mix.prepare(z.data(), s);
+  std::vector<double> out(nodes.size());
+  mix.at_nodes(nodes, out.data(), s);
+  return out;
+}
+double value_alone(const LatticeKernelMixture& mix, const std::vector<double>& z, std::uint32_t node,
+                   LatticeKernelMixture::Scratch& s) {
+  mix.prepare(z.data(), s);
+  double v = 0.0;
+  mix.at_nodes(std::span<const std::uint32_t>(&node, 1), &v, s);
+  return v;
+}
+
 class LatticeKernelMixtureTest : public ::testing::TestWithParam<std::tuple<double, double>> {};
 
 TEST_P(LatticeKernelMixtureTest, EqualsTheBruteForceSumOnRoundedStatesAtNodes) {
@@ -156,14 +173,10 @@ TEST_P(LatticeKernelMixtureTest, WholeRowsEqualTheNodesAskedForOneByOne) {
   int compared = 0, brute = 0;
   for (Point2 at : {testing::true_state(), testing::flat_state(), Point2{1.4, 0.6}}) {
     const std::vector<double> z = measurement_at(f, at, rng);
-    mix.prepare(z.data(), rows);
     const std::vector<std::uint32_t> nodes = node_grid(f.lat, 1, 11);
-    std::vector<double> out(nodes.size());
-    mix.at_nodes(nodes, out.data(), rows);
+    const std::vector<double> out = values_together(mix, z, nodes, rows);
     for (std::size_t k = 0; k < nodes.size(); ++k) {
-      mix.prepare(z.data(), one);  // a fresh call per node: nothing cached from its neighbours
-      double v = 0.0;
-      mix.at_nodes(std::span<const std::uint32_t>(&nodes[k], 1), &v, one);
+      const double v = value_alone(mix, z, nodes[k], one);
       const auto [xn, yn] = column_row(f.lat, nodes[k]);
       if (std::isinf(v)) {
         EXPECT_EQ(out[k], v) << "node " << xn << ", " << yn;
@@ -198,13 +211,9 @@ TEST(LatticeKernelMixture, RunsOfEveryLengthEqualTheNodesAskedForOneByOne) {
     const long xa = (len * 7) % (f.lat.nx - len + 1), yn = (len * 5) % f.lat.ny;
     std::vector<std::uint32_t> nodes;
     for (long x = xa; x < xa + len; ++x) nodes.push_back(static_cast<std::uint32_t>(f.lat.index(x, yn)));
-    mix.prepare(z.data(), run);  // a fresh call per run
-    std::vector<double> out(nodes.size());
-    mix.at_nodes(nodes, out.data(), run);
+    const std::vector<double> out = values_together(mix, z, nodes, run);  // a fresh call per run
     for (std::size_t k = 0; k < nodes.size(); ++k) {
-      mix.prepare(z.data(), one);
-      double v = 0.0;
-      mix.at_nodes(std::span<const std::uint32_t>(&nodes[k], 1), &v, one);
+      const double v = value_alone(mix, z, nodes[k], one);
       if (std::isinf(v)) {
         EXPECT_EQ(out[k], v) << "run of " << len << ", node " << k;
       } else {
@@ -237,13 +246,9 @@ TEST(LatticeKernelMixture, ScatteredNodesTogetherEqualTheNodesAskedForOneByOneBi
       std::vector<double> z = measurement_at(f, at, rng);
       if (far == 1)
         for (double& v : z) v += 3.0;
-      mix.prepare(z.data(), all);
-      std::vector<double> out(nodes.size());
-      mix.at_nodes(nodes, out.data(), all);
+      const std::vector<double> out = values_together(mix, z, nodes, all);
       for (std::size_t k = 0; k < nodes.size(); ++k) {
-        mix.prepare(z.data(), one);
-        double v = 0.0;
-        mix.at_nodes(std::span<const std::uint32_t>(&nodes[k], 1), &v, one);
+        const double v = value_alone(mix, z, nodes[k], one);
         const auto [xn, yn] = column_row(f.lat, nodes[k]);
         ASSERT_EQ(std::bit_cast<std::uint64_t>(out[k]), std::bit_cast<std::uint64_t>(v))
             << "node " << xn << ", " << yn << (far ? ", far measurement" : "") << ": " << out[k] << " vs " << v;
