@@ -252,6 +252,84 @@ void accumulate_rows(const double* rb, std::size_t stride, const double* w, long
   accumulate_all<Chunks<v4d_acc, 4>>(rb, stride, w, rows, acc, len);
 }
 
+// The y-blurs of R node rows at once over one block row's window rows: acc[j][x] = sum over r < rows
+// of w[j][r] rb[r * stride + x], each x's terms in order r = 0, 1, ... and the first assigned, as
+// accumulate_rows. w[j] is zero at the rows outside output j's window (padded weights): 0 v = +0 for
+// the finite v >= 0 here, and +0 + t = t, t + 0 = t, so each sum is accumulate_rows' over output j's
+// own rows, bit for bit, while each window row is loaded once for the R outputs, not R times (the
+// y-blur reads its rows from L2: its loads, not its multiply-adds, bound it).
+template <class V, int N, int R>
+[[gnu::always_inline]] inline std::size_t band_chunks(const double* rb, std::size_t stride, const double* const* w,
+                                                      long rows, double* const* acc, std::size_t x0, std::size_t len) {
+  constexpr std::size_t kLanes = sizeof(V) / sizeof(double), kChunk = N * kLanes;
+  for (; x0 + kChunk <= len; x0 += kChunk) {
+    V a[R][N];
+    const double* p = rb + x0;
+    {
+      V v[N];
+#pragma GCC unroll 16
+      for (int k = 0; k < N; ++k) std::memcpy(&v[k], p + k * kLanes, sizeof v[k]);
+#pragma GCC unroll 16
+      for (int j = 0; j < R; ++j)
+#pragma GCC unroll 16
+        for (int k = 0; k < N; ++k) a[j][k] = w[j][0] * v[k];
+      p += stride;
+    }
+    for (long r = 1; r < rows; ++r, p += stride) {
+      V v[N];
+#pragma GCC unroll 16
+      for (int k = 0; k < N; ++k) std::memcpy(&v[k], p + k * kLanes, sizeof v[k]);
+#pragma GCC unroll 16
+      for (int j = 0; j < R; ++j) {
+        const double wr = w[j][r];
+#pragma GCC unroll 16
+        for (int k = 0; k < N; ++k) a[j][k] += wr * v[k];
+      }
+    }
+#pragma GCC unroll 16
+    for (int j = 0; j < R; ++j)
+#pragma GCC unroll 16
+      for (int k = 0; k < N; ++k) std::memcpy(acc[j] + x0 + k * kLanes, &a[j][k], sizeof a[j][k]);
+  }
+  return x0;
+}
+
+template <class V, int N, int R>
+[[gnu::always_inline]] inline void band_all(const double* rb, std::size_t stride, const double* const* w, long rows,
+                                            double* const* acc, std::size_t len) {
+  std::size_t x0 = band_chunks<V, N, R>(rb, stride, w, rows, acc, 0, len);
+  x0 = band_chunks<v4d_acc, 1, R>(rb, stride, w, rows, acc, x0, len);
+  for (int j = 0; j < R; ++j) accumulate_tail(rb, stride, w[j], rows, acc[j], x0, len);
+}
+
+template <class V, int N>
+[[gnu::always_inline]] inline void band_outputs(const double* rb, std::size_t stride, const double* const* w,
+                                                long rows, double* const* acc, int outputs, std::size_t len) {
+  switch (outputs) {
+    case 4: band_all<V, N, 4>(rb, stride, w, rows, acc, len); break;
+    case 3: band_all<V, N, 3>(rb, stride, w, rows, acc, len); break;
+    case 2: band_all<V, N, 2>(rb, stride, w, rows, acc, len); break;
+    default: band_all<V, N, 1>(rb, stride, w, rows, acc, len); break;
+  }
+}
+
+#if HAPTICLOC_HAS_SIMD_CLONES
+[[gnu::target("arch=x86-64-v4"), gnu::optimize("fp-contract=off")]] void accumulate_band(
+    const double* rb, std::size_t stride, const double* const* w, long rows, double* const* acc, int outputs,
+    std::size_t len) {
+  band_outputs<v8d_acc, 2>(rb, stride, w, rows, acc, outputs, len);
+}
+[[gnu::target("avx2")]] void accumulate_band(const double* rb, std::size_t stride, const double* const* w, long rows,
+                                             double* const* acc, int outputs, std::size_t len) {
+  band_outputs<v4d_acc, 2>(rb, stride, w, rows, acc, outputs, len);
+}
+[[gnu::target("default")]]
+#endif
+void accumulate_band(const double* rb, std::size_t stride, const double* const* w, long rows, double* const* acc,
+                     int outputs, std::size_t len) {
+  band_outputs<v4d_acc, 2>(rb, stride, w, rows, acc, outputs, len);
+}
+
 // row_run's values from its sums: out[x] = log_norm - ref[x] + out[x] - log_den[x] (out: log num;
 // -inf where not finite) at each node with den > 0 and num > kUnderflow den, the others left for
 // their fallbacks; returns true if there is one. On four lanes (GCC vector types), the same
@@ -420,6 +498,9 @@ LatticeKernelMixture::LatticeKernelMixture(ExactKernelMixture exact, StateLattic
     weights_[static_cast<std::size_t>(k + half_)] = std::exp(-d * d * inv2sx);
     if (k >= 0) log_weights_[static_cast<std::size_t>(k)] = -d * d * inv2sx;
   }
+  // row_band's weights: zeros past both ends of the window, kBand each.
+  band_weights_.assign(weights_.size() + 2 * kBand, 0.0);
+  std::copy(weights_.begin(), weights_.end(), band_weights_.begin() + kBand);
 
   // Round every pair to its node; sort the pairs by (block, node).
   const StateMatrix& X = exact_.map().states();
@@ -626,7 +707,7 @@ LatticeKernelMixture::Scratch LatticeKernelMixture::make_scratch() const {
   s.block_stamp.assign(static_cast<std::size_t>(nbx_ * nby_), 0);
   s.row_blur.assign(lattice_.nodes(), 0.0);
   s.row_ref.assign(lattice_.nodes(), kInf);
-  s.run_acc.assign(3 * static_cast<std::size_t>(lattice_.nx), 0.0);
+  s.run_acc.assign(kBand * 3 * static_cast<std::size_t>(lattice_.nx), 0.0);
   s.run_num.assign(static_cast<std::size_t>(lattice_.nx), 0.0);
   s.run_ref.assign(static_cast<std::size_t>(lattice_.nx), 0.0);
   s.row_stamp.assign(lattice_.nodes(), 0);
@@ -1040,15 +1121,7 @@ double LatticeKernelMixture::log_space_value(long xn, long yn, Scratch& s) const
   return std::isfinite(v) ? v : kNegInf;
 }
 
-void LatticeKernelMixture::row_run(long xa, long yn, long len, double* out, Scratch& s) const {
-  // The values at the nodes (xa .. xa + len - 1, yn) of one lattice row at once: each window row's
-  // x-blurs are made sure of in one pass, then the y-blur runs across the row's nodes (contiguous, so
-  // it vectorizes), summed per block row (<= 3: a window of 2H + 1 rows meets at most three blocks of
-  // H + 1), each block row rescaled once per node. The same sums as window_sum, in another order.
-  const long ylo = std::max(0L, yn - half_), yhi = std::min(lattice_.ny - 1, yn + half_);
-  const long bya = ylo / block_, byb = yhi / block_;
-  const auto L = static_cast<std::size_t>(len);
-  double* acc = s.run_acc.data();  // per block row of the window, written below; the others unread
+void LatticeKernelMixture::ensure_spans(long xa, long len, long ylo, long yhi, Scratch& s) const {
   for (long y = ylo; y <= yhi; ++y) {
     // Row y's x-blurs over [span_lo, span_hi) are known this call: the dense box asks for the same
     // columns at every node row, so each window row is checked once, not once per node row.
@@ -1067,12 +1140,62 @@ void LatticeKernelMixture::row_run(long xa, long yn, long len, double* out, Scra
       s.span_epoch[yy] = s.epoch;
     }
   }
+}
+
+void LatticeKernelMixture::row_run(long xa, long yn, long len, double* out, Scratch& s) const {
+  // The values at the nodes (xa .. xa + len - 1, yn) of one lattice row at once: each window row's
+  // x-blurs are made sure of in one pass, then the y-blur runs across the row's nodes (contiguous, so
+  // it vectorizes), summed per block row (<= 3: a window of 2H + 1 rows meets at most three blocks of
+  // H + 1), each block row rescaled once per node. The same sums as window_sum, in another order.
+  const long ylo = std::max(0L, yn - half_), yhi = std::min(lattice_.ny - 1, yn + half_);
+  const long bya = ylo / block_, byb = yhi / block_;
+  const auto L = static_cast<std::size_t>(len);
+  double* acc = s.run_acc.data();  // per block row of the window, written below; the others unread
+  ensure_spans(xa, len, ylo, yhi, s);
   // Then the y-blur, per block row (its own accumulator), the rows in order.
   for (long by = bya; by <= byb; ++by) {
     const long y0 = std::max(ylo, by * block_), y1 = std::min(yhi, by * block_ + block_ - 1);
     accumulate_rows(s.row_blur.data() + lattice_.index(xa, y0), static_cast<std::size_t>(lattice_.nx),
                     weights_.data() + (y0 - yn + half_), y1 - y0 + 1, acc + static_cast<std::size_t>(by - bya) * L, L);
   }
+  run_values(xa, yn, len, acc, out, s);
+}
+
+void LatticeKernelMixture::row_band(long xa, long y0, long len, long rows, double* out, Scratch& s) const {
+  // row_run for the node rows y0 .. y0 + rows - 1 (rows <= kBand), the same columns: the union of their
+  // windows' x-blurs made sure of in the same order as row by row, then per block row one pass of
+  // accumulate_band for the outputs whose windows meet it, then each row's values. The same values as
+  // row_run row by row, bit for bit.
+  const auto L = static_cast<std::size_t>(len);
+  const long ny = lattice_.ny;
+  auto ylo = [&](long j) { return std::max(0L, y0 + j - half_); };
+  auto yhi = [&](long j) { return std::min(ny - 1, y0 + j + half_); };
+  ensure_spans(xa, len, ylo(0), yhi(rows - 1), s);
+  double* acc = s.run_acc.data();  // output j's block rows at acc + j 3 L
+  const auto nx = static_cast<std::size_t>(lattice_.nx);
+  for (long by = ylo(0) / block_; by <= yhi(rows - 1) / block_; ++by) {
+    long jlo = rows, jhi = -1;
+    for (long j = 0; j < rows; ++j)
+      if (ylo(j) / block_ <= by && by <= yhi(j) / block_) jlo = std::min(jlo, j), jhi = std::max(jhi, j);
+    if (jhi < jlo) continue;
+    const long u0 = std::max(by * block_, ylo(jlo)), u1 = std::min(by * block_ + block_ - 1, yhi(jhi));
+    const double* w[kBand];
+    double* a[kBand];
+    for (long j = jlo; j <= jhi; ++j) {
+      w[j - jlo] = band_weights_.data() + kBand + (u0 - (y0 + j) + half_);
+      a[j - jlo] = acc + static_cast<std::size_t>(j) * 3 * L + static_cast<std::size_t>(by - ylo(j) / block_) * L;
+    }
+    accumulate_band(s.row_blur.data() + lattice_.index(xa, u0), nx, w, u1 - u0 + 1, a, static_cast<int>(jhi - jlo + 1), L);
+  }
+  for (long j = 0; j < rows; ++j)
+    run_values(xa, y0 + j, len, acc + static_cast<std::size_t>(j) * 3 * L, out + static_cast<std::size_t>(j) * L, s);
+}
+
+void LatticeKernelMixture::run_values(long xa, long yn, long len, const double* acc, double* out, Scratch& s) const {
+  // A run's values from its block rows' y-blurs (acc: <= 3 x len).
+  const long ylo = std::max(0L, yn - half_), yhi = std::min(lattice_.ny - 1, yn + half_);
+  const long bya = ylo / block_, byb = yhi / block_;
+  const auto L = static_cast<std::size_t>(len);
   // Each node's sum over its block rows (num, relative to exp(-R)), then the logs of the row's sums
   // at once: on libmvec's lanes for a long run (the dense box), else std::log per node.
   double* num = s.run_num.data();
@@ -1194,8 +1317,27 @@ void LatticeKernelMixture::at_nodes(std::span<const std::uint32_t> nodes, double
       // In node order, as before: a long run's x-blurs (row_span's lanes) round otherwise than a
       // scattered node's dot, so which comes first decides the values the later one reads.
       scattered_values(nodes.data() + scattered, k - scattered, out + scattered, s);
-      row_run(static_cast<long>(x0), static_cast<long>(first / nx), static_cast<long>(len), out + k, s);
-      scattered = k + len;
+      // The runs right after it of the same columns in the next rows (the dense box's): together.
+      std::size_t rows = 1;
+      while (rows < static_cast<std::size_t>(kBand) && k + (rows + 1) * len <= nodes.size() &&
+             first / nx + rows < static_cast<std::size_t>(lattice_.ny)) {
+        const std::uint32_t* r = nodes.data() + k + rows * len;
+        const std::uint32_t f = first + static_cast<std::uint32_t>(rows) * nx;
+        std::size_t i = 0;
+        while (i < len && r[i] == f + i) ++i;
+        // ... and ends where the run-finding above would end it (so the runs are the same).
+        const std::size_t next = k + (rows + 1) * len;
+        if (i < len || (next < nodes.size() && nodes[next] == f + len && x0 + len < nx)) break;
+        ++rows;
+      }
+      if (rows > 1)
+        row_band(static_cast<long>(x0), static_cast<long>(first / nx), static_cast<long>(len), static_cast<long>(rows),
+                 out + k, s);
+      else
+        row_run(static_cast<long>(x0), static_cast<long>(first / nx), static_cast<long>(len), out + k, s);
+      scattered = k + rows * len;
+      k += rows * len;
+      continue;
     }
     k += len;
   }

@@ -225,6 +225,47 @@ TEST(LatticeKernelMixture, RunsOfEveryLengthEqualTheNodesAskedForOneByOne) {
   EXPECT_GT(compared, 3000);
 }
 
+// Consecutive rows of the same columns (the engine's dense box) take row_band: their y-blurs in one
+// pass over the union of their windows, kBand rows at a time. Each row's values must be the row asked
+// for alone (row_run) bit for bit: boxes of 1 to 9 rows (so bands of 4 and what is left), narrow and
+// whole-row, at the lattice's edges and across block rows, for measurements near the pairs (shared
+// references) and far from all (a reference per block).
+TEST(LatticeKernelMixture, ABoxOfRowsEqualsItsRowsAskedForOneByOneBitForBit) {
+  const Fixture f = make(45, 0.02, 0.001);
+  const LatticeKernelMixture mix(ExactKernelMixture(f.map, f.ch, {}, f.p), f.lat);
+  const long nx = f.lat.nx, ny = f.lat.ny, H = mix.half_window();
+  ASSERT_GE(ny, 3 * H);
+  auto box = mix.make_scratch(), row = mix.make_scratch();
+  Rng rng(7);
+  int compared = 0;
+  for (int far = 0; far < 2; ++far) {
+    std::vector<double> z = measurement_at(f, testing::true_state(), rng);
+    if (far == 1)
+      for (double& v : z) v += 3.0;
+    for (long rows = 1; rows <= 9; ++rows)
+      for (const long width : {4L, 17L, 40L, nx})
+        for (const long y0 : {0L, H - 2, ny / 2 - rows / 2, ny - rows}) {
+          const long xa = width == nx ? 0 : (rows * 13) % (nx - width + 1);
+          std::vector<std::uint32_t> nodes;
+          for (long y = y0; y < y0 + rows; ++y)
+            for (long x = xa; x < xa + width; ++x) nodes.push_back(static_cast<std::uint32_t>(f.lat.index(x, y)));
+          const std::vector<double> out = values_together(mix, z, nodes, box);
+          for (long y = 0; y < rows; ++y) {
+            const std::vector<std::uint32_t> one(nodes.begin() + y * width, nodes.begin() + (y + 1) * width);
+            const std::vector<double> alone = values_together(mix, z, one, row);
+            for (long x = 0; x < width; ++x) {
+              ASSERT_EQ(std::bit_cast<std::uint64_t>(out[static_cast<std::size_t>(y * width + x)]),
+                        std::bit_cast<std::uint64_t>(alone[static_cast<std::size_t>(x)]))
+                  << rows << " rows of " << width << " from row " << y0 << ", node " << x << ", " << y
+                  << (far ? ", far measurement" : "");
+              ++compared;
+            }
+          }
+        }
+  }
+  EXPECT_GT(compared, 20000);
+}
+
 INSTANTIATE_TEST_SUITE_P(SpacingsAndKernels, LatticeKernelMixtureTest,
                          ::testing::Values(std::make_tuple(0.02, 0.001), std::make_tuple(0.03, 0.001),
                                            std::make_tuple(0.02, 0.01), std::make_tuple(0.05, 0.0002)));

@@ -37,6 +37,8 @@ class LatticeKernelMixture {
  public:
   /// Largest window half-width H (nodes) the lattice path supports.
   static constexpr long kMaxRows = 256;
+  /// Node rows whose y-blurs row_band sums in one pass over their window rows.
+  static constexpr long kBand = 4;
   /// Pairs per tile of the measurement table (compute_block's unit of work).
   static constexpr std::size_t kTile = 32;
   /// Most entries (4 bytes each) of the den-0 nodes' fallback table (16 MiB).
@@ -54,7 +56,7 @@ class LatticeKernelMixture {
     std::vector<std::uint32_t> block_stamp;   // == epoch: block computed this call
     std::vector<double> row_blur;             // per node: the x-blur of its row (see column_blur)
     std::vector<double> row_ref;              // per node: the reference row_blur is relative to
-    std::vector<double> run_acc;              // 3 x nx: per block row, the y-blur of a run of nodes
+    std::vector<double> run_acc;              // kBand x 3 x nx: per node row and block row, the y-blur of a run
     std::vector<double> run_num, run_ref;     // nx: a run's sums and their references (row_run)
     std::vector<std::uint32_t> row_stamp;
     std::vector<long> span_lo, span_hi;       // per lattice row: x-blurs known over [lo, hi) (row_run)
@@ -104,13 +106,17 @@ class LatticeKernelMixture {
   double window_sum(long xn, long yn, double& R, const Scratch& s) const;
   double node_finish(long xn, long yn, double num, double R, Scratch& s) const;
   void scattered_values(const std::uint32_t* nodes, std::size_t count, double* out, Scratch& s) const;
+  void ensure_spans(long xa, long len, long ylo, long yhi, Scratch& s) const;
   void row_run(long xa, long yn, long len, double* out, Scratch& s) const;
+  void row_band(long xa, long y0, long len, long rows, double* out, Scratch& s) const;
+  void run_values(long xa, long yn, long len, const double* acc, double* out, Scratch& s) const;
   double log_space_value(long xn, long yn, Scratch& s) const;
 
   ExactKernelMixture exact_;
   StateLattice lattice_;
   long half_ = 0, block_ = 1, nbx_ = 0, nby_ = 0;
   std::vector<double> weights_;           // A[|k - H|] for k = 0..2H
+  std::vector<double> band_weights_;      // weights_ with kBand zeros before and after (row_band)
   std::vector<double> log_weights_;       // log A[k] for k = 0..H
   std::size_t max_window_pairs_ = 0;      // most pairs in any block's 3 x 3 neighbourhood
   std::size_t max_block_pairs_ = 0;       // most pairs in one block
