@@ -309,7 +309,7 @@ template <class V, int N>
     case 4: band_all<V, N, 4>(rb, stride, w, rows, acc, len); break;
     case 3: band_all<V, N, 3>(rb, stride, w, rows, acc, len); break;
     case 2: band_all<V, N, 2>(rb, stride, w, rows, acc, len); break;
-    default: band_all<V, N, 1>(rb, stride, w, rows, acc, len); break;
+    default: band_all<V, 4 * N, 1>(rb, stride, w, rows, acc, len); break;  // one row: more chains in flight
   }
 }
 
@@ -330,7 +330,7 @@ void accumulate_band(const double* rb, std::size_t stride, const double* const* 
   band_outputs<v4d_acc, 2>(rb, stride, w, rows, acc, outputs, len);
 }
 
-// row_run's values from its sums: out[x] = log_norm - ref[x] + out[x] - log_den[x] (out: log num;
+// run_values' values from its sums: out[x] = log_norm - ref[x] + out[x] - log_den[x] (out: log num;
 // -inf where not finite) at each node with den > 0 and num > kUnderflow den, the others left for
 // their fallbacks; returns true if there is one. On four lanes (GCC vector types), the same
 // operations in the same order as the scalar tail.
@@ -369,11 +369,11 @@ bool finish_values(const double* den, const double* log_den, const double* num, 
   return any;
 }
 
-// row_run's common case: each node's <= 3 block rows (r_b: their references, a_b: their y-blurs)
+// run_values' common case: each node's <= 3 block rows (r_b: their references, a_b: their y-blurs)
 // either store psi against the shared reference `ref` or are empty (+inf), and one is not. Then a
 // node's sum is its shared block rows' y-blurs added in order (the general loop's rescaling by
 // exp(0) = 1 is exact and an empty block row adds +0), bit for bit the general loop's. Writes the
-// sums, and each sum or 1 where a fallback will replace it (as row_run's `out`); returns false if
+// sums, and each sum or 1 where a fallback will replace it (as run_values' `out`); returns false if
 // some node is not that case (then nothing written is used).
 HAPTICLOC_SIMD_CLONES_NO_FMA
 bool shared_reference_sums(const double* r0, const double* r1, const double* r2, const double* a0, const double* a1,
@@ -1036,7 +1036,8 @@ void LatticeKernelMixture::scattered_values(const std::uint32_t* nodes, std::siz
   // Scattered nodes' values, four at a time: their x-blurs first (column_blur), then, where all four
   // windows are whole and shared (the common case), their y-sums as four interleaved chains (one
   // node's sum is a chain of 2H + 1 dependent adds), else one by one (window_sum). Each sum in its
-  // own row order: a node's value is the same whichever way, bit for bit. Only x-blurs are shared between the four, and those depend on nothing else.
+  // own row order: a node's value is the same whichever way, bit for bit. Only x-blurs are shared
+  // between the four, and those depend on nothing else.
   const auto nx = static_cast<std::size_t>(lattice_.nx);
   constexpr std::size_t kPrefetch = 4;
   for (std::size_t q0 = 0; q0 < count; q0 += 4) {
@@ -1142,30 +1143,14 @@ void LatticeKernelMixture::ensure_spans(long xa, long len, long ylo, long yhi, S
   }
 }
 
-void LatticeKernelMixture::row_run(long xa, long yn, long len, double* out, Scratch& s) const {
-  // The values at the nodes (xa .. xa + len - 1, yn) of one lattice row at once: each window row's
-  // x-blurs are made sure of in one pass, then the y-blur runs across the row's nodes (contiguous, so
-  // it vectorizes), summed per block row (<= 3: a window of 2H + 1 rows meets at most three blocks of
-  // H + 1), each block row rescaled once per node. The same sums as window_sum, in another order.
-  const long ylo = std::max(0L, yn - half_), yhi = std::min(lattice_.ny - 1, yn + half_);
-  const long bya = ylo / block_, byb = yhi / block_;
-  const auto L = static_cast<std::size_t>(len);
-  double* acc = s.run_acc.data();  // per block row of the window, written below; the others unread
-  ensure_spans(xa, len, ylo, yhi, s);
-  // Then the y-blur, per block row (its own accumulator), the rows in order.
-  for (long by = bya; by <= byb; ++by) {
-    const long y0 = std::max(ylo, by * block_), y1 = std::min(yhi, by * block_ + block_ - 1);
-    accumulate_rows(s.row_blur.data() + lattice_.index(xa, y0), static_cast<std::size_t>(lattice_.nx),
-                    weights_.data() + (y0 - yn + half_), y1 - y0 + 1, acc + static_cast<std::size_t>(by - bya) * L, L);
-  }
-  run_values(xa, yn, len, acc, out, s);
-}
-
 void LatticeKernelMixture::row_band(long xa, long y0, long len, long rows, double* out, Scratch& s) const {
-  // row_run for the node rows y0 .. y0 + rows - 1 (rows <= kBand), the same columns: the union of their
-  // windows' x-blurs made sure of in the same order as row by row, then per block row one pass of
-  // accumulate_band for the outputs whose windows meet it, then each row's values. The same values as
-  // row_run row by row, bit for bit.
+  // The values at the nodes (xa .. xa + len - 1, y) of the lattice rows y0 .. y0 + rows - 1 (rows <=
+  // kBand) at once. The x-blurs of the union of their windows' rows are made sure of in one pass (in
+  // the same order as row by row), then the y-blurs run across the rows' nodes (contiguous, so they
+  // vectorize), summed per block row (<= 3 per node row: a window of 2H + 1 rows meets at most three
+  // blocks of H + 1), one pass of accumulate_band per block row for the node rows whose windows meet
+  // it, then each row's values, each block row rescaled once per node. The same sums as window_sum, in
+  // another order; the same values for any rows, bit for bit.
   const auto L = static_cast<std::size_t>(len);
   const long ny = lattice_.ny;
   auto ylo = [&](long j) { return std::max(0L, y0 + j - half_); };
@@ -1294,7 +1279,7 @@ void LatticeKernelMixture::bounds_at_cells(std::span<const std::uint32_t> cells,
 void LatticeKernelMixture::at_nodes(std::span<const std::uint32_t> nodes, double* out, Scratch& s) const {
   const auto nx = static_cast<std::uint32_t>(lattice_.nx);
   // Runs of consecutive nodes along a row (the engine's dense box, an on-feature rectangle) share
-  // their window rows: row_run; scattered nodes between them together (scattered_values).
+  // their window rows: row_band; scattered nodes between them together (scattered_values).
   constexpr std::size_t kMinRun = 4;
   // A scattered node's den and log den are two cache misses on a large lattice (each ~30 % of
   // a scattered node's time on a 418 x 417 one): requested a few nodes ahead.
@@ -1330,11 +1315,8 @@ void LatticeKernelMixture::at_nodes(std::span<const std::uint32_t> nodes, double
         if (i < len || (next < nodes.size() && nodes[next] == f + len && x0 + len < nx)) break;
         ++rows;
       }
-      if (rows > 1)
-        row_band(static_cast<long>(x0), static_cast<long>(first / nx), static_cast<long>(len), static_cast<long>(rows),
-                 out + k, s);
-      else
-        row_run(static_cast<long>(x0), static_cast<long>(first / nx), static_cast<long>(len), out + k, s);
+      row_band(static_cast<long>(x0), static_cast<long>(first / nx), static_cast<long>(len), static_cast<long>(rows),
+               out + k, s);
       scattered = k + rows * len;
       k += rows * len;
       continue;

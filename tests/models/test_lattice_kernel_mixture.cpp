@@ -160,7 +160,7 @@ TEST_P(LatticeKernelMixtureTest, StaysWithinTheRoundingBoundOfExactEq9) {
   }
 }
 
-// Whole lattice rows (the engine's dense box asks for these) take row_run's long-span path: the
+// Whole lattice rows (the engine's dense box asks for these) take row_band's long-span path: the
 // x-blurs with lanes over the row's nodes and the logs on vector lanes. Each value must be the
 // node asked for alone (the scattered path's per-node dots) to rounding, and the brute-force sum.
 TEST_P(LatticeKernelMixtureTest, WholeRowsEqualTheNodesAskedForOneByOne) {
@@ -227,7 +227,7 @@ TEST(LatticeKernelMixture, RunsOfEveryLengthEqualTheNodesAskedForOneByOne) {
 
 // Consecutive rows of the same columns (the engine's dense box) take row_band: their y-blurs in one
 // pass over the union of their windows, kBand rows at a time. Each row's values must be the row asked
-// for alone (row_run) bit for bit: boxes of 1 to 9 rows (so bands of 4 and what is left), narrow and
+// for alone (a band of one row) bit for bit: boxes of 1 to 9 rows (so bands of 4 and what is left), narrow and
 // whole-row, at the lattice's edges and across block rows, for measurements near the pairs (shared
 // references) and far from all (a reference per block).
 TEST(LatticeKernelMixture, ABoxOfRowsEqualsItsRowsAskedForOneByOneBitForBit) {

@@ -37,7 +37,7 @@ class LatticeKernelMixture {
  public:
   /// Largest window half-width H (nodes) the lattice path supports.
   static constexpr long kMaxRows = 256;
-  /// Node rows whose y-blurs row_band sums in one pass over their window rows.
+  /// Most node rows whose y-blurs row_band sums in one pass over their window rows.
   static constexpr long kBand = 4;
   /// Pairs per tile of the measurement table (compute_block's unit of work).
   static constexpr std::size_t kTile = 32;
@@ -57,9 +57,9 @@ class LatticeKernelMixture {
     std::vector<double> row_blur;             // per node: the x-blur of its row (see column_blur)
     std::vector<double> row_ref;              // per node: the reference row_blur is relative to
     std::vector<double> run_acc;              // kBand x 3 x nx: per node row and block row, the y-blur of a run
-    std::vector<double> run_num, run_ref;     // nx: a run's sums and their references (row_run)
+    std::vector<double> run_num, run_ref;     // nx: a run's sums and their references (run_values)
     std::vector<std::uint32_t> row_stamp;
-    std::vector<long> span_lo, span_hi;       // per lattice row: x-blurs known over [lo, hi) (row_run)
+    std::vector<long> span_lo, span_hi;       // per lattice row: x-blurs known over [lo, hi) (ensure_spans)
     std::vector<std::uint32_t> span_epoch;
     std::vector<long> col_lo, col_hi;         // per lattice column: x-blurs known over rows [lo, hi] (column_blur)
     std::vector<std::uint32_t> col_epoch;
@@ -107,7 +107,6 @@ class LatticeKernelMixture {
   double node_finish(long xn, long yn, double num, double R, Scratch& s) const;
   void scattered_values(const std::uint32_t* nodes, std::size_t count, double* out, Scratch& s) const;
   void ensure_spans(long xa, long len, long ylo, long yhi, Scratch& s) const;
-  void row_run(long xa, long yn, long len, double* out, Scratch& s) const;
   void row_band(long xa, long y0, long len, long rows, double* out, Scratch& s) const;
   void run_values(long xa, long yn, long len, const double* acc, double* out, Scratch& s) const;
   double log_space_value(long xn, long yn, Scratch& s) const;
