@@ -139,6 +139,41 @@ def main():
         w("The baseline was not run (`--no-python`).")
         w("")
 
+    # ---- the lattice's error on each corpus
+    la = j.get("lattice_agreement", [])
+    if la:
+        c0 = cfg.get("agreement_rows", "?"), cfg.get("agreement_states_per_row", "?"), cfg.get("agreement_window_nats", 20)
+        w("## The lattice against the exact path")
+        w("")
+        w(f"The speed above is the lattice's; its error on the same corpora (`eval/lattice_agreement.hpp`): at {c0[0]} "
+          f"log rows, {c0[1]} states each (half uniform over the map, half near the row's ground truth), "
+          f"|lattice − exact| log-likelihood over the states within {c0[2]:g} nats of the row's best exact value "
+          f"(those that could carry weight). Largest 95th percentile over corpora per model, then every corpus:")
+        w("")
+        w("| model | worst 95th pct (nats) | corpus | its median | its max | states |")
+        w("|---|---|---|---|---|---|")
+        for x in sorted(j.get("worst_lattice_agreement", []), key=lambda x: x["model"]):
+            w(f"| {x['model']} | {x['p95']:.3g} | {x['corpus']} | {x['median']:.3g} | {x['max']:.3g} | {x['weighted']:,} |")
+        w("")
+        models = sorted({a["model"] for a in la})
+        corpora = []
+        for a in la:
+            if a["corpus"] not in corpora:
+                corpora.append(a["corpus"])
+        cell = {(a["corpus"], a["model"]): a for a in la}
+        w("95th percentile (median) per corpus, nats:")
+        w("")
+        w("| corpus | " + " | ".join(models) + " |")
+        w("|---|" + "---|" * len(models))
+        for c in corpora:
+            row = [f"{cell[(c, m)]['p95']:.3g} ({cell[(c, m)]['median']:.2g})" if (c, m) in cell else "–" for m in models]
+            w(f"| {c} | " + " | ".join(row) + " |")
+        w("")
+        if any(a.get("lattice_minus_inf", 0) for a in la):
+            w("States the lattice gave −inf while the exact value was within the window: " +
+              ", ".join(f"{a['model']} on {a['corpus']} ({a['lattice_minus_inf']})" for a in la if a.get("lattice_minus_inf")) + ".")
+            w("")
+
     # ---- where the time goes
     w("## Where the time goes per step")
     w("")

@@ -40,7 +40,7 @@ rc=0
 "${pin[@]}" env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE "$cli" bench --matrix --json "$json" "${args[@]}" || rc=$?
 # The 2-core figure: the same matrix with the filter's per-particle loops on 2 threads (no baseline).
 if [ "$rc" = 0 ] && "$cli" bench --help 2>/dev/null | grep -q -- '--filter-threads'; then
-  "$cli" bench --matrix --filter-threads 2 --no-python --build-pairs 0 --json "$json2" "${args[@]}" || rc=$?
+  "$cli" bench --matrix --filter-threads 2 --no-python --no-agreement --build-pairs 0 --json "$json2" "${args[@]}" || rc=$?
 fi
 if [ ! -s "$json" ]; then
   echo "performance.sh: no JSON written (bench exited $rc)" >&2

@@ -11,6 +11,7 @@
 #include "hapticloc/core/limits.hpp"
 #include "hapticloc/eval/bench_matrix.hpp"
 #include "hapticloc/eval/filter_benchmark.hpp"
+#include "hapticloc/eval/lattice_agreement.hpp"
 #include "hapticloc/eval/python_baseline.hpp"
 #include "hapticloc/io/atomic_file.hpp"
 #include "hapticloc/io/paths.hpp"
@@ -60,6 +61,12 @@ void print_matrix(const nlohmann::json& j) {
                   w["particles"].get<std::size_t>(), w["path"].get<std::string>().c_str(), w["ratio"].get<double>(),
                   w["corpus"].get<std::string>().c_str());
   }
+  if (!j["worst_lattice_agreement"].empty()) {
+    std::printf("lattice against exact, largest 95th percentile of |difference| over corpora (nats):\n");
+    for (const auto& a : j["worst_lattice_agreement"])
+      std::printf("  %-26s %10.3g  %s\n", a["model"].get<std::string>().c_str(), a["p95"].get<double>(),
+                  a["corpus"].get<std::string>().c_str());
+  }
   for (const auto& m : j["map_builds"])
     std::printf("map build, %zu pairs: map %.3f s, with models %.3f s, peak RSS %.0f MiB\n", m["pairs"].get<std::size_t>(),
                 m["map_seconds"].get<double>(), m["total_seconds"].get<double>(),
@@ -84,7 +91,7 @@ void add_bench(CLI::App& app) {
     std::string counts = "75,1000,100000";
     std::size_t steps = 300, repeats = 1;
     double max_seconds = 5.0;
-    bool no_baseline = false;
+    bool no_baseline = false, no_agreement = false;
     FilterOptions filter;
   };
   auto args = std::make_shared<Args>();
@@ -116,6 +123,8 @@ void add_bench(CLI::App& app) {
             "Timed runs per measurement (the same steps and seed) while they fit in --max-seconds; the median is "
             "reported (--matrix: 5)");
   sub->add_flag("--no-baseline", args->no_baseline, "Skip the exact-path baseline");
+  sub->add_flag("--no-agreement", args->no_agreement,
+                "Skip measuring each model's lattice against its exact path (|difference| at states that could carry weight)");
   sub->add_option("--json", args->json, "Also write the table as JSON to this file");
   add_filter_options(sub, args->filter, false);  // --particle-counts replaces --particles
   sub->callback([args, sub] {
@@ -136,6 +145,7 @@ void add_bench(CLI::App& app) {
       mc.bench.repeats = sub->count("--repeats") ? args->repeats : 5;
       // --state-grid 0: the lattice rows are the exact path already.
       mc.bench.exact_baseline = !args->no_baseline && args->filter.model.state_grid != 0.0;
+      mc.agreement = mc.bench.exact_baseline && !args->no_agreement;
       mc.bench.localizer = args->filter.localizer;
       mc.bench.model = args->filter.model;
       mc.build_pairs.clear();
@@ -236,6 +246,27 @@ void add_bench(CLI::App& app) {
                            {"updates_per_s", a.updates_per_s},
                            {"cold_step_seconds", a.cold_step_seconds},
                            {"runs", a.run_updates_per_s}});
+    // The lattice's error on this map and log, beside its speed (with the exact path: the baseline).
+    j["lattice_agreement"] = nlohmann::json::array();
+    if (cfg.exact_baseline && !args->no_agreement) {
+      const LatticeAgreementConfig ac;
+      bool header = false;
+      for (std::size_t m = 0; m < cfg.models.size(); ++m) {
+        if (per_model[m].model.state_grid == 0.0) continue;
+        const auto fast = make_model(cfg.models[m], map, per_model[m].model);
+        if (!fast->lattice()) continue;
+        ModelConfig exact = per_model[m].model;
+        exact.state_grid = 0.0;
+        const LatticeAgreement a = lattice_agreement(*fast, *make_model(cfg.models[m], map, exact), *map, log, ac);
+        if (!header)
+          std::printf("lattice against exact, |difference| at states within %.0f nats of the best (%zu log rows x %zu states):\n",
+                      ac.window_nats, ac.rows, ac.states_per_row);
+        header = true;
+        std::printf("  %-26s median %.3g, 95th percentile %.3g, max %.3g nats (%zu states)\n", a.model.c_str(), a.median,
+                    a.p95, a.max, a.weighted);
+        j["lattice_agreement"].push_back(to_json(a));
+      }
+    }
     write_json(args->json, j);
   });
 }

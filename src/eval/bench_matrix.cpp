@@ -10,6 +10,7 @@
 
 #include "hapticloc/core/error.hpp"
 #include "hapticloc/core/vector_math.hpp"
+#include "hapticloc/eval/lattice_agreement.hpp"
 #include "hapticloc/eval/python_baseline.hpp"
 #include "hapticloc/eval/resource_probe.hpp"
 #include "hapticloc/models/model_registry.hpp"
@@ -245,6 +246,14 @@ void summarize(json& out) {
   out["ratios"] = ratios;
   out["worst_ratio"] = json::array();
   for (auto& [k, w] : worst_ratio) out["worst_ratio"].push_back(w);
+  // The lattice's largest 95th-percentile error per model over the corpora, and where.
+  std::map<std::string, json> worst_error;
+  for (const auto& a : out["lattice_agreement"]) {
+    const std::string m = a["model"].get<std::string>();
+    if (!worst_error.count(m) || a["p95"].get<double>() > worst_error[m]["p95"].get<double>()) worst_error[m] = a;
+  }
+  out["worst_lattice_agreement"] = json::array();
+  for (auto& [m, a] : worst_error) out["worst_lattice_agreement"].push_back(a);
   bool agree = true;
   for (const auto& a : out["agreement"]) agree = agree && a.value("ok", false);
   out["baseline_agrees"] = agree && out["baseline_errors"].empty();
@@ -276,7 +285,9 @@ json bench_matrix(const BenchMatrixConfig& cfg, const std::function<void(const M
 
   json out = {{"rows", json::array()},       {"baseline_rows", json::array()}, {"agreement", json::array()},
               {"skipped", json::array()},    {"baseline_errors", json::array()}, {"corpora", json::array()},
-              {"map_builds", json::array()}};
+              {"map_builds", json::array()}, {"lattice_agreement", json::array()}};
+  LatticeAgreementConfig ac = cfg.agreement_config;  // quick runs: 3 rows of 60 states
+  if (cfg.quick) ac.rows = std::min<std::size_t>(ac.rows, 3), ac.states_per_row = std::min<std::size_t>(ac.states_per_row, 60);
   out["config"] = {{"models", cfg.bench.models},
                    {"particles", cfg.bench.particles},
                    {"steps", cfg.bench.steps},
@@ -291,7 +302,11 @@ json bench_matrix(const BenchMatrixConfig& cfg, const std::function<void(const M
                    {"python", cfg.python},
                    {"baseline_tolerance", cfg.baseline_tolerance},
                    {"baseline_max_seconds", cfg.baseline_max_seconds},
-                   {"baseline_only", cfg.baseline_only}};
+                   {"baseline_only", cfg.baseline_only},
+                   {"agreement", cfg.agreement},
+                   {"agreement_rows", ac.rows},
+                   {"agreement_states_per_row", ac.states_per_row},
+                   {"agreement_window_nats", ac.window_nats}};
 
   // The hardware bound first, on a quiet process: streaming bandwidth at the DRAM size and at each
   // particle count's working set (kBytesPerParticleStep per particle, over the triad's 3 arrays).
@@ -431,6 +446,17 @@ json bench_matrix(const BenchMatrixConfig& cfg, const std::function<void(const M
         }
       } catch (const std::runtime_error& e) {  // ConfigError, InputError: reported, the matrix goes on
         out["baseline_errors"].push_back({{"corpus", c.name}, {"error", e.what()}});
+      }
+    }
+    // The lattice's error on this corpus beside its speed (eval/lattice_agreement.hpp).
+    if (cfg.agreement && cfg.bench.model.state_grid != 0.0) {
+      report(c.name + ": lattice against exact");
+      for (const auto& name : models) {
+        const MeasurementModelPtr fast = make_model(name, map, cfg.bench.model);
+        if (!fast->lattice()) continue;  // this map gave it none: its rows are exact already
+        json a = to_json(lattice_agreement(*fast, *make_model(name, map, exact), *map, log, ac));
+        a["corpus"] = c.name;
+        out["lattice_agreement"].push_back(a);
       }
     }
     p.done = done_before + per_corpus;

@@ -97,6 +97,13 @@ TEST_F(BumpPipeline, BenchReportsEveryMeasurementWithItsBaseline) {
     exact += row["path"] == "exact";
   }
   EXPECT_EQ(exact, 4);
+  // Each model's lattice against its exact path, at the states that could carry weight.
+  ASSERT_EQ(j["lattice_agreement"].size(), 2u);
+  for (const auto& a : j["lattice_agreement"]) {
+    EXPECT_GT(a["weighted"].get<std::size_t>(), 0u) << a;
+    EXPECT_LE(a["median"].get<double>(), a["p95"].get<double>()) << a;
+  }
+  EXPECT_NE(r.out.find("lattice against exact"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("x realtime"), std::string::npos);
   EXPECT_NE(r.out.find("tactile-gmm"), std::string::npos);
   const auto bad = run_cli("bench --map '" + path("map.hlmap") + "' --log '" + path("test.csv") + "' --particle-counts 75,0");

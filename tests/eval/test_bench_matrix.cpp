@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <map>
 #include <set>
 
 #include "hapticloc/core/error.hpp"
@@ -142,6 +143,22 @@ TEST(BenchMatrix, TinyMatrixHasEveryRowAndItsWorstCase) {
         min = std::min(min, r["updates_per_s"].get<double>());
     EXPECT_EQ(w["updates_per_s"].get<double>(), min);
   }
+  // The lattice's error beside its speed: one entry per (corpus, model) measured, 3 rows of 60 states
+  // (quick), and per model the largest 95th percentile over the corpora.
+  ASSERT_EQ(j["lattice_agreement"].size(), 7u);
+  std::map<std::string, double> worst_p95;
+  for (const auto& a : j["lattice_agreement"]) {
+    EXPECT_EQ(a["states"].get<std::size_t>(), 3u * 60u) << a;
+    EXPECT_GT(a["weighted"].get<std::size_t>(), 0u) << a;
+    EXPECT_LE(a["weighted"].get<std::size_t>(), a["states"].get<std::size_t>()) << a;
+    EXPECT_LE(a["median"].get<double>(), a["p95"].get<double>()) << a;
+    EXPECT_LE(a["p95"].get<double>(), a["max"].get<double>()) << a;
+    EXPECT_EQ(a["spacing"].get<double>(), 0.05) << a;
+    const std::string m = a["model"].get<std::string>();
+    worst_p95[m] = std::max(worst_p95[m], a["p95"].get<double>());
+  }
+  ASSERT_EQ(j["worst_lattice_agreement"].size(), 3u);
+  for (const auto& w : j["worst_lattice_agreement"]) EXPECT_EQ(w["p95"].get<double>(), worst_p95[w["model"].get<std::string>()]) << w;
   ASSERT_EQ(j["map_builds"].size(), 1u);
   EXPECT_EQ(j["map_builds"][0]["pairs"], 400);
   EXPECT_EQ(j["map_builds"][0]["models"].size(), 3u);

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "hapticloc/eval/filter_benchmark.hpp"
+#include "hapticloc/eval/lattice_agreement.hpp"
 #include "hapticloc/sim/synthetic_corpus.hpp"
 
 namespace hapticloc {
@@ -51,6 +52,10 @@ struct BenchMatrixConfig {
   double baseline_max_seconds = 2.0;     ///< per (model, particles) of the baseline, >= 2 steps
   double baseline_tolerance = 1e-8;      ///< |ours - baseline| <= tol * max(1, |ours|) per checked state (seen: <= 1.1e-10)
   std::string work_dir;                  ///< files of the corpora; empty: a temporary directory, removed
+  /// Per corpus and model, the lattice's |lattice - exact| at states that could carry weight
+  /// (eval/lattice_agreement.hpp); quick runs cap it at 3 rows of 60 states.
+  bool agreement = true;
+  LatticeAgreementConfig agreement_config;
 };
 
 /// The corpora the config describes, in run order.
@@ -76,7 +81,8 @@ struct MatrixProgress {
 };
 
 /// Runs the matrix; the result is the JSON documented in docs/performance.md (rows, baseline rows,
-/// agreement, worst cases, ratios, map builds, hardware; "complete": true). Throws ConfigError on a
+/// agreement, worst cases, ratios, map builds, hardware, lattice_agreement and its worst case per
+/// model; "complete": true). Throws ConfigError on a
 /// bad config; a baseline that cannot run or disagrees is reported in the JSON ("baseline_errors"),
 /// not thrown. `checkpoint`, if given, receives the JSON so far ("complete": false, worst cases over
 /// the corpora done) after each corpus, so an interrupted long run still leaves its figures.
