@@ -145,7 +145,7 @@ def main():
         c0 = cfg.get("agreement_rows", "?"), cfg.get("agreement_states_per_row", "?"), cfg.get("agreement_window_nats", 20)
         w("## The lattice against the exact path")
         w("")
-        w(f"The speed above is the lattice's; its error on the same corpora (`eval/lattice_agreement.hpp`): at {c0[0]} "
+        w(f"The speed above is the lattice's; its error on the same corpora (`eval/lattice_agreement.hpp`): at up to {c0[0]} "
           f"log rows, {c0[1]} states each (half uniform over the map, half near the row's ground truth), "
           f"|lattice − exact| log-likelihood over the states within {c0[2]:g} nats of the row's best exact value "
           f"(those that could carry weight). Largest 95th percentile over corpora per model, then every corpus:")

@@ -252,19 +252,15 @@ void add_bench(CLI::App& app) {
       const LatticeAgreementConfig ac;
       bool header = false;
       for (std::size_t m = 0; m < cfg.models.size(); ++m) {
-        if (per_model[m].model.state_grid == 0.0) continue;
-        const auto fast = make_model(cfg.models[m], map, per_model[m].model);
-        if (!fast->lattice()) continue;
-        ModelConfig exact = per_model[m].model;
-        exact.state_grid = 0.0;
-        const LatticeAgreement a = lattice_agreement(*fast, *make_model(cfg.models[m], map, exact), *map, log, ac);
+        const auto a = lattice_agreement(cfg.models[m], map, per_model[m].model, log, ac);
+        if (!a) continue;
         if (!header)
-          std::printf("lattice against exact, |difference| at states within %.0f nats of the best (%zu log rows x %zu states):\n",
-                      ac.window_nats, ac.rows, ac.states_per_row);
+          std::printf("lattice against exact, |difference| at states within %.0f nats of their log row's best:\n",
+                      ac.window_nats);
         header = true;
-        std::printf("  %-26s median %.3g, 95th percentile %.3g, max %.3g nats (%zu states)\n", a.model.c_str(), a.median,
-                    a.p95, a.max, a.weighted);
-        j["lattice_agreement"].push_back(to_json(a));
+        std::printf("  %-26s median %.3g, 95th percentile %.3g, max %.3g nats (%zu of %zu states, %zu log rows)\n",
+                    a->model.c_str(), a->median, a->p95, a->max, a->weighted, a->states, a->rows);
+        j["lattice_agreement"].push_back(to_json(*a));
       }
     }
     write_json(args->json, j);

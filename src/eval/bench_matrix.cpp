@@ -451,13 +451,12 @@ json bench_matrix(const BenchMatrixConfig& cfg, const std::function<void(const M
     // The lattice's error on this corpus beside its speed (eval/lattice_agreement.hpp).
     if (cfg.agreement && cfg.bench.model.state_grid != 0.0) {
       report(c.name + ": lattice against exact");
-      for (const auto& name : models) {
-        const MeasurementModelPtr fast = make_model(name, map, cfg.bench.model);
-        if (!fast->lattice()) continue;  // this map gave it none: its rows are exact already
-        json a = to_json(lattice_agreement(*fast, *make_model(name, map, exact), *map, log, ac));
-        a["corpus"] = c.name;
-        out["lattice_agreement"].push_back(a);
-      }
+      for (const auto& name : models)
+        if (const auto a = lattice_agreement(name, map, cfg.bench.model, log, ac)) {
+          json j = to_json(*a);
+          j["corpus"] = c.name;
+          out["lattice_agreement"].push_back(j);
+        }
     }
     p.done = done_before + per_corpus;
     out["corpora"].back()["seconds"] = seconds_since(t_corpus);  // everything for this corpus, baseline included

@@ -6,6 +6,7 @@
 
 #include "hapticloc/core/error.hpp"
 #include "hapticloc/core/random.hpp"
+#include "hapticloc/models/model_registry.hpp"
 
 namespace hapticloc {
 
@@ -64,6 +65,17 @@ LatticeAgreement lattice_agreement(const MeasurementModel& fast, const Measureme
     a.max = diff.back();
   }
   return a;
+}
+
+std::optional<LatticeAgreement> lattice_agreement(const std::string& name, const std::shared_ptr<const HapticMap>& map,
+                                                  const ModelConfig& config, const Corpus& log,
+                                                  const LatticeAgreementConfig& agreement) {
+  if (config.state_grid == 0.0) return std::nullopt;
+  const MeasurementModelPtr fast = make_model(name, map, config);
+  if (!fast->lattice()) return std::nullopt;
+  ModelConfig exact = config;
+  exact.state_grid = 0.0;
+  return lattice_agreement(*fast, *make_model(name, map, exact), *map, log, agreement);
 }
 
 nlohmann::json to_json(const LatticeAgreement& a) {

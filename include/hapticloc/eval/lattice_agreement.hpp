@@ -7,12 +7,15 @@
 // the row's ground truth (all uniform if the log has none). Only states within window_nats of the
 // row's best exact value count: the ones that could carry posterior weight.
 #include <cstdint>
+#include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 
 #include "hapticloc/io/corpus.hpp"
 #include "hapticloc/map/haptic_map.hpp"
 #include "hapticloc/models/measurement_model.hpp"
+#include "hapticloc/models/model_config.hpp"
 
 namespace hapticloc {
 
@@ -37,6 +40,13 @@ struct LatticeAgreement {
 /// an empty log, a model without (or, for `exact`, with) a lattice, or a bad config.
 LatticeAgreement lattice_agreement(const MeasurementModel& fast, const MeasurementModel& exact, const HapticMap& map,
                                    const Corpus& log, const LatticeAgreementConfig& config = {});
+
+/// The same for the registered model `name` (make_model) with `config`, against that config at
+/// state_grid = 0. nullopt where `config` gives the model no lattice (state_grid 0, or a map too
+/// small for one): its values are the exact path's already.
+std::optional<LatticeAgreement> lattice_agreement(const std::string& name, const std::shared_ptr<const HapticMap>& map,
+                                                  const ModelConfig& config, const Corpus& log,
+                                                  const LatticeAgreementConfig& agreement = {});
 
 /// Its fields as JSON (`hapticloc bench`'s "lattice_agreement" entries).
 nlohmann::json to_json(const LatticeAgreement& a);
