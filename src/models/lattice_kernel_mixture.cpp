@@ -548,6 +548,16 @@ LatticeKernelMixture::LatticeKernelMixture(ExactKernelMixture exact, StateLattic
     pair_x_[j] = pair_node_[j] % static_cast<std::uint32_t>(lattice_.nx);
     pair_y_[j] = pair_node_[j] / static_cast<std::uint32_t>(lattice_.nx);
   }
+  // Each lattice row's extent of cells holding pairs (empty: first nx, last -1). Maps scanned by
+  // swipes leave most rows empty (89 % of window rows on a 6 x 6 in corpus, 35 % on the simulator's).
+  row_first_.assign(static_cast<std::size_t>(lattice_.ny), lattice_.nx);
+  row_last_.assign(static_cast<std::size_t>(lattice_.ny), -1);
+  for (std::size_t j = 0; j < n; ++j) {
+    const auto y = static_cast<std::size_t>(pair_y_[j]);
+    const auto x = static_cast<long>(pair_x_[j]);
+    row_first_[y] = std::min(row_first_[y], x);
+    row_last_[y] = std::max(row_last_[y], x);
+  }
 
   // Per block, its nodes' runs of pairs (pairs are sorted by node) grouped by length, the lengths in
   // increasing order and each group's nodes in node order.
@@ -797,6 +807,7 @@ HAPTICLOC_ALIGN_LOOPS void LatticeKernelMixture::compute_block(std::size_t b, Sc
 }
 
 double LatticeKernelMixture::window_dot(long y, long xn, long lo, long hi, const Scratch& s) const {
+  if (row_empty(y, lo, hi)) return 0.0;  // the dot's value there: +0
   return dot(weights_.data() + (lo - xn + half_), s.cell_psi.data() + lattice_.index(lo, y), hi - lo + 1);
 }
 
@@ -819,15 +830,31 @@ void LatticeKernelMixture::row_span(long y, long xa, long len, Scratch& s) const
   if (shared && len >= kMinCorrelateSpan) {
     va = std::max(xa, half_);
     vb = std::max(va, std::min(xa + len, lattice_.nx - half_));
-    if (vb > va) {
-      double* blur = s.row_blur.data() + lattice_.index(va, y);
-      accumulate_rows(s.cell_psi.data() + lattice_.index(va - half_, y), 1, weights_.data(), 2 * half_ + 1, blur,
-                      static_cast<std::size_t>(vb - va));
-    }
+    // Only the nodes whose windows meet the row's cells holding pairs: the others' sums are +0
+    // (each node's sum is its own lanes', so the range does not change a value).
+    const long ea = std::clamp(row_first_[static_cast<std::size_t>(y)] - half_, va, vb);
+    const long eb = std::clamp(row_last_[static_cast<std::size_t>(y)] + half_ + 1, ea, vb);
+    double* blur = s.row_blur.data() + lattice_.index(va, y);
+    std::fill(blur, blur + (ea - va), 0.0);
+    std::fill(blur + (eb - va), blur + (vb - va), 0.0);
+    if (eb > ea)
+      accumulate_rows(s.cell_psi.data() + lattice_.index(ea - half_, y), 1, weights_.data(), 2 * half_ + 1,
+                      blur + (ea - va), static_cast<std::size_t>(eb - ea));
   }
   if (!shared) {
-    for (long x = 0; x < len; ++x)
-      if (s.row_stamp[key0 + static_cast<std::size_t>(x)] != s.epoch) column_blur(xa + x, y, y, s);
+    // column_blur leaves empty rows alone (column_rows), but the dense rows' y-blurs read every row.
+    for (long x = 0; x < len; ++x) {
+      const std::size_t key = key0 + static_cast<std::size_t>(x);
+      if (s.row_stamp[key] == s.epoch) continue;
+      const long xn = xa + x;
+      if (row_empty(y, xn - half_, xn + half_)) {
+        s.row_stamp[key] = s.epoch;
+        s.row_blur[key] = 0.0;
+        s.row_ref[key] = block_row_ref(xn, by, s);
+      } else {
+        column_blur(xn, y, y, s);
+      }
+    }
     return;
   }
   const double* bref = s.block_ref.data() + by * nbx_;
@@ -904,6 +931,8 @@ void LatticeKernelMixture::column_rows(long xn, long ylo, long yhi, Scratch& s) 
   // The x-blurs at (xn, ylo .. yhi), each over the <= 3 blocks of its row that xn's window meets,
   // relative to the best of their references (row_ref), cached with row_ref per (xn, y): a value
   // depends on nothing else. The rows of one block row share their blocks: looked up once per block row.
+  // Rows whose window holds no pair (row_empty) are left alone: their x-blur is +0, which the y-sums
+  // of scattered nodes skip (scattered_values, window_sum) and row_span writes for its own.
   const long lo = std::max(0L, xn - half_), hi = std::min(lattice_.nx - 1, xn + half_);
   const long bxa = lo / block_, bxb = hi / block_;
   for (long by = ylo / block_; by <= yhi / block_; ++by) {
@@ -923,7 +952,7 @@ void LatticeKernelMixture::column_rows(long xn, long ylo, long yhi, Scratch& s) 
       long pend[kMaxRows + 1];
       long np = 0;
       for (long y = y0; y <= y1; ++y)
-        if (s.row_stamp[lattice_.index(xn, y)] != s.epoch) pend[np++] = y;
+        if (!row_empty(y, lo, hi) && s.row_stamp[lattice_.index(xn, y)] != s.epoch) pend[np++] = y;
       const double* w = weights_.data() + (lo - xn + half_);
       long k = 0;
       for (; k + 4 <= np; k += 4) {
@@ -948,7 +977,7 @@ void LatticeKernelMixture::column_rows(long xn, long ylo, long yhi, Scratch& s) 
     }
     for (long y = y0; y <= y1; ++y) {
       const std::size_t key = lattice_.index(xn, y);
-      if (s.row_stamp[key] == s.epoch) continue;
+      if (row_empty(y, lo, hi) || s.row_stamp[key] == s.epoch) continue;
       double acc = 0.0;
       if (shared) {
         acc = window_dot(y, xn, lo, hi, s);
@@ -968,14 +997,21 @@ void LatticeKernelMixture::column_rows(long xn, long ylo, long yhi, Scratch& s) 
   }
 }
 
+double LatticeKernelMixture::block_row_ref(long xn, long by, const Scratch& s) const {
+  const long bxa = std::max(0L, xn - half_) / block_, bxb = std::min(lattice_.nx - 1, xn + half_) / block_;
+  const double* ref = s.block_ref.data() + by * nbx_;
+  double r = ref[bxa];
+  for (long bx = bxa + 1; bx <= bxb; ++bx) r = std::min(r, ref[bx]);
+  return r;
+}
+
 bool LatticeKernelMixture::shared_window(long xn, long ylo, long yhi, bool& any, const Scratch& s) const {
-  // A row's reference depends on its block row only (the blocks its window meets): one per block row.
-  const auto nx = static_cast<std::size_t>(lattice_.nx);
-  const double* rr = s.row_ref.data() + lattice_.index(xn, ylo);
+  // A row's reference depends on its block row only (the blocks its window meets): one per block row,
+  // from the blocks (an empty row's row_ref is not written).
   bool common = true;
   any = false;
   for (long by = ylo / block_; by <= yhi / block_; ++by) {
-    const double r = rr[static_cast<std::size_t>(std::max(ylo, by * block_) - ylo) * nx];
+    const double r = block_row_ref(xn, by, s);
     common = common && (r == kCommonRef || r == kInf);
     any = any || r == kCommonRef;
   }
@@ -991,33 +1027,36 @@ double LatticeKernelMixture::window_sum(long xn, long yn, double& R, const Scrat
   // Every window row against kCommonRef or empty (+inf, its x-blur 0), the common case: their
   // rescaling factors are 1 and 0, so the sum is the weighted x-blurs in row order, the general
   // loop's sum bit for bit (w 1 v = w v, and an empty row adds w 0 = +0), without its min chain.
+  // Empty rows (x-blur +0, w 0 = +0) are skipped: the same sums.
+  const long lo = std::max(0L, xn - half_), hi = std::min(lattice_.nx - 1, xn + half_);
   bool any = false;
   if (shared_window(xn, ylo, yhi, any, s)) {
     if (any) {
       R = kCommonRef;
       const double* w = weights_.data() + (ylo - yn + half_);
-      for (std::size_t i = 0; i <= static_cast<std::size_t>(yhi - ylo); ++i) num += w[i] * rb[i * nx];
+      for (std::size_t i = 0; i <= static_cast<std::size_t>(yhi - ylo); ++i)
+        if (!row_empty(ylo + static_cast<long>(i), lo, hi)) num += w[i] * rb[i * nx];
     }
     return num;
   }
   // Rows of one block row share their reference: rescale once per block row (<= 3), not per row.
-  double vals[2 * kMaxRows + 1], refs[2 * kMaxRows + 1];
-  for (long y = ylo; y <= yhi; ++y) {
-    const std::size_t key = lattice_.index(xn, y);
-    vals[y - ylo] = s.row_blur[key];
-    refs[y - ylo] = s.row_ref[key];
-    R = std::min(R, refs[y - ylo]);
+  double brefs[3];
+  const long bya = ylo / block_;
+  for (long by = bya; by <= yhi / block_; ++by) {
+    brefs[by - bya] = block_row_ref(xn, by, s);
+    R = std::min(R, brefs[by - bya]);
   }
   if (R < kInf) {
     double g = 0.0, gref = kNegInf;
     for (long y = ylo; y <= yhi; ++y) {
-      const double r = refs[y - ylo];
+      if (row_empty(y, lo, hi)) continue;
+      const double r = brefs[y / block_ - bya];
       if (r != gref) {
         const double e = r - R;
         g = e < kMaxExponent ? (e == 0.0 ? 1.0 : std::exp(-e)) : 0.0;
         gref = r;
       }
-      num += weights_[static_cast<std::size_t>(y - yn + half_)] * g * vals[y - ylo];
+      num += weights_[static_cast<std::size_t>(y - yn + half_)] * g * s.row_blur[lattice_.index(xn, y)];
     }
   }
   return num;
@@ -1068,12 +1107,15 @@ void LatticeKernelMixture::scattered_values(const std::uint32_t* nodes, std::siz
       const double* r3 = s.row_blur.data() + lattice_.index(xs[3], ys[3] - half_);
       const double* w = weights_.data();
       double n0 = 0.0, n1 = 0.0, n2 = 0.0, n3 = 0.0;
+      // Empty rows (their x-blurs +0, not written: see column_rows) skipped, each node's own.
+      const long lo[4] = {xs[0] - half_, xs[1] - half_, xs[2] - half_, xs[3] - half_};
       for (std::size_t i = 0; i <= static_cast<std::size_t>(2 * half_); ++i) {
         const std::size_t o = i * nx;
-        n0 += w[i] * r0[o];
-        n1 += w[i] * r1[o];
-        n2 += w[i] * r2[o];
-        n3 += w[i] * r3[o];
+        const long d = static_cast<long>(i) - half_;
+        if (!row_empty(ys[0] + d, lo[0], lo[0] + 2 * half_)) n0 += w[i] * r0[o];
+        if (!row_empty(ys[1] + d, lo[1], lo[1] + 2 * half_)) n1 += w[i] * r1[o];
+        if (!row_empty(ys[2] + d, lo[2], lo[2] + 2 * half_)) n2 += w[i] * r2[o];
+        if (!row_empty(ys[3] + d, lo[3], lo[3] + 2 * half_)) n3 += w[i] * r3[o];
       }
       const double nums[4] = {n0, n1, n2, n3};
       for (std::size_t j = 0; j < 4; ++j) out[q0 + j] = node_finish(xs[j], ys[j], nums[j], kCommonRef, s);

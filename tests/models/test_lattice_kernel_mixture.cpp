@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <bit>
 #include <cmath>
 #include <initializer_list>
@@ -301,6 +302,52 @@ TEST(LatticeKernelMixture, ScatteredNodesTogetherEqualTheNodesAskedForOneByOneBi
   EXPECT_GT(compared, 5000);
   EXPECT_GT(edge, 100);
   EXPECT_GT(finite, compared / 2);
+}
+
+TEST(LatticeKernelMixture, RowsWithoutPairsAddNothingWhicheverPathSkipsThem) {
+  // Swipes 0.3 in apart: most lattice rows hold no pair, so most window rows are skipped (no x-blur,
+  // no y-term). Scattered nodes, alone or together, and a box of runs must still give the rounded
+  // brute-force sum, and the same values bit for bit however they are asked for.
+  const Fixture f = make(48, 0.02, 0.001, 0.3);
+  const LatticeKernelMixture mix(ExactKernelMixture(f.map, f.ch, {}, f.p), f.lat);
+  std::vector<char> holds(static_cast<std::size_t>(f.lat.ny), 0);
+  for (Eigen::Index r = 0; r < static_cast<Eigen::Index>(f.map->size()); ++r)
+    holds[static_cast<std::size_t>(rounded_node(f, r).second)] = 1;
+  const long empty = std::count(holds.begin(), holds.end(), 0);
+  ASSERT_GT(empty, f.lat.ny / 2) << "the fixture must leave most rows empty";
+  ASSERT_LT(empty, f.lat.ny);
+  auto all = mix.make_scratch(), one = mix.make_scratch();
+  const std::vector<std::uint32_t> nodes = node_grid(f.lat, 5, 3);
+  const long nx = f.lat.nx, y0 = f.lat.ny / 2 - 3;
+  std::vector<std::uint32_t> box;  // six rows of runs, then the scattered nodes, in one call
+  for (long y = y0; y < y0 + 6; ++y)
+    for (long x = 0; x < nx; ++x) box.push_back(static_cast<std::uint32_t>(f.lat.index(x, y)));
+  Rng rng(11);
+  int compared = 0, brute = 0;
+  for (Point2 at : {testing::true_state(), Point2{1.4, 0.6}}) {
+    const std::vector<double> z = measurement_at(f, at, rng);
+    const std::vector<double> out = values_together(mix, z, nodes, all);
+    for (std::size_t k = 0; k < nodes.size(); ++k) {
+      const auto [xn, yn] = column_row(f.lat, nodes[k]);
+      const double v = value_alone(mix, z, nodes[k], one);
+      ASSERT_EQ(std::bit_cast<std::uint64_t>(out[k]), std::bit_cast<std::uint64_t>(v)) << "node " << xn << ", " << yn;
+      ++compared;
+      const double ref = brute_rounded(f, xn, yn, z);
+      if (!std::isfinite(ref)) continue;
+      EXPECT_NEAR(v, ref, 1e-5 * std::max(1.0, std::abs(ref))) << "node " << xn << ", " << yn;
+      ++brute;
+    }
+    const std::vector<double> rows = values_together(mix, z, box, all);
+    for (std::size_t k = 0; k < box.size(); ++k) {
+      const auto [xn, yn] = column_row(f.lat, box[k]);
+      const double ref = brute_rounded(f, xn, yn, z);
+      if (std::isfinite(ref)) {
+        EXPECT_NEAR(rows[k], ref, 1e-5 * std::max(1.0, std::abs(ref))) << "box node " << xn << ", " << yn;
+      }
+    }
+  }
+  EXPECT_GT(compared, 1000);
+  EXPECT_GT(brute, compared / 2);
 }
 
 TEST(LatticeKernelMixture, NodesWithoutPairsInTheirWindowTakeTheExactMixtureBitForBit) {

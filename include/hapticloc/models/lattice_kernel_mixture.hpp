@@ -102,6 +102,7 @@ class LatticeKernelMixture {
   void column_rows(long xn, long ylo, long yhi, Scratch& s) const;
   void row_span(long y, long xa, long len, Scratch& s) const;
   double window_dot(long y, long xn, long lo, long hi, const Scratch& s) const;
+  double block_row_ref(long xn, long by, const Scratch& s) const;
   bool shared_window(long xn, long ylo, long yhi, bool& any, const Scratch& s) const;
   double window_sum(long xn, long yn, double& R, const Scratch& s) const;
   double node_finish(long xn, long yn, double num, double R, Scratch& s) const;
@@ -132,6 +133,13 @@ class LatticeKernelMixture {
   std::vector<std::uint32_t> pair_node_;  // per pair (block order): its node
   std::vector<std::uint32_t> pair_member_;  // per pair (block order): position in exact_
   std::vector<std::uint32_t> pair_x_, pair_y_;  // per pair (block order): its node's column and row
+  // Per lattice row: the first and last column holding pairs (nx and -1 if none). A window row
+  // [lo, hi] outside them holds only empty cells (exactly 0): its x-blur is +0 without the dot.
+  std::vector<long> row_first_, row_last_;
+  bool row_empty(long y, long lo, long hi) const {
+    const auto r = static_cast<std::size_t>(y);
+    return hi < row_first_[r] || lo > row_last_[r];
+  }
   // Each block's nodes that hold pairs, grouped by their pair count L (compute_block's sums, one
   // loop of fixed trip count per group): group g lists run_node_/run_start_[group_first_[g] ..
   // group_first_[g + 1]), node and first pair (from the block's first) of a run of group_len_[g]
