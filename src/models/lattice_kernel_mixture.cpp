@@ -716,7 +716,7 @@ LatticeKernelMixture::Scratch LatticeKernelMixture::make_scratch() const {
   s.block_ref.assign(static_cast<std::size_t>(nbx_ * nby_), kInf);
   s.block_stamp.assign(static_cast<std::size_t>(nbx_ * nby_), 0);
   s.row_blur.assign(lattice_.nodes(), 0.0);
-  s.row_ref.assign(lattice_.nodes(), kInf);
+  s.col_ref.assign(static_cast<std::size_t>(nby_ * lattice_.nx), kInf);
   s.run_acc.assign(kBand * 3 * static_cast<std::size_t>(lattice_.nx), 0.0);
   s.run_num.assign(static_cast<std::size_t>(lattice_.nx), 0.0);
   s.run_ref.assign(static_cast<std::size_t>(lattice_.nx), 0.0);
@@ -850,7 +850,7 @@ void LatticeKernelMixture::row_span(long y, long xa, long len, Scratch& s) const
       if (row_empty(y, xn - half_, xn + half_)) {
         s.row_stamp[key] = s.epoch;
         s.row_blur[key] = 0.0;
-        s.row_ref[key] = block_row_ref(xn, by, s);
+        s.col_ref[col_key(xn, by)] = block_row_ref(xn, by, s);
       } else {
         column_blur(xn, y, y, s);
       }
@@ -872,7 +872,7 @@ void LatticeKernelMixture::row_span(long y, long xa, long len, Scratch& s) const
     const long e = std::min({vb, (bl + 1) * block_ + half_, (bh + 1) * block_ - half_});
     const std::size_t k = key0 + static_cast<std::size_t>(xn - xa), n = static_cast<std::size_t>(e - xn);
     std::fill_n(s.row_stamp.data() + k, n, s.epoch);
-    std::fill_n(s.row_ref.data() + k, n, window_ref(bl, bh));
+    std::fill_n(s.col_ref.data() + col_key(xn, by), n, window_ref(bl, bh));
     xn = e;
   }
   // The others (all of a short span; a long one's nodes near the row's ends) one by one, their x-blurs
@@ -898,7 +898,7 @@ void LatticeKernelMixture::row_span(long y, long xa, long len, Scratch& s) const
       const double ref = window_ref(bl, bh);
       s.row_stamp[key] = s.epoch;
       s.row_blur[key] = ref == kCommonRef ? window_dot(y, xn, l, h, s) : 0.0;
-      s.row_ref[key] = ref;
+      s.col_ref[col_key(xn, by)] = ref;
     }
   };
   one_by_one(xa, va);
@@ -929,8 +929,9 @@ void LatticeKernelMixture::column_blur(long xn, long ylo, long yhi, Scratch& s) 
 
 void LatticeKernelMixture::column_rows(long xn, long ylo, long yhi, Scratch& s) const {
   // The x-blurs at (xn, ylo .. yhi), each over the <= 3 blocks of its row that xn's window meets,
-  // relative to the best of their references (row_ref), cached with row_ref per (xn, y): a value
-  // depends on nothing else. The rows of one block row share their blocks: looked up once per block row.
+  // relative to the best of their references (row_ref), cached per (xn, y) and the reference per (xn,
+  // block row) in col_ref: a value depends on nothing else. The rows of one block row share their
+  // blocks: looked up once per block row.
   // Rows whose window holds no pair (row_empty) are left alone: their x-blur is +0, which the y-sums
   // of scattered nodes skip (scattered_values, window_sum) and row_span writes for its own.
   const long lo = std::max(0L, xn - half_), hi = std::min(lattice_.nx - 1, xn + half_);
@@ -945,6 +946,7 @@ void LatticeKernelMixture::column_rows(long xn, long ylo, long yhi, Scratch& s) 
       row_ref = std::min(row_ref, s.block_ref[b]);
     }
     // Every block of the window against kCommonRef or empty (its cells cleared): one dot.
+    s.col_ref[col_key(xn, by)] = row_ref;
     bool shared = row_ref == kCommonRef;
     for (long bx = bxa; bx <= bxb; ++bx) shared = shared && (ref[bx - bxa] == kCommonRef || ref[bx - bxa] == kInf);
     const long y0 = std::max(ylo, by * block_), y1 = std::min(yhi, by * block_ + block_ - 1);
@@ -964,14 +966,12 @@ void LatticeKernelMixture::column_rows(long xn, long ylo, long yhi, Scratch& s) 
           const std::size_t key = lattice_.index(xn, pend[k + q]);
           s.row_stamp[key] = s.epoch;
           s.row_blur[key] = v[q];
-          s.row_ref[key] = row_ref;
         }
       }
       for (; k < np; ++k) {
         const std::size_t key = lattice_.index(xn, pend[k]);
         s.row_stamp[key] = s.epoch;
         s.row_blur[key] = window_dot(pend[k], xn, lo, hi, s);
-        s.row_ref[key] = row_ref;
       }
       continue;
     }
@@ -992,7 +992,6 @@ void LatticeKernelMixture::column_rows(long xn, long ylo, long yhi, Scratch& s) 
       }
       s.row_stamp[key] = s.epoch;
       s.row_blur[key] = acc;
-      s.row_ref[key] = row_ref;
     }
   }
 }
@@ -1006,12 +1005,12 @@ double LatticeKernelMixture::block_row_ref(long xn, long by, const Scratch& s) c
 }
 
 bool LatticeKernelMixture::shared_window(long xn, long ylo, long yhi, bool& any, const Scratch& s) const {
-  // A row's reference depends on its block row only (the blocks its window meets): one per block row,
-  // from the blocks (an empty row's row_ref is not written).
+  // A row's reference depends on its block row only (the blocks its window meets): col_ref, written
+  // with the column's x-blurs (column_rows, row_span) whether or not its rows are empty.
   bool common = true;
   any = false;
   for (long by = ylo / block_; by <= yhi / block_; ++by) {
-    const double r = block_row_ref(xn, by, s);
+    const double r = s.col_ref[col_key(xn, by)];
     common = common && (r == kCommonRef || r == kInf);
     any = any || r == kCommonRef;
   }
@@ -1043,7 +1042,7 @@ double LatticeKernelMixture::window_sum(long xn, long yn, double& R, const Scrat
   double brefs[3];
   const long bya = ylo / block_;
   for (long by = bya; by <= yhi / block_; ++by) {
-    brefs[by - bya] = block_row_ref(xn, by, s);
+    brefs[by - bya] = s.col_ref[col_key(xn, by)];
     R = std::min(R, brefs[by - bya]);
   }
   if (R < kInf) {
@@ -1230,7 +1229,7 @@ void LatticeKernelMixture::run_values(long xa, long yn, long len, const double* 
   const long nb = byb - bya + 1;
   const double* rr[3];
   for (long b = 0; b < 3; ++b)  // a missing third block row: +inf references (in ref, filled below)
-    rr[b] = b < nb ? s.row_ref.data() + lattice_.index(xa, std::max(ylo, (bya + b) * block_)) : ref;
+    rr[b] = b < nb ? s.col_ref.data() + col_key(xa, bya + b) : ref;
   if (nb < 3) std::fill_n(ref, L, kInf);
   const bool shared = len >= kMinCorrelateSpan &&
                       shared_reference_sums(rr[0], rr[1], rr[2], acc, acc + L, acc + 2 * L, kCommonRef,
@@ -1241,7 +1240,7 @@ void LatticeKernelMixture::run_values(long xa, long yn, long len, const double* 
     const double den = den_[lattice_.index(xn, yn)];
     double refs[3], R = kInf, sum = 0.0;
     for (long b = 0; b <= byb - bya; ++b) {
-      refs[b] = s.row_ref[lattice_.index(xn, std::max(ylo, (bya + b) * block_))];
+      refs[b] = s.col_ref[col_key(xn, bya + b)];
       R = std::min(R, refs[b]);
     }
     if (den > 0.0 && R < kInf)

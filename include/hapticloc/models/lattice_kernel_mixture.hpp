@@ -55,7 +55,8 @@ class LatticeKernelMixture {
     std::vector<double> block_ref;            // per block: the reference its cell_psi is relative to, +inf if empty
     std::vector<std::uint32_t> block_stamp;   // == epoch: block computed this call
     std::vector<double> row_blur;             // per node: the x-blur of its row (see column_blur)
-    std::vector<double> row_ref;              // per node: the reference row_blur is relative to
+    std::vector<double> col_ref;              // per block row and column (col_key): the reference of the
+                                              // x-blurs there (the least of the blocks the column's window meets)
     std::vector<double> run_acc;              // kBand x 3 x nx: per node row and block row, the y-blur of a run
     std::vector<double> run_num, run_ref;     // nx: a run's sums and their references (run_values)
     std::vector<std::uint32_t> row_stamp;
@@ -103,6 +104,7 @@ class LatticeKernelMixture {
   void row_span(long y, long xa, long len, Scratch& s) const;
   double window_dot(long y, long xn, long lo, long hi, const Scratch& s) const;
   double block_row_ref(long xn, long by, const Scratch& s) const;
+  std::size_t col_key(long xn, long by) const { return static_cast<std::size_t>(by * lattice_.nx + xn); }
   bool shared_window(long xn, long ylo, long yhi, bool& any, const Scratch& s) const;
   double window_sum(long xn, long yn, double& R, const Scratch& s) const;
   double node_finish(long xn, long yn, double num, double R, Scratch& s) const;
