@@ -842,19 +842,8 @@ void LatticeKernelMixture::row_span(long y, long xa, long len, Scratch& s) const
                       blur + (ea - va), static_cast<std::size_t>(eb - ea));
   }
   if (!shared) {
-    // column_blur leaves empty rows alone (column_rows), but the dense rows' y-blurs read every row.
-    for (long x = 0; x < len; ++x) {
-      const std::size_t key = key0 + static_cast<std::size_t>(x);
-      if (s.row_stamp[key] == s.epoch) continue;
-      const long xn = xa + x;
-      if (row_empty(y, xn - half_, xn + half_)) {
-        s.row_stamp[key] = s.epoch;
-        s.row_blur[key] = 0.0;
-        s.col_ref[col_key(xn, by)] = block_row_ref(xn, by, s);
-      } else {
-        column_blur(xn, y, y, s);
-      }
-    }
+    for (long x = 0; x < len; ++x)
+      if (s.row_stamp[key0 + static_cast<std::size_t>(x)] != s.epoch) column_blur(xa + x, y, y, s);
     return;
   }
   const double* bref = s.block_ref.data() + by * nbx_;
@@ -932,8 +921,7 @@ void LatticeKernelMixture::column_rows(long xn, long ylo, long yhi, Scratch& s) 
   // relative to the best of their references (row_ref), cached per (xn, y) and the reference per (xn,
   // block row) in col_ref: a value depends on nothing else. The rows of one block row share their
   // blocks: looked up once per block row.
-  // Rows whose window holds no pair (row_empty) are left alone: their x-blur is +0, which the y-sums
-  // of scattered nodes skip (scattered_values, window_sum) and row_span writes for its own.
+  // Rows whose window holds no pair (row_empty) get +0, the dot's value there, without the dot.
   const long lo = std::max(0L, xn - half_), hi = std::min(lattice_.nx - 1, xn + half_);
   const long bxa = lo / block_, bxb = hi / block_;
   for (long by = ylo / block_; by <= yhi / block_; ++by) {
@@ -953,8 +941,16 @@ void LatticeKernelMixture::column_rows(long xn, long ylo, long yhi, Scratch& s) 
     if (shared) {  // the rows not known yet, four dots at a time
       long pend[kMaxRows + 1];
       long np = 0;
-      for (long y = y0; y <= y1; ++y)
-        if (!row_empty(y, lo, hi) && s.row_stamp[lattice_.index(xn, y)] != s.epoch) pend[np++] = y;
+      for (long y = y0; y <= y1; ++y) {
+        const std::size_t key = lattice_.index(xn, y);
+        if (s.row_stamp[key] == s.epoch) continue;
+        if (row_empty(y, lo, hi)) {
+          s.row_stamp[key] = s.epoch;
+          s.row_blur[key] = 0.0;
+        } else {
+          pend[np++] = y;
+        }
+      }
       const double* w = weights_.data() + (lo - xn + half_);
       long k = 0;
       for (; k + 4 <= np; k += 4) {
@@ -977,11 +973,11 @@ void LatticeKernelMixture::column_rows(long xn, long ylo, long yhi, Scratch& s) 
     }
     for (long y = y0; y <= y1; ++y) {
       const std::size_t key = lattice_.index(xn, y);
-      if (row_empty(y, lo, hi) || s.row_stamp[key] == s.epoch) continue;
+      if (s.row_stamp[key] == s.epoch) continue;
       double acc = 0.0;
       if (shared) {
         acc = window_dot(y, xn, lo, hi, s);
-      } else if (row_ref < kInf) {
+      } else if (row_ref < kInf && !row_empty(y, lo, hi)) {
         for (long bx = bxa; bx <= bxb; ++bx) {
           const double e = ref[bx - bxa] - row_ref;
           if (!(e < kMaxExponent)) continue;  // empty block (+inf) or below double range
@@ -994,14 +990,6 @@ void LatticeKernelMixture::column_rows(long xn, long ylo, long yhi, Scratch& s) 
       s.row_blur[key] = acc;
     }
   }
-}
-
-double LatticeKernelMixture::block_row_ref(long xn, long by, const Scratch& s) const {
-  const long bxa = std::max(0L, xn - half_) / block_, bxb = std::min(lattice_.nx - 1, xn + half_) / block_;
-  const double* ref = s.block_ref.data() + by * nbx_;
-  double r = ref[bxa];
-  for (long bx = bxa + 1; bx <= bxb; ++bx) r = std::min(r, ref[bx]);
-  return r;
 }
 
 bool LatticeKernelMixture::shared_window(long xn, long ylo, long yhi, bool& any, const Scratch& s) const {
@@ -1026,15 +1014,13 @@ double LatticeKernelMixture::window_sum(long xn, long yn, double& R, const Scrat
   // Every window row against kCommonRef or empty (+inf, its x-blur 0), the common case: their
   // rescaling factors are 1 and 0, so the sum is the weighted x-blurs in row order, the general
   // loop's sum bit for bit (w 1 v = w v, and an empty row adds w 0 = +0), without its min chain.
-  // Empty rows (x-blur +0, w 0 = +0) are skipped: the same sums.
-  const long lo = std::max(0L, xn - half_), hi = std::min(lattice_.nx - 1, xn + half_);
   bool any = false;
   if (shared_window(xn, ylo, yhi, any, s)) {
     if (any) {
       R = kCommonRef;
       const double* w = weights_.data() + (ylo - yn + half_);
       for (std::size_t i = 0; i <= static_cast<std::size_t>(yhi - ylo); ++i)
-        if (!row_empty(ylo + static_cast<long>(i), lo, hi)) num += w[i] * rb[i * nx];
+        num += w[i] * rb[i * nx];
     }
     return num;
   }
@@ -1048,7 +1034,6 @@ double LatticeKernelMixture::window_sum(long xn, long yn, double& R, const Scrat
   if (R < kInf) {
     double g = 0.0, gref = kNegInf;
     for (long y = ylo; y <= yhi; ++y) {
-      if (row_empty(y, lo, hi)) continue;
       const double r = brefs[y / block_ - bya];
       if (r != gref) {
         const double e = r - R;
@@ -1106,15 +1091,12 @@ void LatticeKernelMixture::scattered_values(const std::uint32_t* nodes, std::siz
       const double* r3 = s.row_blur.data() + lattice_.index(xs[3], ys[3] - half_);
       const double* w = weights_.data();
       double n0 = 0.0, n1 = 0.0, n2 = 0.0, n3 = 0.0;
-      // Empty rows (their x-blurs +0, not written: see column_rows) skipped, each node's own.
-      const long lo[4] = {xs[0] - half_, xs[1] - half_, xs[2] - half_, xs[3] - half_};
       for (std::size_t i = 0; i <= static_cast<std::size_t>(2 * half_); ++i) {
         const std::size_t o = i * nx;
-        const long d = static_cast<long>(i) - half_;
-        if (!row_empty(ys[0] + d, lo[0], lo[0] + 2 * half_)) n0 += w[i] * r0[o];
-        if (!row_empty(ys[1] + d, lo[1], lo[1] + 2 * half_)) n1 += w[i] * r1[o];
-        if (!row_empty(ys[2] + d, lo[2], lo[2] + 2 * half_)) n2 += w[i] * r2[o];
-        if (!row_empty(ys[3] + d, lo[3], lo[3] + 2 * half_)) n3 += w[i] * r3[o];
+        n0 += w[i] * r0[o];
+        n1 += w[i] * r1[o];
+        n2 += w[i] * r2[o];
+        n3 += w[i] * r3[o];
       }
       const double nums[4] = {n0, n1, n2, n3};
       for (std::size_t j = 0; j < 4; ++j) out[q0 + j] = node_finish(xs[j], ys[j], nums[j], kCommonRef, s);

@@ -103,7 +103,6 @@ class LatticeKernelMixture {
   void column_rows(long xn, long ylo, long yhi, Scratch& s) const;
   void row_span(long y, long xa, long len, Scratch& s) const;
   double window_dot(long y, long xn, long lo, long hi, const Scratch& s) const;
-  double block_row_ref(long xn, long by, const Scratch& s) const;
   std::size_t col_key(long xn, long by) const { return static_cast<std::size_t>(by * lattice_.nx + xn); }
   bool shared_window(long xn, long ylo, long yhi, bool& any, const Scratch& s) const;
   double window_sum(long xn, long yn, double& R, const Scratch& s) const;
