@@ -304,10 +304,11 @@ TEST(LatticeKernelMixture, ScatteredNodesTogetherEqualTheNodesAskedForOneByOneBi
   EXPECT_GT(finite, compared / 2);
 }
 
-TEST(LatticeKernelMixture, RowsWithoutPairsAddNothingWhicheverPathSkipsThem) {
-  // Swipes 0.3 in apart: most lattice rows hold no pair, so most window rows are skipped (no x-blur,
-  // no y-term). Scattered nodes, alone or together, and a box of runs must still give the rounded
-  // brute-force sum, and the same values bit for bit however they are asked for.
+TEST(LatticeKernelMixture, RowsWithoutPairsAddNothingWhicheverPathSkipsTheirDots) {
+  // Swipes 0.3 in apart: most lattice rows hold no pair, so most window rows take +0 without their
+  // x-blur's dot (column_rows, window_dot) or lanes (row_span). Scattered nodes, alone or together,
+  // and a box of runs must still give the rounded brute-force sum, and the same values bit for bit
+  // however they are asked for.
   const Fixture f = make(48, 0.02, 0.001, 0.3);
   const LatticeKernelMixture mix(ExactKernelMixture(f.map, f.ch, {}, f.p), f.lat);
   std::vector<char> holds(static_cast<std::size_t>(f.lat.ny), 0);
