@@ -320,7 +320,7 @@ TEST(LatticeKernelMixture, RowsWithoutPairsAddNothingWhicheverPathSkipsTheirDots
   auto all = mix.make_scratch(), one = mix.make_scratch();
   const std::vector<std::uint32_t> nodes = node_grid(f.lat, 5, 3);
   const long nx = f.lat.nx, y0 = f.lat.ny / 2 - 3;
-  std::vector<std::uint32_t> box;  // six rows of runs, then the scattered nodes, in one call
+  std::vector<std::uint32_t> box;  // six whole rows: runs (row_band, row_span's lanes)
   for (long y = y0; y < y0 + 6; ++y)
     for (long x = 0; x < nx; ++x) box.push_back(static_cast<std::uint32_t>(f.lat.index(x, y)));
   Rng rng(11);
