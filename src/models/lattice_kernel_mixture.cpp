@@ -933,8 +933,8 @@ void LatticeKernelMixture::column_rows(long xn, long ylo, long yhi, Scratch& s) 
       ref[bx - bxa] = s.block_ref[b];
       row_ref = std::min(row_ref, s.block_ref[b]);
     }
-    // Every block of the window against kCommonRef or empty (its cells cleared): one dot.
     s.col_ref[col_key(xn, by)] = row_ref;
+    // Every block of the window against kCommonRef or empty (its cells cleared): one dot.
     bool shared = row_ref == kCommonRef;
     for (long bx = bxa; bx <= bxb; ++bx) shared = shared && (ref[bx - bxa] == kCommonRef || ref[bx - bxa] == kInf);
     const long y0 = std::max(ylo, by * block_), y1 = std::min(yhi, by * block_ + block_ - 1);
@@ -974,10 +974,8 @@ void LatticeKernelMixture::column_rows(long xn, long ylo, long yhi, Scratch& s) 
     for (long y = y0; y <= y1; ++y) {
       const std::size_t key = lattice_.index(xn, y);
       if (s.row_stamp[key] == s.epoch) continue;
-      double acc = 0.0;
-      if (shared) {
-        acc = window_dot(y, xn, lo, hi, s);
-      } else if (row_ref < kInf && !row_empty(y, lo, hi)) {
+      double acc = 0.0;  // the blocks' references differ (the shared case continued above)
+      if (row_ref < kInf && !row_empty(y, lo, hi)) {
         for (long bx = bxa; bx <= bxb; ++bx) {
           const double e = ref[bx - bxa] - row_ref;
           if (!(e < kMaxExponent)) continue;  // empty block (+inf) or below double range
