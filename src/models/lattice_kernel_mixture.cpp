@@ -253,19 +253,20 @@ void accumulate_rows(const double* rb, std::size_t stride, const double* w, long
 }
 
 // The y-blurs of R node rows at once over one block row's window rows: acc[j][x] = sum over r < rows
-// of w[j][r] rb[r * stride + x], each x's terms in order r = 0, 1, ... and the first assigned, as
+// of w[j][r] rp[r][x], each x's terms in order r = 0, 1, ... and the first assigned, as
 // accumulate_rows. w[j] is zero at the rows outside output j's window (padded weights): 0 v = +0 for
 // the finite v >= 0 here, and +0 + t = t, t + 0 = t, so each sum is accumulate_rows' over output j's
 // own rows, bit for bit, while each window row is loaded once for the R outputs, not R times (the
-// y-blur reads its rows from L2: its loads, not its multiply-adds, bound it).
+// y-blur reads its rows from L2: its loads, not its multiply-adds, bound it). The rows are pointers:
+// row_band leaves out the rows whose x-blurs are all +0 (the same sums, for the same reason).
 template <class V, int N, int R>
-[[gnu::always_inline]] inline std::size_t band_chunks(const double* rb, std::size_t stride, const double* const* w,
-                                                      long rows, double* const* acc, std::size_t x0, std::size_t len) {
+[[gnu::always_inline]] inline std::size_t band_chunks(const double* const* rp, const double* const* w, long rows,
+                                                      double* const* acc, std::size_t x0, std::size_t len) {
   constexpr std::size_t kLanes = sizeof(V) / sizeof(double), kChunk = N * kLanes;
   for (; x0 + kChunk <= len; x0 += kChunk) {
     V a[R][N];
-    const double* p = rb + x0;
     {
+      const double* p = rp[0] + x0;
       V v[N];
 #pragma GCC unroll 16
       for (int k = 0; k < N; ++k) std::memcpy(&v[k], p + k * kLanes, sizeof v[k]);
@@ -273,9 +274,9 @@ template <class V, int N, int R>
       for (int j = 0; j < R; ++j)
 #pragma GCC unroll 16
         for (int k = 0; k < N; ++k) a[j][k] = w[j][0] * v[k];
-      p += stride;
     }
-    for (long r = 1; r < rows; ++r, p += stride) {
+    for (long r = 1; r < rows; ++r) {
+      const double* p = rp[r] + x0;
       V v[N];
 #pragma GCC unroll 16
       for (int k = 0; k < N; ++k) std::memcpy(&v[k], p + k * kLanes, sizeof v[k]);
@@ -295,39 +296,46 @@ template <class V, int N, int R>
 }
 
 template <class V, int N, int R>
-[[gnu::always_inline]] inline void band_all(const double* rb, std::size_t stride, const double* const* w, long rows,
+[[gnu::always_inline]] inline void band_all(const double* const* rp, const double* const* w, long rows,
                                             double* const* acc, std::size_t len) {
-  std::size_t x0 = band_chunks<V, N, R>(rb, stride, w, rows, acc, 0, len);
-  x0 = band_chunks<v4d_acc, 1, R>(rb, stride, w, rows, acc, x0, len);
-  for (int j = 0; j < R; ++j) accumulate_tail(rb, stride, w[j], rows, acc[j], x0, len);
+  std::size_t x0 = band_chunks<V, N, R>(rp, w, rows, acc, 0, len);
+  x0 = band_chunks<v4d_acc, 1, R>(rp, w, rows, acc, x0, len);
+  for (int j = 0; j < R; ++j) {  // the scalar tail, in the same order
+    for (std::size_t x = x0; x < len; ++x) acc[j][x] = w[j][0] * rp[0][x];
+    for (long r = 1; r < rows; ++r)
+      for (std::size_t x = x0; x < len; ++x) acc[j][x] += w[j][r] * rp[r][x];
+  }
 }
 
 template <class V, int N>
-[[gnu::always_inline]] inline void band_outputs(const double* rb, std::size_t stride, const double* const* w,
-                                                long rows, double* const* acc, int outputs, std::size_t len) {
+[[gnu::always_inline]] inline void band_outputs(const double* const* rp, const double* const* w, long rows,
+                                                double* const* acc, int outputs, std::size_t len) {
+  if (rows < 1) {  // every row left out: each sum is +0
+    for (int j = 0; j < outputs; ++j) std::fill_n(acc[j], len, 0.0);
+    return;
+  }
   switch (outputs) {
-    case 4: band_all<V, N, 4>(rb, stride, w, rows, acc, len); break;
-    case 3: band_all<V, N, 3>(rb, stride, w, rows, acc, len); break;
-    case 2: band_all<V, N, 2>(rb, stride, w, rows, acc, len); break;
-    default: band_all<V, 4 * N, 1>(rb, stride, w, rows, acc, len); break;  // one row: more chains in flight
+    case 4: band_all<V, N, 4>(rp, w, rows, acc, len); break;
+    case 3: band_all<V, N, 3>(rp, w, rows, acc, len); break;
+    case 2: band_all<V, N, 2>(rp, w, rows, acc, len); break;
+    default: band_all<V, 4 * N, 1>(rp, w, rows, acc, len); break;  // one row: more chains in flight
   }
 }
 
 #if HAPTICLOC_HAS_SIMD_CLONES
 [[gnu::target("arch=x86-64-v4"), gnu::optimize("fp-contract=off")]] void accumulate_band(
-    const double* rb, std::size_t stride, const double* const* w, long rows, double* const* acc, int outputs,
-    std::size_t len) {
-  band_outputs<v8d_acc, 2>(rb, stride, w, rows, acc, outputs, len);
+    const double* const* rp, const double* const* w, long rows, double* const* acc, int outputs, std::size_t len) {
+  band_outputs<v8d_acc, 2>(rp, w, rows, acc, outputs, len);
 }
-[[gnu::target("avx2")]] void accumulate_band(const double* rb, std::size_t stride, const double* const* w, long rows,
+[[gnu::target("avx2")]] void accumulate_band(const double* const* rp, const double* const* w, long rows,
                                              double* const* acc, int outputs, std::size_t len) {
-  band_outputs<v4d_acc, 2>(rb, stride, w, rows, acc, outputs, len);
+  band_outputs<v4d_acc, 2>(rp, w, rows, acc, outputs, len);
 }
 [[gnu::target("default")]]
 #endif
-void accumulate_band(const double* rb, std::size_t stride, const double* const* w, long rows, double* const* acc,
-                     int outputs, std::size_t len) {
-  band_outputs<v4d_acc, 2>(rb, stride, w, rows, acc, outputs, len);
+void accumulate_band(const double* const* rp, const double* const* w, long rows, double* const* acc, int outputs,
+                     std::size_t len) {
+  band_outputs<v4d_acc, 2>(rp, w, rows, acc, outputs, len);
 }
 
 // run_values' values from its sums: out[x] = log_norm - ref[x] + out[x] - log_den[x] (out: log num;
@@ -460,6 +468,13 @@ void relative_psi(const float* dz2, float* tmp, double* psi, std::size_t len, fl
   psi_exponents(dz2, ref, tmp, len);
   exp_inplace(tmp, len);
   eighth_powers(tmp, psi, len);
+}
+
+// The least of the references bref[bl .. bh] (the blocks that a node's window meets in one block row).
+inline double least_ref(const double* bref, long bl, long bh) {
+  double ref = bref[bl];
+  for (long bx = bl + 1; bx <= bh; ++bx) ref = std::min(ref, bref[bx]);
+  return ref;
 }
 
 // cell[nd[i]] = (psi[st[i]] + ... + psi[st[i] + L - 1]) * scale for i < m: the runs of L pairs of
@@ -811,18 +826,40 @@ double LatticeKernelMixture::window_dot(long y, long xn, long lo, long hi, const
   return dot(weights_.data() + (lo - xn + half_), s.cell_psi.data() + lattice_.index(lo, y), hi - lo + 1);
 }
 
-void LatticeKernelMixture::row_span(long y, long xa, long len, Scratch& s) const {
-  // column_blur at (xa .. xa + len - 1, y), the blocks that the span's windows meet made sure of
-  // once. Where all of them store psi against kCommonRef or are empty (the common case) each x-blur is
-  // column_blur's shared dot without its per-node block lookups: the same values, bit for bit.
-  const long lo = std::max(0L, xa - half_), hi = std::min(lattice_.nx - 1, xa + len - 1 + half_);
-  const long by = y / block_;
+bool LatticeKernelMixture::span_blocks(long by, long lo, long hi, Scratch& s) const {
+  // The blocks of block row `by` that the window columns lo .. hi meet, made sure of; whether all of
+  // them store psi against kCommonRef or are empty.
   bool shared = true;
   for (long bx = lo / block_; bx <= hi / block_; ++bx) {
     const auto b = static_cast<std::size_t>(by * nbx_ + bx);
     if (s.block_stamp[b] != s.epoch) compute_block(b, s);
     shared = shared && (s.block_ref[b] == kCommonRef || s.block_ref[b] == kInf);
   }
+  return shared;
+}
+
+void LatticeKernelMixture::span_refs(long by, long xa, long len, Scratch& s) const {
+  // col_ref at the columns xa .. xa + len - 1 of block row `by` (its blocks made sure of): per
+  // stretch of columns whose windows [l, h] meet the same blocks, filled at once.
+  const double* bref = s.block_ref.data() + by * nbx_;
+  const long nx = lattice_.nx;
+  for (long xn = xa; xn < xa + len;) {
+    const long bl = std::max(0L, xn - half_) / block_, bh = std::min(nx - 1, xn + half_) / block_;
+    // The next column whose window starts in the next block, or ends there (h not clipped at nx - 1).
+    long e = std::min(xa + len, (bl + 1) * block_ + half_);
+    if (xn + half_ < nx - 1) e = std::min(e, (bh + 1) * block_ - half_);
+    std::fill_n(s.col_ref.data() + col_key(xn, by), e - xn, least_ref(bref, bl, bh));
+    xn = e;
+  }
+}
+
+void LatticeKernelMixture::row_span(long y, long xa, long len, Scratch& s) const {
+  // column_blur at (xa .. xa + len - 1, y), the blocks that the span's windows meet made sure of
+  // once. Where all of them store psi against kCommonRef or are empty (the common case) each x-blur is
+  // column_blur's shared dot without its per-node block lookups: the same values, bit for bit.
+  const long lo = std::max(0L, xa - half_), hi = std::min(lattice_.nx - 1, xa + len - 1 + half_);
+  const long by = y / block_;
+  const bool shared = span_blocks(by, lo, hi, s);
   const std::size_t key0 = lattice_.index(xa, y);
   // A long shared span: the x-blurs of its nodes whose windows lie inside the row in one pass with
   // lanes over x (accumulate_rows with stride 1); the nodes near the row's ends below, as before.
@@ -847,23 +884,11 @@ void LatticeKernelMixture::row_span(long y, long xa, long len, Scratch& s) const
     return;
   }
   const double* bref = s.block_ref.data() + by * nbx_;
-  // A node's reference, as column_blur: the least of its window's blocks' (kCommonRef if one holds
-  // pairs, else +inf and its x-blur 0).
-  auto window_ref = [&](long bl, long bh) {
-    double ref = bref[bl];
-    for (long bx = bl + 1; bx <= bh; ++bx) ref = std::min(ref, bref[bx]);
-    return ref;
-  };
-  // The blurred nodes keep their lanes' sums: their stamps and references per stretch of nodes whose
-  // windows meet the same blocks (windows inside the row: l = xn - H, h = xn + H), filled at once.
-  for (long xn = va; xn < vb;) {
-    const long bl = (xn - half_) / block_, bh = (xn + half_) / block_;
-    const long e = std::min({vb, (bl + 1) * block_ + half_, (bh + 1) * block_ - half_});
-    const std::size_t k = key0 + static_cast<std::size_t>(xn - xa), n = static_cast<std::size_t>(e - xn);
-    std::fill_n(s.row_stamp.data() + k, n, s.epoch);
-    std::fill_n(s.col_ref.data() + col_key(xn, by), n, window_ref(bl, bh));
-    xn = e;
-  }
+  // The blurred nodes keep their lanes' sums, with their stamps and references (a node's, as
+  // column_blur: the least of its window's blocks', kCommonRef if one holds pairs, else +inf and its
+  // x-blur 0).
+  std::fill_n(s.row_stamp.data() + key0 + static_cast<std::size_t>(va - xa), vb - va, s.epoch);
+  span_refs(by, va, vb - va, s);
   // The others (all of a short span; a long one's nodes near the row's ends) one by one, their x-blurs
   // dots. Node xn's window [l, h] and its block columns [bl, bh] followed as xn steps right (no
   // division per node): l grows once xn > H, h while xn + H < nx.
@@ -884,7 +909,7 @@ void LatticeKernelMixture::row_span(long y, long xa, long len, Scratch& s) const
       }
       const std::size_t key = key0 + static_cast<std::size_t>(xn - xa);
       if (s.row_stamp[key] == s.epoch) continue;
-      const double ref = window_ref(bl, bh);
+      const double ref = least_ref(bref, bl, bh);
       s.row_stamp[key] = s.epoch;
       s.row_blur[key] = ref == kCommonRef ? window_dot(y, xn, l, h, s) : 0.0;
       s.col_ref[col_key(xn, by)] = ref;
@@ -1144,7 +1169,19 @@ double LatticeKernelMixture::log_space_value(long xn, long yn, Scratch& s) const
 }
 
 void LatticeKernelMixture::ensure_spans(long xa, long len, long ylo, long yhi, Scratch& s) const {
+  const long lo = std::max(0L, xa - half_), hi = std::min(lattice_.nx - 1, xa + len - 1 + half_);
+  long refs_by = -1;  // the block row whose references over the span an empty row wrote last
   for (long y = ylo; y <= yhi; ++y) {
+    if (row_empty(y, lo, hi)) {
+      // Its x-blurs over the span are +0 and row_band leaves the row out: neither written nor known.
+      // Its block row's references over the span (run_values reads them): once per block row.
+      if (y / block_ != refs_by) {
+        refs_by = y / block_;
+        span_blocks(refs_by, lo, hi, s);
+        span_refs(refs_by, xa, len, s);
+      }
+      continue;
+    }
     // Row y's x-blurs over [span_lo, span_hi) are known this call: the dense box asks for the same
     // columns at every node row, so each window row is checked once, not once per node row.
     const auto yy = static_cast<std::size_t>(y);
@@ -1178,7 +1215,8 @@ void LatticeKernelMixture::row_band(long xa, long y0, long len, long rows, doubl
   auto yhi = [&](long j) { return std::min(ny - 1, y0 + j + half_); };
   ensure_spans(xa, len, ylo(0), yhi(rows - 1), s);
   double* acc = s.run_acc.data();  // output j's block rows at acc + j 3 L
-  const auto nx = static_cast<std::size_t>(lattice_.nx);
+  const double* rp[kMaxRows + 1];    // one block row's window rows (<= block_ = H + 1)
+  double wc[kBand][kMaxRows + 1];    // and their weights, where rows are left out
   for (long by = ylo(0) / block_; by <= yhi(rows - 1) / block_; ++by) {
     long jlo = rows, jhi = -1;
     for (long j = 0; j < rows; ++j)
@@ -1191,7 +1229,18 @@ void LatticeKernelMixture::row_band(long xa, long y0, long len, long rows, doubl
       w[j - jlo] = band_weights_.data() + kBand + (u0 - (y0 + j) + half_);
       a[j - jlo] = acc + static_cast<std::size_t>(j) * 3 * L + static_cast<std::size_t>(by - ylo(j) / block_) * L;
     }
-    accumulate_band(s.row_blur.data() + lattice_.index(xa, u0), nx, w, u1 - u0 + 1, a, static_cast<int>(jhi - jlo + 1), L);
+    // The rows whose x-blurs over the run are all +0 (no pair under the run's windows) add +0 to
+    // every sum: left out, with their weights (ensure_spans did not write them).
+    long m = 0;
+    for (long u = u0; u <= u1; ++u) {
+      if (span_empty(u, xa, len)) continue;
+      rp[m] = s.row_blur.data() + lattice_.index(xa, u);
+      for (long j = 0; j <= jhi - jlo; ++j) wc[j][m] = w[j][u - u0];
+      ++m;
+    }
+    const double* wp[kBand];
+    for (long j = 0; j <= jhi - jlo; ++j) wp[j] = m == u1 - u0 + 1 ? w[j] : wc[j];
+    accumulate_band(rp, wp, m, a, static_cast<int>(jhi - jlo + 1), L);
   }
   for (long j = 0; j < rows; ++j)
     run_values(xa, y0 + j, len, acc + static_cast<std::size_t>(j) * 3 * L, out + static_cast<std::size_t>(j) * L, s);

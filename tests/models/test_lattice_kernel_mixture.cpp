@@ -76,11 +76,14 @@ std::pair<long, long> rounded_node(const Fixture& f, Eigen::Index r) {
   return {std::lround(f.map->states()(r, 0) / h) - f.lat.ix0, std::lround(f.map->states()(r, 1) / h) - f.lat.iy0};
 }
 
-double brute_rounded(const Fixture& f, long xn, long yn, const std::vector<double>& z) {
+// `in`: the map rows of the mixture's pairs, all if null.
+double brute_rounded(const Fixture& f, long xn, long yn, const std::vector<double>& z,
+                     const std::vector<char>* in = nullptr) {
   const double h = f.lat.spacing;
   const long H = static_cast<long>(std::ceil(f.p.cutoff_sigmas * std::sqrt(f.p.sigma_x) / h));
   std::vector<double> lphi, lterm;
   for (Eigen::Index r = 0; r < static_cast<Eigen::Index>(f.map->size()); ++r) {
+    if (in != nullptr && !(*in)[static_cast<std::size_t>(r)]) continue;
     const auto [i, j] = rounded_node(f, r);
     if (std::abs(i - xn) > H || std::abs(j - yn) > H) continue;
     const double dx = static_cast<double>(i - xn) * h, dy = static_cast<double>(j - yn) * h;
@@ -349,6 +352,69 @@ TEST(LatticeKernelMixture, RowsWithoutPairsAddNothingWhicheverPathSkipsTheirDots
   }
   EXPECT_GT(compared, 1000);
   EXPECT_GT(brute, compared / 2);
+}
+
+TEST(LatticeKernelMixture, RunsOverRowsWithoutPairsUnderThemReadNothingLeftFromEarlierCalls) {
+  // Pairs left of a slanted edge only (x < 0.5 + 0.3 y), swipes 0.3 in apart: under a run near the
+  // edge, some window rows hold no pair while others do, and on the right none does. row_band leaves
+  // the rows without pairs under a run out of its y-blurs without writing their x-blurs (only the
+  // references of their block rows). In one call per measurement: runs of ten rows across the edge,
+  // on the left and on the right, then scattered nodes whose windows read those rows. On a scratch
+  // that served the measurements before, every value must be the one a fresh scratch gives, bit for
+  // bit, and (near the pairs) the rounded brute-force sum; measurements near the pairs and far from
+  // all (a reference per block) alternate.
+  const Fixture f = make(49, 0.02, 0.001, 0.3);
+  std::vector<std::uint32_t> left;
+  std::vector<char> in(f.map->size(), 0);
+  long last = -1;  // the last column holding a pair
+  for (Eigen::Index r = 0; r < static_cast<Eigen::Index>(f.map->size()); ++r)
+    if (f.map->states()(r, 0) < 0.5 + 0.3 * f.map->states()(r, 1)) {
+      left.push_back(static_cast<std::uint32_t>(r));
+      in[static_cast<std::size_t>(r)] = 1;
+      last = std::max(last, rounded_node(f, r).first);
+    }
+  const LatticeKernelMixture mix(ExactKernelMixture(f.map, f.ch, left, f.p), f.lat);
+  const long nx = f.lat.nx, ny = f.lat.ny, H = mix.half_window(), xm = last + H + 3;
+  ASSERT_LT(xm + 20, nx) << "the right part must hold runs with no pair under them";
+  auto used = mix.make_scratch();
+  std::vector<std::uint32_t> nodes;
+  auto box = [&](long xa, long xb, long ya) {  // ten rows: runs of four, four and two rows (kBand = 4)
+    for (long y = ya; y < ya + 10; ++y)
+      for (long x = xa; x < xb; ++x) nodes.push_back(static_cast<std::uint32_t>(f.lat.index(x, y)));
+  };
+  for (long ya = 0; ya + 10 <= ny; ya += 17) {  // many offsets of a band's first row in its block row
+    box(xm, xm + 20, ya);
+    box(0, xm / 2, ya);
+    for (long xa = xm / 2; xa + 24 <= xm + 12; xa += 13) box(xa, xa + 24, ya);
+  }
+  const std::size_t runs = nodes.size();
+  for (const std::uint32_t q : node_grid(f.lat, 7, 3)) nodes.push_back(q);
+  Rng rng(13);
+  int compared = 0, brute = 0;
+  for (Point2 at : {testing::true_state(), Point2{0.4, 1.1}, Point2{0.2, 0.3}})
+    for (int far = 0; far < 2; ++far) {
+      std::vector<double> z = measurement_at(f, at, rng);
+      if (far == 1)
+        for (double& v : z) v += 3.0;
+      const std::vector<double> out = values_together(mix, z, nodes, used);
+      auto fresh = mix.make_scratch();
+      const std::vector<double> ref = values_together(mix, z, nodes, fresh);
+      for (std::size_t k = 0; k < nodes.size(); ++k) {
+        const auto [xn, yn] = column_row(f.lat, nodes[k]);
+        ASSERT_EQ(std::bit_cast<std::uint64_t>(out[k]), std::bit_cast<std::uint64_t>(ref[k]))
+            << (k < runs ? "run" : "scattered") << " node " << xn << ", " << yn << (far ? ", far measurement" : "");
+        ++compared;
+        // Far from all pairs, psi's floor (the header's bound) moves values by hundreds of nats.
+        if (far == 1 || (k < runs && k % 11 != 0)) continue;
+        const double b = brute_rounded(f, xn, yn, z, &in);
+        if (!std::isfinite(b)) continue;
+        EXPECT_NEAR(out[k], b, 1e-5 * std::max(1.0, std::abs(b)))
+            << (k < runs ? "run" : "scattered") << " node " << xn << ", " << yn << (far ? ", far measurement" : "");
+        ++brute;
+      }
+    }
+  EXPECT_GT(compared, 8000);
+  EXPECT_GT(brute, 1000);
 }
 
 TEST(LatticeKernelMixture, NodesWithoutPairsInTheirWindowTakeTheExactMixtureBitForBit) {

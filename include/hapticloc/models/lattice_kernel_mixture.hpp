@@ -26,6 +26,7 @@
 // best pairs outside its window) takes the same lattice sum in log space over its window's pairs
 // (log_space_value), from each pair's |z - z_i|^2, unfloored.
 // Immutable; const calls are thread-safe (scratch is passed in).
+#include <algorithm>
 #include <cstdint>
 #include <span>
 #include <vector>
@@ -104,6 +105,8 @@ class LatticeKernelMixture {
   void column_blur(long xn, long ylo, long yhi, Scratch& s) const;
   void column_rows(long xn, long ylo, long yhi, Scratch& s) const;
   void row_span(long y, long xa, long len, Scratch& s) const;
+  bool span_blocks(long by, long lo, long hi, Scratch& s) const;
+  void span_refs(long by, long xa, long len, Scratch& s) const;
   double window_dot(long y, long xn, long lo, long hi, const Scratch& s) const;
   std::size_t col_key(long xn, long by) const { return static_cast<std::size_t>(by * lattice_.nx + xn); }
   bool shared_window(long xn, long ylo, long yhi, bool& any, const Scratch& s) const;
@@ -142,6 +145,10 @@ class LatticeKernelMixture {
   bool row_empty(long y, long lo, long hi) const {
     const auto r = static_cast<std::size_t>(y);
     return hi < row_first_[r] || lo > row_last_[r];
+  }
+  // Row y under the windows of the nodes xa .. xa + len - 1 (a run of the dense box) holds no pair.
+  bool span_empty(long y, long xa, long len) const {
+    return row_empty(y, std::max(0L, xa - half_), std::min(lattice_.nx - 1, xa + len - 1 + half_));
   }
   // Each block's nodes that hold pairs, grouped by their pair count L (compute_block's sums, one
   // loop of fixed trip count per group): group g lists run_node_/run_start_[group_first_[g] ..
