@@ -853,10 +853,11 @@ void LatticeKernelMixture::span_refs(long by, long xa, long len, Scratch& s) con
   }
 }
 
-void LatticeKernelMixture::row_span(long y, long xa, long len, Scratch& s) const {
+void LatticeKernelMixture::row_span(long y, long xa, long len, bool refs_known, Scratch& s) const {
   // column_blur at (xa .. xa + len - 1, y), the blocks that the span's windows meet made sure of
   // once. Where all of them store psi against kCommonRef or are empty (the common case) each x-blur is
   // column_blur's shared dot without its per-node block lookups: the same values, bit for bit.
+  // `refs_known`: the span's references in y's block row are written this call already.
   const long lo = std::max(0L, xa - half_), hi = std::min(lattice_.nx - 1, xa + len - 1 + half_);
   const long by = y / block_;
   const bool shared = span_blocks(by, lo, hi, s);
@@ -888,7 +889,7 @@ void LatticeKernelMixture::row_span(long y, long xa, long len, Scratch& s) const
   // column_blur: the least of its window's blocks', kCommonRef if one holds pairs, else +inf and its
   // x-blur 0).
   std::fill_n(s.row_stamp.data() + key0 + static_cast<std::size_t>(va - xa), vb - va, s.epoch);
-  span_refs(by, va, vb - va, s);
+  if (!refs_known) span_refs(by, va, vb - va, s);
   // The others (all of a short span; a long one's nodes near the row's ends) one by one, their x-blurs
   // dots. Node xn's window [l, h] and its block columns [bl, bh] followed as xn steps right (no
   // division per node): l grows once xn > H, h while xn + H < nx.
@@ -1170,13 +1171,15 @@ double LatticeKernelMixture::log_space_value(long xn, long yn, Scratch& s) const
 
 void LatticeKernelMixture::ensure_spans(long xa, long len, long ylo, long yhi, Scratch& s) const {
   const long lo = std::max(0L, xa - half_), hi = std::min(lattice_.nx - 1, xa + len - 1 + half_);
-  long refs_by = -1;  // the block row whose references over the span an empty row wrote last
+  // Once a row of a block row is done here, the span's references in that block row (col_ref, which
+  // run_values reads) are written: by row_span, by the call that made the row's span known, or below.
+  long refs_by = -1;
   for (long y = ylo; y <= yhi; ++y) {
+    const bool refs = y / block_ == refs_by;
+    refs_by = y / block_;
     if (row_empty(y, lo, hi)) {
       // Its x-blurs over the span are +0 and row_band leaves the row out: neither written nor known.
-      // Its block row's references over the span (run_values reads them): once per block row.
-      if (y / block_ != refs_by) {
-        refs_by = y / block_;
+      if (!refs) {
         span_blocks(refs_by, lo, hi, s);
         span_refs(refs_by, xa, len, s);
       }
@@ -1186,7 +1189,7 @@ void LatticeKernelMixture::ensure_spans(long xa, long len, long ylo, long yhi, S
     // columns at every node row, so each window row is checked once, not once per node row.
     const auto yy = static_cast<std::size_t>(y);
     if (!(s.span_epoch[yy] == s.epoch && s.span_lo[yy] <= xa && xa + len <= s.span_hi[yy])) {
-      row_span(y, xa, len, s);
+      row_span(y, xa, len, refs, s);
       if (s.span_epoch[yy] != s.epoch || xa + len < s.span_lo[yy] || s.span_hi[yy] < xa) {
         if (s.span_epoch[yy] != s.epoch || len > s.span_hi[yy] - s.span_lo[yy]) {  // keep the longer span
           s.span_lo[yy] = xa;

@@ -104,7 +104,7 @@ class LatticeKernelMixture {
   void compute_block(std::size_t b, Scratch& s) const;
   void column_blur(long xn, long ylo, long yhi, Scratch& s) const;
   void column_rows(long xn, long ylo, long yhi, Scratch& s) const;
-  void row_span(long y, long xa, long len, Scratch& s) const;
+  void row_span(long y, long xa, long len, bool refs_known, Scratch& s) const;
   bool span_blocks(long by, long lo, long hi, Scratch& s) const;
   void span_refs(long by, long xa, long len, Scratch& s) const;
   double window_dot(long y, long xn, long lo, long hi, const Scratch& s) const;
