@@ -477,16 +477,35 @@ inline double least_ref(const double* bref, long bl, long bh) {
   return ref;
 }
 
-// cell[nd[i]] = (psi[st[i]] + ... + psi[st[i] + L - 1]) * scale for i < m: the runs of L pairs of
-// compute_block's nodes, each summed in pair order from its first term.
-template <std::size_t L>
-inline void run_sums(const std::uint32_t* nd, const std::uint32_t* st, std::size_t m, const double* psi, double scale,
-                     double* cell) {
-  for (std::size_t i = 0; i < m; ++i) {
-    const double* p = psi + st[i];
-    double run = p[0];
-#pragma GCC unroll 8
-    for (std::size_t k = 1; k < L; ++k) run += p[k];
+// cell[nd[i]] = (psi[i] + psi[m + i] + ... + psi[(L - 1) m + i]) * scale for i < m: one group's m
+// runs of L pairs, stored pair-major (pair k of run i at k m + i), so the runs sum on lanes across
+// runs, each in its own pair order from its first term: the same sums as one run at a time.
+HAPTICLOC_SIMD_CLONES_NO_FMA
+void group_sums(const std::uint32_t* nd, std::size_t m, std::size_t L, const double* psi, double scale, double* cell) {
+  typedef double v4 __attribute__((vector_size(32)));
+  constexpr std::size_t kLanes = 4;
+  std::size_t i = 0;
+  for (; i + 2 * kLanes <= m; i += 2 * kLanes) {  // two chains in flight
+    v4 a, c;
+    std::memcpy(&a, psi + i, sizeof a);
+    std::memcpy(&c, psi + i + kLanes, sizeof c);
+    for (std::size_t k = 1; k < L; ++k) {
+      v4 u, w;
+      std::memcpy(&u, psi + k * m + i, sizeof u);
+      std::memcpy(&w, psi + k * m + i + kLanes, sizeof w);
+      a += u;
+      c += w;
+    }
+    a *= scale;
+    c *= scale;
+    for (std::size_t l = 0; l < kLanes; ++l) {
+      cell[nd[i + l]] = a[l];
+      cell[nd[i + kLanes + l]] = c[l];
+    }
+  }
+  for (; i < m; ++i) {
+    double run = psi[i];
+    for (std::size_t k = 1; k < L; ++k) run += psi[k * m + i];
     cell[nd[i]] = run * scale;
   }
 }
@@ -575,8 +594,10 @@ LatticeKernelMixture::LatticeKernelMixture(ExactKernelMixture exact, StateLattic
   }
 
   // Per block, its nodes' runs of pairs (pairs are sorted by node) grouped by length, the lengths in
-  // increasing order and each group's nodes in node order.
+  // increasing order and each group's nodes in node order; the measurement table holds each group's
+  // pairs pair-major (pair_slot_), so that compute_block sums a group's runs on lanes.
   block_group_.assign(block_start_.size(), 0);
+  pair_slot_.resize(n);
   for (std::size_t b = 0; b + 1 < block_start_.size(); ++b) {
     std::vector<std::pair<std::uint32_t, std::uint32_t>> runs;  // (length, first pair from the block's)
     for (std::uint32_t j = block_start_[b]; j < block_start_[b + 1];) {
@@ -586,13 +607,22 @@ LatticeKernelMixture::LatticeKernelMixture(ExactKernelMixture exact, StateLattic
       j = e;
     }
     std::sort(runs.begin(), runs.end());  // by length, then by first pair (node order: pairs are sorted by node)
-    for (std::size_t k = 0; k < runs.size(); ++k) {
-      if (k == 0 || runs[k].first != runs[k - 1].first) {
-        group_first_.push_back(static_cast<std::uint32_t>(run_node_.size()));
-        group_len_.push_back(runs[k].first);
+    std::uint32_t slot = 0;  // the next group's first slot in the block
+    for (std::size_t k = 0; k < runs.size();) {
+      const std::uint32_t L = runs[k].first;
+      std::size_t e = k;
+      while (e < runs.size() && runs[e].first == L) ++e;
+      const auto m = static_cast<std::uint32_t>(e - k);
+      group_first_.push_back(static_cast<std::uint32_t>(run_node_.size()));
+      group_len_.push_back(L);
+      group_base_.push_back(slot);
+      for (std::uint32_t i = 0; i < m; ++i) {  // run i's pair q at slot + q m + i
+        const std::uint32_t first = block_start_[b] + runs[k + i].second;
+        run_node_.push_back(pair_node_[first]);
+        for (std::uint32_t q = 0; q < L; ++q) pair_slot_[first + q] = slot + q * m + i;
       }
-      run_node_.push_back(pair_node_[block_start_[b] + runs[k].second]);
-      run_start_.push_back(runs[k].second);
+      slot += L * m;
+      k = e;
     }
     block_group_[b + 1] = static_cast<std::uint32_t>(group_len_.size());
   }
@@ -604,6 +634,9 @@ LatticeKernelMixture::LatticeKernelMixture(ExactKernelMixture exact, StateLattic
   scale_ = 1.0 / std::sqrt(2.0 * exact_.params().sigma_t);
   mean_.assign(d, 0.0);
   for (std::size_t c = 0; c < d; ++c) mean_[c] = Z.col(static_cast<Eigen::Index>(c)).mean();
+  auto pair_zt = [&](std::size_t j, std::size_t c) {  // pair j (block order), channel c, as a float
+    return static_cast<float>((Z(pair_member_[j], static_cast<Eigen::Index>(c)) - mean_[c]) * scale_);
+  };
   // Per block, its pairs in tiles of kTile, each tile channel by channel, the last one padded with
   // +inf (its dz2 never the best): compute_block reads a block as one stream.
   tile_start_.assign(block_start_.size(), 0);
@@ -612,10 +645,8 @@ LatticeKernelMixture::LatticeKernelMixture(ExactKernelMixture exact, StateLattic
   zt_.assign(static_cast<std::size_t>(tile_start_.back()) * d * kTile, std::numeric_limits<float>::infinity());
   for (std::size_t b = 0; b + 1 < block_start_.size(); ++b)
     for (std::size_t j = block_start_[b]; j < block_start_[b + 1]; ++j) {
-      const std::size_t i = j - block_start_[b], t = tile_start_[b] + i / kTile;
-      for (std::size_t c = 0; c < d; ++c)
-        zt_[(t * d + c) * kTile + i % kTile] =
-            static_cast<float>((Z(pair_member_[j], static_cast<Eigen::Index>(c)) - mean_[c]) * scale_);
+      const std::size_t i = pair_slot_[j], t = tile_start_[b] + i / kTile;
+      for (std::size_t c = 0; c < d; ++c) zt_[(t * d + c) * kTile + i % kTile] = pair_zt(j, c);
     }
 
   // Bounding balls (bounds_at_cells) around the mean of the pairs' zt (the float values, as dz2 sees
@@ -634,11 +665,8 @@ LatticeKernelMixture::LatticeKernelMixture(ExactKernelMixture exact, StateLattic
   const std::size_t ncell = static_cast<std::size_t>(nbcx_ * nbcy_);
   std::vector<double> sum(ncell * d, 0.0);
   std::vector<std::uint32_t> members(ncell, 0);
-  // Pair i of block b, channel c, as the tiles hold it.
-  auto zt_of = [&](std::size_t b, std::size_t i, std::size_t c) {
-    const std::size_t t = tile_start_[b] + i / kTile;
-    return static_cast<double>(zt_[(t * d + c) * kTile + i % kTile]);
-  };
+  // Pair j's channel c, as the tiles hold it (summed in block order, not the tiles').
+  auto zt_of = [&](std::size_t j, std::size_t c) { return static_cast<double>(pair_zt(j, c)); };
   auto cell_of = [&](std::size_t j) {
     return static_cast<std::size_t>((pair_y_[j] / bound_cell_) * nbcx_ + pair_x_[j] / bound_cell_);
   };
@@ -647,7 +675,7 @@ LatticeKernelMixture::LatticeKernelMixture(ExactKernelMixture exact, StateLattic
     for (std::size_t j = block_start_[b]; j < block_start_[b + 1]; ++j) {
       const std::size_t k = cell_of(j);
       ++members[k];
-      for (std::size_t c = 0; c < d; ++c) sum[k * d + c] += zt_of(b, j - block_start_[b], c);
+      for (std::size_t c = 0; c < d; ++c) sum[k * d + c] += zt_of(j, c);
     }
   bound_center_.assign(ncell * d, 0.0);
   bound_radius_.assign(ncell, -1.0);  // < 0: no pair
@@ -659,7 +687,7 @@ LatticeKernelMixture::LatticeKernelMixture(ExactKernelMixture exact, StateLattic
       const std::size_t k = cell_of(j);
       double e2 = 0.0;
       for (std::size_t c = 0; c < d; ++c) {
-        const double e = zt_of(b, j - block_start_[b], c) - bound_center_[k * d + c];
+        const double e = zt_of(j, c) - bound_center_[k * d + c];
         e2 += e * e;
       }
       bound_radius_[k] = std::max(bound_radius_[k], std::sqrt(e2) * (1.0 + 1e-12));
@@ -795,29 +823,11 @@ HAPTICLOC_ALIGN_LOOPS void LatticeKernelMixture::compute_block(std::size_t b, Sc
   relative_psi(dz2, s.psi_tmp.data(), psi, len, ref);
   // Each node's run summed in a register, in pair order, then stored once: by groups of one run
   // length, so the loops' trip counts are fixed within a group (a branch per pair on where a run ends
-  // mispredicted once per node: pair counts per node vary). The same sums as 0 + psi_a + psi_b ...
+  // mispredicted once per node: pair counts per node vary), a group's runs side by side on lanes.
+  // The same sums as 0 + psi_a + psi_b ...
   for (std::uint32_t g = block_group_[b]; g < block_group_[b + 1]; ++g) {
-    const std::uint32_t* nd = run_node_.data() + group_first_[g];
-    const std::uint32_t* st = run_start_.data() + group_first_[g];
-    const std::size_t m = group_first_[g + 1] - group_first_[g], L = group_len_[g];
-    double* cell = s.cell_psi.data();
-    switch (L) {  // runs of up to 8 pairs unrolled (no inner loop per node: its exit test cost more than its adds)
-      case 1: run_sums<1>(nd, st, m, psi, scale, cell); break;
-      case 2: run_sums<2>(nd, st, m, psi, scale, cell); break;
-      case 3: run_sums<3>(nd, st, m, psi, scale, cell); break;
-      case 4: run_sums<4>(nd, st, m, psi, scale, cell); break;
-      case 5: run_sums<5>(nd, st, m, psi, scale, cell); break;
-      case 6: run_sums<6>(nd, st, m, psi, scale, cell); break;
-      case 7: run_sums<7>(nd, st, m, psi, scale, cell); break;
-      case 8: run_sums<8>(nd, st, m, psi, scale, cell); break;
-      default:
-        for (std::size_t i = 0; i < m; ++i) {
-          const double* p = psi + st[i];
-          double run = p[0];
-          for (std::size_t k = 1; k < L; ++k) run += p[k];
-          cell[nd[i]] = run * scale;
-        }
-    }
+    const std::size_t m = group_first_[g + 1] - group_first_[g];
+    group_sums(run_node_.data() + group_first_[g], m, group_len_[g], psi + group_base_[g], scale, s.cell_psi.data());
   }
 }
 
@@ -1147,12 +1157,12 @@ double LatticeKernelMixture::log_space_value(long xn, long yn, Scratch& s) const
     for (long bx = xlo / block_; bx <= xhi / block_; ++bx) {
       const auto b = static_cast<std::size_t>(by * nbx_ + bx);
       if (s.block_stamp[b] != s.epoch) compute_block(b, s);
-      const float* dz2 = s.dz2.data() + static_cast<std::size_t>(tile_start_[b]) * kTile - block_start_[b];
-      for (std::uint32_t j = block_start_[b]; j < block_start_[b + 1]; ++j) {
+      const float* dz2 = s.dz2.data() + static_cast<std::size_t>(tile_start_[b]) * kTile;
+      for (std::uint32_t j = block_start_[b]; j < block_start_[b + 1]; ++j) {  // in block order
         const long dx = std::abs(static_cast<long>(pair_x_[j]) - xn), dy = std::abs(static_cast<long>(pair_y_[j]) - yn);
         if (dx > half_ || dy > half_) continue;
         t[m] = log_weights_[static_cast<std::size_t>(dx)] + log_weights_[static_cast<std::size_t>(dy)] -
-               static_cast<double>(dz2[j]);
+               static_cast<double>(dz2[pair_slot_[j]]);
         best = std::max(best, t[m]);
         ++m;
       }

@@ -151,13 +151,14 @@ class LatticeKernelMixture {
     return row_empty(y, std::max(0L, xa - half_), std::min(lattice_.nx - 1, xa + len - 1 + half_));
   }
   // Each block's nodes that hold pairs, grouped by their pair count L (compute_block's sums, one
-  // loop of fixed trip count per group): group g lists run_node_/run_start_[group_first_[g] ..
-  // group_first_[g + 1]), node and first pair (from the block's first) of a run of group_len_[g]
-  // pairs; block b's groups are block_group_[b] .. block_group_[b + 1].
-  std::vector<std::uint32_t> run_node_, run_start_, group_first_, group_len_, block_group_;
+  // loop of fixed trip count per group): group g lists run_node_[group_first_[g] .. group_first_[g +
+  // 1]), the nodes of its m runs of group_len_[g] pairs, whose pairs the table holds pair-major from
+  // the block's slot group_base_[g] (run i's pair q at slot group_base_[g] + q m + i); block b's
+  // groups are block_group_[b] .. block_group_[b + 1]. pair_slot_: per pair (block order), its slot.
+  std::vector<std::uint32_t> run_node_, group_first_, group_len_, group_base_, block_group_, pair_slot_;
   std::vector<std::uint32_t> tile_start_;  // tiles of block b: tile_start_[b] .. tile_start_[b + 1]
   std::vector<float> zt_;                 // per tile t, channel-major: zt_[(t d + c) kTile + i], (z - mean_c) * scale_
-                                          // (pair i of the tile; +inf past a block's last pair)
+                                          // (slot i of the tile; +inf past a block's last pair)
   long bound_cell_ = 1, nbcx_ = 0, nbcy_ = 0;  // bound cells: squares of bound_cell_ nodes (bounds_at_cells)
   std::vector<double> bound_center_;      // per bound cell, d values: the mean of its pairs' zt (its ball's centre)
   std::vector<double> bound_radius_;      // per bound cell: the largest |zt - centre| of its pairs, rounded up; -1: none
