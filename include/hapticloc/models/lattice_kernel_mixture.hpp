@@ -13,7 +13,8 @@
 // taken per block and rescaled where references differ; psi is computed only for the blocks that
 // the nodes asked for touch, once per measurement.
 // A window row outside its lattice row's cells holding pairs (swipes leave most rows empty) has the
-// x-blur +0, written without its dot: the same value.
+// x-blur +0, written without its dot: the same value; a dense run's y-blur leaves out its rows with
+// no pair under the run (they add +0), unwritten.
 // Floor: psi below exp(-450) of its block's best pair counts at that floor (doubles, no subnormals).
 // That raises a node's sum by at most exp(-450) den relative to the best pair of its window's blocks:
 // only a node > ~440 nats below that pair moves by more than 1e-5 nats, and it stays > ~430 below it.
