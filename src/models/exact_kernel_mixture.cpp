@@ -119,20 +119,44 @@ bool ExactKernelMixture::fallback_members(Point2 x, std::vector<std::uint32_t>& 
   return true;
 }
 
+double ExactKernelMixture::log_phi(std::uint32_t m, Point2 x, double inv2sx) const {
+  const StateMatrix& X = map_->states();
+  const std::uint32_t r = rows_[m];
+  const double ex = X(r, 0) - x.x, ey = X(r, 1) - x.y;
+  return -(ex * ex + ey * ey) * inv2sx;
+}
+
 double ExactKernelMixture::log_density_over(Point2 x, const double* z, std::span<const std::uint32_t> members,
                                             Scratch& s) const {
-  const StateMatrix& X = map_->states();
   const double inv2sx = 0.5 / params_.sigma_x, inv2st = 0.5 / params_.sigma_t;
   s.log_phi.clear();
   s.log_term.clear();
   for (std::uint32_t m : members) {
-    const std::uint32_t r = rows_[m];
-    const double ex = X(r, 0) - x.x, ey = X(r, 1) - x.y;
-    const double lp = -(ex * ex + ey * ey) * inv2sx;
+    const double lp = log_phi(m, x, inv2sx);
     s.log_phi.push_back(lp);
     s.log_term.push_back(lp - squared_distance(z, z_.data() + static_cast<Eigen::Index>(m) * z_.cols(), dim()) * inv2st);
   }
   return finish(s.log_phi.size(), s);
+}
+
+double ExactKernelMixture::log_phi_sum(Point2 x, std::span<const std::uint32_t> members, Scratch& s) const {
+  const double inv2sx = 0.5 / params_.sigma_x;
+  s.log_phi.clear();
+  for (std::uint32_t m : members) s.log_phi.push_back(log_phi(m, x, inv2sx));
+  return log_sum_exp(s.log_phi);
+}
+
+double ExactKernelMixture::log_density_over(Point2 x, const double* z, std::span<const std::uint32_t> members,
+                                            double log_phi_sum, Scratch& s) const {
+  // finish's value with its second sum given.
+  if (members.empty()) return kNegInf;
+  const double inv2sx = 0.5 / params_.sigma_x, inv2st = 0.5 / params_.sigma_t;
+  s.log_term.clear();
+  for (std::uint32_t m : members)
+    s.log_term.push_back(log_phi(m, x, inv2sx) -
+                         squared_distance(z, z_.data() + static_cast<Eigen::Index>(m) * z_.cols(), dim()) * inv2st);
+  const double v = log_norm_t_ + log_sum_exp(s.log_term) - log_phi_sum;
+  return std::isfinite(v) ? v : kNegInf;
 }
 
 double ExactKernelMixture::finish(std::size_t n, Scratch& s) const {

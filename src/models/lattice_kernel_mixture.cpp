@@ -722,13 +722,19 @@ LatticeKernelMixture::LatticeKernelMixture(ExactKernelMixture exact, StateLattic
     std::vector<std::uint32_t> members;
     fallback_start_.assign(den_.size() + 1, 0);
     fallback_members_.reserve(empty * k);
+    bool same_size = true;  // every list fallback_size_ long: node u's normalizer at a / fallback_size_
     for (long yn = 0; yn < ny; ++yn)
       for (long xn = 0; xn < nx; ++xn) {
         const std::size_t u = lattice_.index(xn, yn);
-        if (!(den_[u] > 0.0) && exact_.fallback_members(lattice_.node(xn, yn), members, es))
+        if (!(den_[u] > 0.0) && exact_.fallback_members(lattice_.node(xn, yn), members, es) && !members.empty()) {
           fallback_members_.insert(fallback_members_.end(), members.begin(), members.end());
+          if (fallback_size_ == 0) fallback_size_ = members.size();
+          same_size = same_size && members.size() == fallback_size_;
+          fallback_log_phi_.push_back(exact_.log_phi_sum(lattice_.node(xn, yn), members, es));
+        }
         fallback_start_[u + 1] = static_cast<std::uint32_t>(fallback_members_.size());
       }
+    if (!same_size) fallback_log_phi_.clear();
   }
 }
 
@@ -736,7 +742,10 @@ double LatticeKernelMixture::fallback_value(long xn, long yn, Scratch& s) const 
   const Point2 x = lattice_.node(xn, yn);
   if (!fallback_start_.empty()) {
     const std::size_t u = lattice_.index(xn, yn), a = fallback_start_[u], b = fallback_start_[u + 1];
-    if (b > a) return exact_.log_density_over(x, s.z, std::span<const std::uint32_t>(fallback_members_.data() + a, b - a), s.exact);
+    const std::span<const std::uint32_t> members(fallback_members_.data() + a, b - a);
+    if (b > a && !fallback_log_phi_.empty())
+      return exact_.log_density_over(x, s.z, members, fallback_log_phi_[a / fallback_size_], s.exact);
+    if (b > a) return exact_.log_density_over(x, s.z, members, s.exact);
   }
   return exact_.log_density(x, s.z, s.exact);
 }

@@ -6,7 +6,10 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
+#include <cstdint>
+#include <limits>
 #include <numeric>
 
 #include "hapticloc/core/error.hpp"
@@ -141,9 +144,18 @@ TEST(ExactKernelMixture, FallbackMembersAreThePairsLogDensityVisitsOffTheMap) {
       order.resize(7);
       std::sort(order.begin(), order.end());
       EXPECT_EQ(got, order);
-      for (const std::vector<double>& z : {std::vector<double>{0.5, 0.5}, std::vector<double>{0.1, 0.9}})
-        EXPECT_EQ(mix.log_density_over(x, z.data(), members, s), mix.log_density(x, z.data(), s));
+      // With the normalizer computed once (z-independent), the same values bit for bit.
+      const double norm = mix.log_phi_sum(x, members, s);
+      for (const std::vector<double>& z :
+           {std::vector<double>{0.5, 0.5}, std::vector<double>{0.1, 0.9}, std::vector<double>{40.0, -40.0}}) {
+        const double v = mix.log_density(x, z.data(), s);
+        EXPECT_EQ(std::bit_cast<std::uint64_t>(mix.log_density_over(x, z.data(), members, s)), std::bit_cast<std::uint64_t>(v));
+        EXPECT_EQ(std::bit_cast<std::uint64_t>(mix.log_density_over(x, z.data(), members, norm, s)),
+                  std::bit_cast<std::uint64_t>(v));
+      }
     }
+    EXPECT_EQ(mix.log_density_over(Point2{5.0, 5.0}, std::vector<double>{0.5, 0.5}.data(), {}, 0.0, s),
+              -std::numeric_limits<double>::infinity());
     const Point2 at{map->states()(mix.row(0), 0), map->states()(mix.row(0), 1)};
     EXPECT_FALSE(mix.fallback_members(at, members, s));
     EXPECT_TRUE(members.empty());

@@ -51,6 +51,13 @@ class ExactKernelMixture {
   /// brute-force reference for tests, and the lattice's fallback at nodes far from every pair.
   double log_density_over(Point2 x, const double* z, std::span<const std::uint32_t> members, Scratch& s) const;
 
+  /// Eq. 9's normalizer over `members` at x, log sum of phi (z-independent): log_density_over's, bit
+  /// for bit. With it, log_density_over(x, z, members, log_phi_sum) is log_density_over(x, z,
+  /// members), bit for bit, at half the exps (the lattice precomputes it at its fallback nodes).
+  double log_phi_sum(Point2 x, std::span<const std::uint32_t> members, Scratch& s) const;
+  double log_density_over(Point2 x, const double* z, std::span<const std::uint32_t> members, double log_phi_sum,
+                          Scratch& s) const;
+
   /// Where no pair lies within radius() of x: the pairs log_density visits there (the fallback_k
   /// nearest, positions in 0..size()), in its order, and true; so log_density_over(x, z, members)
   /// is log_density(x, z) bit for bit, for every z. False (members empty) otherwise.
@@ -73,6 +80,7 @@ class ExactKernelMixture {
 
  private:
   double finish(std::size_t n, Scratch& s) const;
+  double log_phi(std::uint32_t m, Point2 x, double inv2sx) const;  // pair m's log phi at x
   void nearest_members(Point2 x, Scratch& s) const;  // the fallback_k nearest pairs' positions into s.idx
 
   std::shared_ptr<const HapticMap> map_;

@@ -135,6 +135,10 @@ class LatticeKernelMixture {
   // fallback_start_[u] .. fallback_start_[u + 1]) (empty for den > 0). Without a table (more than
   // kMaxFallbackEntries entries), or where a node's list is empty, the search per call.
   std::vector<std::uint32_t> fallback_start_, fallback_members_;
+  // Per listed node (in node order), Eq. 9's normalizer over its pairs (z-independent: half the
+  // fallback's exps); used where every list holds fallback_size_ pairs, else empty.
+  std::vector<double> fallback_log_phi_;
+  std::size_t fallback_size_ = 0;
   double fallback_value(long xn, long yn, Scratch& s) const;
   std::vector<std::uint32_t> block_start_;  // pairs of block b: block_start_[b] .. block_start_[b + 1]
   std::vector<std::uint32_t> pair_node_;  // per pair (block order): its node
