@@ -1196,8 +1196,9 @@ void LatticeKernelMixture::ensure_spans(long xa, long len, long ylo, long yhi, S
   for (long y = ylo; y <= yhi; ++y) {
     const bool refs = y / block_ == refs_by;
     refs_by = y / block_;
-    if (row_empty(y, lo, hi)) {
-      // Its x-blurs over the span are +0 and row_band leaves the row out: neither written nor known.
+    if (span_empty(y, xa, len)) {
+      // Its x-blurs over the span are +0 and row_band leaves the row out (the same test): neither
+      // written nor known.
       if (!refs) {
         span_blocks(refs_by, lo, hi, s);
         span_refs(refs_by, xa, len, s);
