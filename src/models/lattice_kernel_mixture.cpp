@@ -768,6 +768,8 @@ LatticeKernelMixture::Scratch LatticeKernelMixture::make_scratch() const {
   s.block_ref.assign(static_cast<std::size_t>(nbx_ * nby_), kInf);
   s.block_stamp.assign(static_cast<std::size_t>(nbx_ * nby_), 0);
   s.row_blur.assign(lattice_.nodes(), 0.0);
+  s.col_blur.assign(lattice_.nodes(), 0.0);
+  s.col_stamp.assign(lattice_.nodes(), 0);
   s.col_ref.assign(static_cast<std::size_t>(nby_ * lattice_.nx), kInf);
   s.run_acc.assign(kBand * 3 * static_cast<std::size_t>(lattice_.nx), 0.0);
   s.run_num.assign(static_cast<std::size_t>(lattice_.nx), 0.0);
@@ -798,6 +800,7 @@ void LatticeKernelMixture::prepare(const double* z, Scratch& s) const {
   if (++s.epoch == 0) {  // wrapped: clear the stamps once every 2^32 calls
     std::fill(s.block_stamp.begin(), s.block_stamp.end(), 0u);
     std::fill(s.row_stamp.begin(), s.row_stamp.end(), 0u);
+    std::fill(s.col_stamp.begin(), s.col_stamp.end(), 0u);
     std::fill(s.span_epoch.begin(), s.span_epoch.end(), 0u);
     std::fill(s.col_epoch.begin(), s.col_epoch.end(), 0u);
     std::fill(s.lb_stamp.begin(), s.lb_stamp.end(), 0u);
@@ -900,7 +903,7 @@ void LatticeKernelMixture::row_span(long y, long xa, long len, bool refs_known, 
   }
   if (!shared) {
     for (long x = 0; x < len; ++x)
-      if (s.row_stamp[key0 + static_cast<std::size_t>(x)] != s.epoch) column_blur(xa + x, y, y, s);
+      if (s.row_stamp[key0 + static_cast<std::size_t>(x)] != s.epoch) column_rows(xa + x, y, y, false, s);
     return;
   }
   const double* bref = s.block_ref.data() + by * nbx_;
@@ -940,20 +943,21 @@ void LatticeKernelMixture::row_span(long y, long xa, long len, bool refs_known, 
 }
 
 void LatticeKernelMixture::column_blur(long xn, long ylo, long yhi, Scratch& s) const {
-  // column_rows for the rows of [ylo, yhi] outside the column's known range (the windows of a
-  // column's scattered nodes overlap but for one or two rows): their stamps need no checking. The known
-  // range stays one interval: the union where they overlap or touch, else the longer one.
+  // A scattered node's x-blurs (col_blur): column_rows for the rows of [ylo, yhi] outside the column's
+  // known range (the windows of a column's scattered nodes overlap but for one or two rows): their
+  // stamps need no checking. The known range stays one interval: the union where they overlap or
+  // touch, else the longer one.
   const auto c = static_cast<std::size_t>(xn);
   long& lo = s.col_lo[c];
   long& hi = s.col_hi[c];
   if (s.col_epoch[c] == s.epoch && ylo <= hi + 1 && yhi + 1 >= lo) {
-    if (ylo < lo) column_rows(xn, ylo, lo - 1, s);
-    if (yhi > hi) column_rows(xn, hi + 1, yhi, s);
+    if (ylo < lo) column_rows(xn, ylo, lo - 1, true, s);
+    if (yhi > hi) column_rows(xn, hi + 1, yhi, true, s);
     lo = std::min(lo, ylo);
     hi = std::max(hi, yhi);
     return;
   }
-  column_rows(xn, ylo, yhi, s);
+  column_rows(xn, ylo, yhi, true, s);
   if (s.col_epoch[c] != s.epoch || yhi - ylo > hi - lo) {
     lo = ylo;
     hi = yhi;
@@ -961,13 +965,18 @@ void LatticeKernelMixture::column_blur(long xn, long ylo, long yhi, Scratch& s) 
   s.col_epoch[c] = s.epoch;
 }
 
-void LatticeKernelMixture::column_rows(long xn, long ylo, long yhi, Scratch& s) const {
+void LatticeKernelMixture::column_rows(long xn, long ylo, long yhi, bool columns, Scratch& s) const {
   // The x-blurs at (xn, ylo .. yhi), each over the <= 3 blocks of its row that xn's window meets,
   // relative to the best of their references (row_ref), cached per (xn, y) and the reference per (xn,
   // block row) in col_ref: a value depends on nothing else. The rows of one block row share their
-  // blocks: looked up once per block row.
+  // blocks: looked up once per block row. Into col_blur (`columns`, scattered nodes) or row_blur
+  // (runs), whose stamps are checked.
   // Rows whose window holds no pair (row_empty) get +0, the dot's value there, without the dot.
   const long lo = std::max(0L, xn - half_), hi = std::min(lattice_.nx - 1, xn + half_);
+  // Row y's entry at y stride: contiguous in col_blur, a row apart in row_blur.
+  const std::size_t stride = columns ? 1 : static_cast<std::size_t>(lattice_.nx);
+  double* blur = columns ? s.col_blur.data() + col_index(xn, 0) : s.row_blur.data() + xn;
+  std::uint32_t* stamp = columns ? s.col_stamp.data() + col_index(xn, 0) : s.row_stamp.data() + xn;
   const long bxa = lo / block_, bxb = hi / block_;
   for (long by = ylo / block_; by <= yhi / block_; ++by) {
     double ref[3];
@@ -987,11 +996,11 @@ void LatticeKernelMixture::column_rows(long xn, long ylo, long yhi, Scratch& s) 
       long pend[kMaxRows + 1];
       long np = 0;
       for (long y = y0; y <= y1; ++y) {
-        const std::size_t key = lattice_.index(xn, y);
-        if (s.row_stamp[key] == s.epoch) continue;
+        const std::size_t key = static_cast<std::size_t>(y) * stride;
+        if (stamp[key] == s.epoch) continue;
         if (row_empty(y, lo, hi)) {
-          s.row_stamp[key] = s.epoch;
-          s.row_blur[key] = 0.0;
+          stamp[key] = s.epoch;
+          blur[key] = 0.0;
         } else {
           pend[np++] = y;
         }
@@ -1004,21 +1013,21 @@ void LatticeKernelMixture::column_rows(long xn, long ylo, long yhi, Scratch& s) 
         double v[4];
         dot4(w, rows, hi - lo + 1, v);
         for (int q = 0; q < 4; ++q) {
-          const std::size_t key = lattice_.index(xn, pend[k + q]);
-          s.row_stamp[key] = s.epoch;
-          s.row_blur[key] = v[q];
+          const std::size_t key = static_cast<std::size_t>(pend[k + q]) * stride;
+          stamp[key] = s.epoch;
+          blur[key] = v[q];
         }
       }
       for (; k < np; ++k) {
-        const std::size_t key = lattice_.index(xn, pend[k]);
-        s.row_stamp[key] = s.epoch;
-        s.row_blur[key] = window_dot(pend[k], xn, lo, hi, s);
+        const std::size_t key = static_cast<std::size_t>(pend[k]) * stride;
+        stamp[key] = s.epoch;
+        blur[key] = window_dot(pend[k], xn, lo, hi, s);
       }
       continue;
     }
     for (long y = y0; y <= y1; ++y) {
-      const std::size_t key = lattice_.index(xn, y);
-      if (s.row_stamp[key] == s.epoch) continue;
+      const std::size_t key = static_cast<std::size_t>(y) * stride;
+      if (stamp[key] == s.epoch) continue;
       double acc = 0.0;  // the blocks' references differ (the shared case continued above)
       if (row_ref < kInf && !row_empty(y, lo, hi)) {
         for (long bx = bxa; bx <= bxb; ++bx) {
@@ -1029,8 +1038,8 @@ void LatticeKernelMixture::column_rows(long xn, long ylo, long yhi, Scratch& s) 
           acc += (e == 0.0 ? 1.0 : std::exp(-e)) * part;
         }
       }
-      s.row_stamp[key] = s.epoch;
-      s.row_blur[key] = acc;
+      stamp[key] = s.epoch;
+      blur[key] = acc;
     }
   }
 }
@@ -1050,8 +1059,7 @@ bool LatticeKernelMixture::shared_window(long xn, long ylo, long yhi, bool& any,
 
 double LatticeKernelMixture::window_sum(long xn, long yn, double& R, const Scratch& s) const {
   const long ylo = std::max(0L, yn - half_), yhi = std::min(lattice_.ny - 1, yn + half_);
-  const auto nx = static_cast<std::size_t>(lattice_.nx);
-  const double* rb = s.row_blur.data() + lattice_.index(xn, ylo);
+  const double* rb = s.col_blur.data() + col_index(xn, ylo);  // column_blur's, contiguous
   double num = 0.0;
   R = kInf;
   // Every window row against kCommonRef or empty (+inf, its x-blur 0), the common case: their
@@ -1063,7 +1071,7 @@ double LatticeKernelMixture::window_sum(long xn, long yn, double& R, const Scrat
       R = kCommonRef;
       const double* w = weights_.data() + (ylo - yn + half_);
       for (std::size_t i = 0; i <= static_cast<std::size_t>(yhi - ylo); ++i)
-        num += w[i] * rb[i * nx];
+        num += w[i] * rb[i];
     }
     return num;
   }
@@ -1083,7 +1091,7 @@ double LatticeKernelMixture::window_sum(long xn, long yn, double& R, const Scrat
         g = e < kMaxExponent ? (e == 0.0 ? 1.0 : std::exp(-e)) : 0.0;
         gref = r;
       }
-      num += weights_[static_cast<std::size_t>(y - yn + half_)] * g * s.row_blur[lattice_.index(xn, y)];
+      num += weights_[static_cast<std::size_t>(y - yn + half_)] * g * rb[y - ylo];
     }
   }
   return num;
@@ -1128,18 +1136,17 @@ void LatticeKernelMixture::scattered_values(const std::uint32_t* nodes, std::siz
       }
     }
     if (whole) {
-      const double* r0 = s.row_blur.data() + lattice_.index(xs[0], ys[0] - half_);
-      const double* r1 = s.row_blur.data() + lattice_.index(xs[1], ys[1] - half_);
-      const double* r2 = s.row_blur.data() + lattice_.index(xs[2], ys[2] - half_);
-      const double* r3 = s.row_blur.data() + lattice_.index(xs[3], ys[3] - half_);
+      const double* r0 = s.col_blur.data() + col_index(xs[0], ys[0] - half_);
+      const double* r1 = s.col_blur.data() + col_index(xs[1], ys[1] - half_);
+      const double* r2 = s.col_blur.data() + col_index(xs[2], ys[2] - half_);
+      const double* r3 = s.col_blur.data() + col_index(xs[3], ys[3] - half_);
       const double* w = weights_.data();
       double n0 = 0.0, n1 = 0.0, n2 = 0.0, n3 = 0.0;
       for (std::size_t i = 0; i <= static_cast<std::size_t>(2 * half_); ++i) {
-        const std::size_t o = i * nx;
-        n0 += w[i] * r0[o];
-        n1 += w[i] * r1[o];
-        n2 += w[i] * r2[o];
-        n3 += w[i] * r3[o];
+        n0 += w[i] * r0[i];
+        n1 += w[i] * r1[i];
+        n2 += w[i] * r2[i];
+        n3 += w[i] * r3[i];
       }
       const double nums[4] = {n0, n1, n2, n3};
       for (std::size_t j = 0; j < 4; ++j) out[q0 + j] = node_finish(xs[j], ys[j], nums[j], kCommonRef, s);

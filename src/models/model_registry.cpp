@@ -52,8 +52,9 @@ namespace {
 bool has(const ModelRecipe& r, PartKind k) { return std::find(r.parts.begin(), r.parts.end(), k) != r.parts.end(); }
 bool has_mixture(const ModelRecipe& r) { return has(r, PartKind::kTactileMixtures) || has(r, PartKind::kOnOffMixture); }
 
-// Doubles per lattice node: the parts' tables (local Gaussians: mean + packed factor; mixtures: den)
-// plus one workspace (engine stamps/values; mixtures: cell sums, three row blurs and their stamps).
+// Doubles per lattice node: the parts' tables plus one workspace (engine: value + stamp). Local
+// Gaussians: mean + packed factor; mixtures 7: den and its log, the fallback index, and in the
+// workspace the cell sums, the x-blurs of runs and of scattered nodes and their stamps (6.5).
 double doubles_per_node(const ModelRecipe& r, const HapticMap& map, const ModelConfig& c) {
   double total = 2.0;  // engine: value + stamp
   for (PartKind k : r.parts) {

@@ -307,6 +307,62 @@ TEST(LatticeKernelMixture, ScatteredNodesTogetherEqualTheNodesAskedForOneByOneBi
   EXPECT_GT(finite, compared / 2);
 }
 
+TEST(LatticeKernelMixture, RunsAndScatteredNodesInOneCallEqualThemAskedForApart) {
+  // Runs (row_band: lanes, and dots near the lattice's edges and in short spans) and scattered nodes
+  // (column_blur's dots) keep their x-blurs apart: in one call, scattered nodes whose windows read
+  // the rows of a box of runs before or after them, and the box, must each equal the same nodes asked
+  // for without the others (fresh scratches), bit for bit.
+  const Fixture f = make(50, 0.02, 0.001);
+  const LatticeKernelMixture mix(ExactKernelMixture(f.map, f.ch, {}, f.p), f.lat);
+  const long nx = f.lat.nx, ny = f.lat.ny, H = mix.half_window(), ym = ny / 2;
+  ASSERT_LT(ym + 2 + 2 * H, ny) << "the short runs must lie on the lattice";
+  std::vector<std::uint32_t> box, scattered;
+  for (long y = ym - 3; y < ym + 3; ++y) {
+    for (long x = 0; x < nx; ++x) box.push_back(static_cast<std::uint32_t>(f.lat.index(x, y)));
+    for (long x = 5; x + 5 < nx; x += 9)  // and short runs 2H rows above: dots, not lanes
+      for (long q = 0; q < 5; ++q) box.push_back(static_cast<std::uint32_t>(f.lat.index(x + q, y + 2 * H)));
+  }
+  for (long y = std::max(0L, ym - 2 * H); y <= std::min(ny - 1, ym + 2 * H); y += 3)
+    for (long x = y % 3; x < nx; x += 3) scattered.push_back(static_cast<std::uint32_t>(f.lat.index(x, y)));
+  Rng rng(17);
+  int compared = 0, finite = 0;
+  for (Point2 at : {testing::true_state(), Point2{1.4, 0.6}})
+    for (int far = 0; far < 2; ++far) {
+      std::vector<double> z = measurement_at(f, at, rng);
+      if (far == 1)
+        for (double& v : z) v += 3.0;
+      auto fresh = mix.make_scratch();
+      const std::vector<double> box_alone = values_together(mix, z, box, fresh);
+      std::vector<double> one_alone(scattered.size());
+      auto one = mix.make_scratch();  // a new call per node: nothing cached from the others
+      for (std::size_t k = 0; k < scattered.size(); ++k) one_alone[k] = value_alone(mix, z, scattered[k], one);
+      for (int scattered_first = 0; scattered_first < 2; ++scattered_first) {
+        std::vector<std::uint32_t> nodes = scattered_first ? scattered : box;
+        const std::vector<std::uint32_t>& second = scattered_first ? box : scattered;
+        nodes.insert(nodes.end(), second.begin(), second.end());
+        auto s = mix.make_scratch();
+        const std::vector<double> out = values_together(mix, z, nodes, s);
+        const std::size_t b0 = scattered_first ? scattered.size() : 0, s0 = scattered_first ? 0 : box.size();
+        for (std::size_t k = 0; k < box.size(); ++k) {
+          const auto [xn, yn] = column_row(f.lat, box[k]);
+          ASSERT_EQ(std::bit_cast<std::uint64_t>(out[b0 + k]), std::bit_cast<std::uint64_t>(box_alone[k]))
+              << "run node " << xn << ", " << yn << (scattered_first ? " after" : " before") << " the scattered ones"
+              << (far ? ", far measurement" : "");
+        }
+        for (std::size_t k = 0; k < scattered.size(); ++k) {
+          const auto [xn, yn] = column_row(f.lat, scattered[k]);
+          ASSERT_EQ(std::bit_cast<std::uint64_t>(out[s0 + k]), std::bit_cast<std::uint64_t>(one_alone[k]))
+              << "scattered node " << xn << ", " << yn << (scattered_first ? " before" : " after") << " the runs"
+              << (far ? ", far measurement" : "");
+          ++compared;
+          finite += std::isfinite(one_alone[k]);
+        }
+      }
+    }
+  EXPECT_GT(compared, 2000);
+  EXPECT_GT(finite, compared / 2);
+}
+
 TEST(LatticeKernelMixture, RowsWithoutPairsAddNothingWhicheverPathSkipsTheirDots) {
   // Swipes 0.3 in apart: most lattice rows hold no pair, so most window rows take +0 without their
   // x-blur's dot (column_rows, window_dot) or lanes (row_span). Scattered nodes, alone or together,

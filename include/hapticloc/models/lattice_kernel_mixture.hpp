@@ -15,6 +15,9 @@
 // A window row outside its lattice row's cells holding pairs (swipes leave most rows empty) has the
 // x-blur +0, written without its dot: the same value; a dense run's y-blur leaves out its rows with
 // no pair under the run (they add +0), unwritten.
+// Runs and scattered nodes keep their x-blurs apart (row-major for the runs' lanes, column-major for
+// a scattered node's window, contiguous): a scattered node's value does not depend on the runs asked
+// for before it in the same call.
 // Floor: psi below exp(-450) of its block's best pair counts at that floor (doubles, no subnormals).
 // That raises a node's sum by at most exp(-450) den relative to the best pair of its window's blocks:
 // only a node > ~440 nats below that pair moves by more than 1e-5 nats, and it stays > ~430 below it.
@@ -58,7 +61,9 @@ class LatticeKernelMixture {
     std::vector<double> cell_psi;             // per node: sum of psi / exp(-ref) of its block
     std::vector<double> block_ref;            // per block: the reference its cell_psi is relative to, +inf if empty
     std::vector<std::uint32_t> block_stamp;   // == epoch: block computed this call
-    std::vector<double> row_blur;             // per node: the x-blur of its row (see column_blur)
+    std::vector<double> row_blur;             // per node: the x-blur of its row, for runs (row_span, row_band)
+    std::vector<double> col_blur;             // per node, column-major (x ny + y): the same for scattered nodes
+    std::vector<std::uint32_t> col_stamp;     // (column_blur): a column's window rows contiguous
     std::vector<double> col_ref;              // per block row and column (col_key): the reference of the
                                               // x-blurs there (the least of the blocks the column's window meets)
     std::vector<double> run_acc;              // kBand x 3 x nx: per node row and block row, the y-blur of a run
@@ -104,12 +109,13 @@ class LatticeKernelMixture {
  private:
   void compute_block(std::size_t b, Scratch& s) const;
   void column_blur(long xn, long ylo, long yhi, Scratch& s) const;
-  void column_rows(long xn, long ylo, long yhi, Scratch& s) const;
+  void column_rows(long xn, long ylo, long yhi, bool columns, Scratch& s) const;
   void row_span(long y, long xa, long len, bool refs_known, Scratch& s) const;
   bool span_blocks(long by, long lo, long hi, Scratch& s) const;
   void span_refs(long by, long xa, long len, Scratch& s) const;
   double window_dot(long y, long xn, long lo, long hi, const Scratch& s) const;
   std::size_t col_key(long xn, long by) const { return static_cast<std::size_t>(by * lattice_.nx + xn); }
+  std::size_t col_index(long xn, long y) const { return static_cast<std::size_t>(xn) * static_cast<std::size_t>(lattice_.ny) + static_cast<std::size_t>(y); }
   bool shared_window(long xn, long ylo, long yhi, bool& any, const Scratch& s) const;
   double window_sum(long xn, long yn, double& R, const Scratch& s) const;
   double node_finish(long xn, long yn, double num, double R, Scratch& s) const;
