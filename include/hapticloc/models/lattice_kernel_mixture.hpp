@@ -62,8 +62,9 @@ class LatticeKernelMixture {
     std::vector<double> block_ref;            // per block: the reference its cell_psi is relative to, +inf if empty
     std::vector<std::uint32_t> block_stamp;   // == epoch: block computed this call
     std::vector<double> row_blur;             // per node: the x-blur of its row, for runs (row_span, row_band)
-    std::vector<double> col_blur;             // per node, column-major (x ny + y): the same for scattered nodes
-    std::vector<std::uint32_t> col_stamp;     // (column_blur): a column's window rows contiguous
+    std::vector<double> col_blur;             // per node, column-major (x ny + y): the x-blurs of scattered
+                                              // nodes' windows (column_blur), a column's rows contiguous
+    std::vector<std::uint32_t> col_stamp;     // == epoch: col_blur written this call
     std::vector<double> col_ref;              // per block row and column (col_key): the reference of the
                                               // x-blurs there (the least of the blocks the column's window meets)
     std::vector<double> run_acc;              // kBand x 3 x nx: per node row and block row, the y-blur of a run
