@@ -16,6 +16,9 @@ build="${HAPTICLOC_BUILD_DIR:-$here/build}"
 py=/usr/bin/python3
 bash "$here/scripts/setup.sh" hapticloc_cli >/dev/null
 cli="$build/hapticloc"
+# The code measured is the code just built: its commit (and whether the tree differed, this doc
+# aside) is taken now, not when the run ends (edits made during a run are not in the binary).
+commit="$(git -C "$here" rev-parse --short HEAD 2>/dev/null || echo unknown)$(git -C "$here" diff HEAD --quiet -- . ':(exclude)docs/performance.md' 2>/dev/null || echo +dirty)"
 quick=0
 args=()
 for a in "$@"; do
@@ -48,7 +51,7 @@ if [ ! -s "$json" ]; then
   exit "$rc"
 fi
 export PERF_DATE="$(date -u +%Y-%m-%dT%H:%MZ)"
-export PERF_COMMIT="$(git -C "$here" rev-parse --short HEAD 2>/dev/null || echo unknown)$(git -C "$here" diff HEAD --quiet 2>/dev/null || echo +dirty)"
+export PERF_COMMIT="$commit"
 export PERF_CPU="$(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2- | sed 's/^ *//') ($(nproc) cores)"
 tmp="$(mktemp)"
 "$py" "$here/bench/performance_report.py" "$json" "$json2" >"$tmp"
