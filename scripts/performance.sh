@@ -6,8 +6,10 @@
 # particles), measured on the shared 2-core machine under load; the 42 corpora take ~4-6 hours there, roughly
 # half on a quiet machine. `--baseline-corpora bump-s1,snap-s1,grommet-s1,syn-base,...` limits the baseline
 # to some corpora; `--corpora ...` limits the matrix. docs/performance.md states the measured time of the run
-# it shows and per-corpus times. `scripts/performance.sh --quick` is a few-minute smoke run that writes
-# build/performance-quick.md instead of the doc. Extra arguments are passed to `hapticloc bench --matrix`.
+# it shows and per-corpus times. `--quick` shrinks every corpus and writes build/performance-quick.md
+# instead of the doc: `scripts/performance.sh --quick --corpora bump-s1` is a 3-minute smoke run; over
+# the whole matrix --quick still takes over an hour (15 of its corpora in 28 min, measured). Extra
+# arguments are passed to `hapticloc bench --matrix`.
 # Run it on a quiet machine: the figures are wall-clock times. The JSON is rewritten after every corpus, so an
 # interrupted run still renders (marked as such).
 set -euo pipefail
